@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.25)
+project(kickgas VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(KICKGAS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(KICKGAS_NATIVE "Optimise for the build machine (-march=native)" OFF)
+option(KICKGAS_BUILD_TESTS "Build the tests" ON)
+option(KICKGAS_BUILD_BENCH "Build the benchmarks" ON)
+
+include(cmake/KickgasWarnings.cmake)
+
+find_package(MPI REQUIRED COMPONENTS C)
+set(HDF5_PREFER_PARALLEL TRUE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+if(NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "kickgas needs a parallel (MPI-IO) HDF5; on Debian install libhdf5-openmpi-dev")
+endif()
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
+
+add_library(kickgas_core
+  src/theory.cpp
+  src/params.cpp
+  src/lattice.cpp
+  src/observables.cpp
+  src/config.cpp
+  src/results.cpp
+  src/run.cpp
+  src/driver.cpp
+)
+target_include_directories(kickgas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(kickgas_core SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR})
+target_link_libraries(kickgas_core PUBLIC Eigen3::Eigen Boost::program_options HDF5::HDF5 MPI::MPI_C
+                      PRIVATE kickgas_warnings)
+target_compile_definitions(kickgas_core PUBLIC KICKGAS_VERSION="${PROJECT_VERSION}" OMPI_SKIP_MPICXX=1)
+
+add_executable(kickgas src/main.cpp)
+target_link_libraries(kickgas PRIVATE kickgas_core kickgas_warnings)
+install(TARGETS kickgas RUNTIME DESTINATION bin)
+
+if(KICKGAS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(KICKGAS_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

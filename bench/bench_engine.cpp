@@ -1,0 +1,94 @@
+// Engine benchmark: collisions per second, ns per particle-kick and peak memory, one core.
+//
+//   bench_engine [--N 5041] [--collisions-per-particle 200] [--cell-side 1.0] [--max-cells-per-particle 2]
+//                [--case NAME]
+// Cases (issue 2): elastic phi = 0.05, 0.2, 0.5; driven alpha = 0.9, phi = 0.2 at K = 10, 100.
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "kickgas/engine.hpp"
+#include "kickgas/lattice.hpp"
+#include "kickgas/params.hpp"
+
+using namespace kickgas;
+
+namespace {
+
+struct Case {
+  const char* name;
+  double alpha, phi, K;
+};
+
+double peak_rss_mib() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+void run_case(const Case& c, int N, double cpp, double cell_side, double max_cells) {
+  ModelParams m;
+  m.N = N;
+  m.phi = c.phi;
+  m.alpha = c.alpha;
+  m.kicks_per_collision = c.K;
+  const DerivedUnits u = derive_units(m);
+  EngineConfig cfg;
+  cfg.box_length = u.box_length;
+  cfg.alpha = c.alpha;
+  if (u.driven) {
+    cfg.drive = DriveMode::Synchronous;
+    cfg.kick_interval = u.kick_interval;
+    cfg.noise_strength_sq = u.xi0_squared;
+  }
+  cfg.min_cell_side = cell_side;
+  cfg.max_cells_per_particle = max_cells;
+  StreamKey key{1, 0, 0};
+  RandomStream vs(key, StreamPurpose::InitialVelocities);
+  Engine<2> e(cfg, lattice_positions<2>(N, u.box_length, Lattice::Hexagonal),
+              maxwellian_velocities<2>(N, 1.0, vs), key);
+  while (e.collisions() < static_cast<std::uint64_t>(20.0 * N)) e.advance_window();  // equilibrate
+  const auto c0 = e.collisions();
+  const auto k0 = e.kicks();
+  const auto x0 = e.cell_crossings();
+  const auto t0 = std::chrono::steady_clock::now();
+  while (e.collisions() < c0 + static_cast<std::uint64_t>(cpp * N)) e.advance_window();
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double coll = static_cast<double>(e.collisions() - c0);
+  const double kicks = static_cast<double>(e.kicks() - k0);
+  std::printf("%-24s N=%-7d coll/s=%7.3f M  ns/particle-kick=%6.1f  crossings/coll=%5.2f  "
+              "engine=%6.1f B/particle  peak RSS=%7.1f MiB\n",
+              c.name, N, coll / s / 1e6, kicks > 0 ? 1e9 * s / (N * kicks) : 0.0,
+              static_cast<double>(e.cell_crossings() - x0) / coll, static_cast<double>(e.memory_bytes()) / N,
+              peak_rss_mib());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int N = 5041;
+  double cpp = 200.0, cell_side = 1.0, max_cells = 2.0;
+  std::string only;
+  for (int a = 1; a + 1 < argc; a += 2) {
+    const std::string k = argv[a];
+    if (k == "--N") N = std::atoi(argv[a + 1]);
+    else if (k == "--collisions-per-particle") cpp = std::atof(argv[a + 1]);
+    else if (k == "--cell-side") cell_side = std::atof(argv[a + 1]);
+    else if (k == "--max-cells-per-particle") max_cells = std::atof(argv[a + 1]);
+    else if (k == "--case") only = argv[a + 1];
+    else { std::fprintf(stderr, "bench_engine: unknown option %s\n", k.c_str()); return 2; }
+  }
+  const std::vector<Case> cases = {
+      {"elastic_phi0.05", 1.0, 0.05, 0.0}, {"elastic_phi0.2", 1.0, 0.2, 0.0},
+      {"elastic_phi0.5", 1.0, 0.5, 0.0},   {"driven_a0.9_phi0.2_K10", 0.9, 0.2, 10.0},
+      {"driven_a0.9_phi0.2_K100", 0.9, 0.2, 100.0}};
+  for (const auto& c : cases)
+    if (only.empty() || only == c.name) run_case(c, N, cpp, cell_side, max_cells);
+  return 0;
+}

@@ -1,0 +1,234 @@
+#pragma once
+// A periodic cell grid with cells at least one diameter wide, so that particles in contact
+// are always in the same or adjacent cells. Membership is a doubly linked list per cell, so a
+// particle crossing a cell boundary moves in O(1). Each particle also carries its unwrapped
+// integer cell coordinates: its position may leave [0, L) during a window (it is wrapped at
+// the window end), and the crossing times are computed in those unwrapped coordinates.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include "kickgas/vec.hpp"
+
+namespace kickgas {
+
+template <int D>
+class CellGrid {
+ public:
+  using Coords = std::array<int, D>;
+
+  // Chooses the cell size (>= min_side, and no more than about max_cells cells) for this box.
+  void configure(double box, double min_side, double max_cells) {
+    int per_side = static_cast<int>(std::floor(box / min_side));
+    while (per_side > 3 && std::pow(static_cast<double>(per_side), D) > max_cells) --per_side;
+    if (per_side < 3) per_side = 1;  // fewer than 3 cells per side: one cell, all pairs
+    per_side_ = per_side;
+    side_ = box / per_side_;
+    inv_side_ = 1.0 / side_;
+    int cells = 1;
+    for (int k = 0; k < D; ++k) cells *= per_side_;
+    head_.assign(cells, -1);
+    // Per cell: itself, then the forward half of the stencil, then the backward half. Looked up
+    // in the hot loops instead of wrapping coordinates each time.
+    static constexpr auto forward = forward_offsets();
+    neighbours_.assign(static_cast<std::size_t>(cells) * kStencil, 0);
+    Coords home{};
+    for (int c = 0; c < cells; ++c, advance(home)) {
+      int* out = &neighbours_[static_cast<std::size_t>(c) * kStencil];
+      out[0] = c;
+      for (int f = 0; f < kForward; ++f) {
+        Coords back = forward[f];
+        for (auto& b : back) b = -b;
+        out[1 + f] = shifted(home, forward[f]);
+        out[1 + kForward + f] = shifted(home, back);
+      }
+    }
+  }
+
+  // Builds membership from positions in [0, L). Afterwards it is kept up to date by move().
+  void build(const std::vector<Vec<D>>& positions) {
+    const int n = static_cast<int>(positions.size());
+    std::fill(head_.begin(), head_.end(), -1);
+    next_.assign(n, -1);
+    prev_.assign(n, -1);
+    cell_.resize(n);
+    ucell_.resize(n);
+    wcell_.resize(n);
+    for (int i = n - 1; i >= 0; --i) {
+      for (int k = 0; k < D; ++k)
+        ucell_[i][k] = std::clamp(static_cast<int>(positions[i][k] * inv_side_), 0, per_side_ - 1);
+      wcell_[i] = ucell_[i];
+      cell_[i] = index(wcell_[i]);
+      link(i);
+    }
+  }
+
+  // Particle i's position was shifted by `images` box lengths along k (wrapped into the box):
+  // shift its unwrapped cell coordinate with it, so positions and cells stay consistent.
+  void rebase(int i, int k, int images) { ucell_[i][k] += images * per_side_; }
+
+  bool single_cell() const { return per_side_ == 1; }
+  double side() const { return side_; }
+  int cells_per_side() const { return per_side_; }
+  const Coords& unwrapped_cell(int i) const { return ucell_[i]; }
+
+  // Moves particle i one cell along dimension k in direction dir (+1 or -1).
+  void move(int i, int k, int dir) {
+    unlink(i);
+    ucell_[i][k] += dir;
+    wcell_[i][k] = wrap_once(wcell_[i][k] + dir);
+    cell_[i] = index(wcell_[i]);
+    link(i);
+  }
+
+  // f(j) for every particle j != i in the 3^D cells around i's cell.
+  template <class F>
+  void for_each_neighbour(int i, F&& f) const {
+    if (single_cell()) {
+      for (int j = head_[0]; j >= 0; j = next_[j]) if (j != i) f(j);
+      return;
+    }
+    const int* cells = &neighbours_[static_cast<std::size_t>(cell_[i]) * kStencil];
+    for (int s = 0; s < kStencil; ++s)
+      for (int j = head_[cells[s]]; j >= 0; j = next_[j]) if (j != i) f(j);
+  }
+
+  // f(j) for the particles in the cells that became adjacent to i when it moved one cell along
+  // dimension k in direction dir: the far layer, offset dir in k and -1..1 in the others.
+  template <class F>
+  void for_each_new_neighbour(int i, int k, int dir, F&& f) const {
+    if (single_cell()) return;
+    Coords off;
+    off.fill(-1);
+    off[k] = dir;
+    do {
+      for (int j = head_[shifted(wcell_[i], off)]; j >= 0; j = next_[j]) f(j);
+    } while (next_offset(off, k));
+  }
+
+  // f(i, ri, vi, j, rj, vj) once for every pair in the same or adjacent cells (half stencil).
+  // The particles are first copied in cell order (a counting sort), so the sweep reads memory
+  // sequentially instead of chasing the linked lists.
+  template <class F>
+  void for_each_pair(const std::vector<Vec<D>>& pos, const std::vector<Vec<D>>& vel, F&& f) {
+    sort_by_cell(pos, vel);
+    const int cells = static_cast<int>(head_.size());
+    if (single_cell()) {
+      for (int a = 0; a < size(); ++a)
+        for (int b = a + 1; b < size(); ++b) call(f, a, b);
+      return;
+    }
+    for (int c = 0; c < cells; ++c) {
+      const int begin = start_[c], end = start_[c + 1];
+      if (begin == end) continue;
+      for (int a = begin; a < end; ++a)
+        for (int b = a + 1; b < end; ++b) call(f, a, b);
+      const int* forward = &neighbours_[static_cast<std::size_t>(c) * kStencil + 1];
+      for (int o = 0; o < kForward; ++o) {
+        const int other = forward[o];
+        for (int a = begin; a < end; ++a)
+          for (int b = start_[other]; b < start_[other + 1]; ++b) call(f, a, b);
+      }
+    }
+  }
+
+  std::size_t memory_bytes() const {
+    return (head_.capacity() + next_.capacity() + prev_.capacity() + cell_.capacity() +
+            start_.capacity() + order_.capacity() + fill_.capacity() + neighbours_.capacity()) * sizeof(int) +
+           (ucell_.capacity() + wcell_.capacity()) * sizeof(Coords) +
+           (sorted_pos_.capacity() + sorted_vel_.capacity()) * sizeof(Vec<D>);
+  }
+
+ private:
+  static constexpr int kForward = (D == 2) ? 4 : 13;
+  static constexpr int kStencil = 1 + 2 * kForward;  // 3^D
+  // Offsets in {-1,0,1}^D whose last non-zero component is positive: each pair of adjacent
+  // cells is visited from exactly one side.
+  static constexpr std::array<Coords, kForward> forward_offsets() {
+    std::array<Coords, kForward> out{};
+    int count = 0, total = 1;
+    for (int k = 0; k < D; ++k) total *= 3;
+    for (int code = 0; code < total; ++code) {
+      Coords off{};
+      int rest = code;
+      for (int k = 0; k < D; ++k) { off[k] = rest % 3 - 1; rest /= 3; }
+      int last = 0;
+      for (int k = D - 1; k >= 0; --k) if (off[k] != 0) { last = off[k]; break; }
+      if (last > 0) out[count++] = off;
+    }
+    return out;
+  }
+  int size() const { return static_cast<int>(cell_.size()); }
+  template <class F>
+  void call(F& f, int a, int b) const {
+    f(order_[a], sorted_pos_[a], sorted_vel_[a], order_[b], sorted_pos_[b], sorted_vel_[b]);
+  }
+  void sort_by_cell(const std::vector<Vec<D>>& pos, const std::vector<Vec<D>>& vel) {
+    const int n = size();
+    start_.assign(head_.size() + 1, 0);
+    for (int i = 0; i < n; ++i) ++start_[cell_[i] + 1];
+    for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+    order_.resize(n);
+    sorted_pos_.resize(n);
+    sorted_vel_.resize(n);
+    fill_.assign(start_.begin(), start_.end() - 1);
+    for (int i = 0; i < n; ++i) {
+      const int s = fill_[cell_[i]]++;
+      order_[s] = i;
+      sorted_pos_[s] = pos[i];
+      sorted_vel_[s] = vel[i];
+    }
+  }
+
+  // Wraps a coordinate that is at most one cell outside [0, per_side).
+  int wrap_once(int c) const { return c < 0 ? c + per_side_ : (c >= per_side_ ? c - per_side_ : c); }
+  int index(const Coords& w) const {
+    int c = 0;
+    for (int k = D - 1; k >= 0; --k) c = c * per_side_ + w[k];
+    return c;
+  }
+  void advance(Coords& w) const {
+    for (int k = 0; k < D; ++k) {
+      if (++w[k] < per_side_) return;
+      w[k] = 0;
+    }
+  }
+  int shifted(const Coords& home, const Coords& off) const {
+    int c = 0;
+    for (int k = D - 1; k >= 0; --k) c = c * per_side_ + wrap_once(home[k] + off[k]);
+    return c;
+  }
+  // Next offset in {-1,0,1}^D, holding dimension `fixed` (or none if fixed < 0).
+  static bool next_offset(Coords& off, int fixed) {
+    for (int k = 0; k < D; ++k) {
+      if (k == fixed) continue;
+      if (off[k] < 1) { ++off[k]; return true; }
+      off[k] = -1;
+    }
+    return false;
+  }
+  void link(int i) {
+    const int c = cell_[i];
+    prev_[i] = -1;
+    next_[i] = head_[c];
+    if (head_[c] >= 0) prev_[head_[c]] = i;
+    head_[c] = i;
+  }
+  void unlink(int i) {
+    if (prev_[i] >= 0) next_[prev_[i]] = next_[i]; else head_[cell_[i]] = next_[i];
+    if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
+  }
+
+  int per_side_ = 1;
+  double side_ = 1.0, inv_side_ = 1.0;
+  std::vector<int> head_, next_, prev_, cell_;
+  std::vector<int> neighbours_;  // kStencil cell indices per cell
+  std::vector<Coords> ucell_;  // unwrapped cell coordinates (follow the unwrapped position)
+  std::vector<Coords> wcell_;  // the same, wrapped into [0, per_side)
+  // The counting-sort copy used by for_each_pair.
+  std::vector<int> start_, fill_, order_;
+  std::vector<Vec<D>> sorted_pos_, sorted_vel_;
+};
+
+}  // namespace kickgas

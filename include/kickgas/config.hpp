@@ -1,0 +1,50 @@
+#pragma once
+// The `kickgas run` configuration: command line and INI file (same keys; the command line wins).
+// Everything is validated here, once, with messages that name the option, the value and the
+// allowed range.
+#include <cstdint>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "kickgas/params.hpp"
+#include "kickgas/run.hpp"
+
+namespace kickgas {
+
+// Bad input: the driver prints the message and exits with status 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class DrivePolicy { Auto, Always, Never };
+
+struct RunConfig {
+  std::vector<double> alphas{0.9};
+  std::vector<double> phis{0.2};
+  ModelParams model;      // N, dim, K, kick scheme, lattice (alpha, phi set per point)
+  RunControl control;
+  DrivePolicy drive = DrivePolicy::Auto;
+  int replicas = 1;
+  int first_replica = 0;
+  std::uint64_t seed = 1;
+  std::string summary_json;
+  std::string output;
+  double checkpoint_interval = 0.0;
+  bool resume = false;
+  bool quiet = false;
+  double progress_interval = 10.0;
+  // Every option as given (after defaults), for the result file's parameters group.
+  std::map<std::string, std::string> as_text;
+
+  int points() const { return static_cast<int>(alphas.size() * phis.size()); }
+  // Point p is (alphas[p / phis.size()], phis[p % phis.size()]).
+  ModelParams point_model(int p) const;
+};
+
+// Returns false when --help was asked for (the help has been printed to stdout).
+bool parse_run_options(int argc, const char* const* argv, RunConfig& out);
+
+}  // namespace kickgas

@@ -1,0 +1,35 @@
+#pragma once
+// Free streaming and the exact pair contact time: the kinematics, apart from any collision rule.
+#include <cmath>
+#include <limits>
+
+#include "kickgas/vec.hpp"
+
+namespace kickgas {
+
+inline constexpr double kNever = std::numeric_limits<double>::infinity();
+
+// Earliest t >= 0 at which |dr + dv t| = sigma with the pair approaching, or kNever.
+// dr = r_i - r_j (minimum image), dv = v_i - v_j. The root is taken in the form
+// c / (-b + sqrt(disc)), which keeps full precision for grazing and near-contact pairs.
+// A pair that overlaps by round-off and approaches collides at once (t = 0).
+template <int D>
+inline double contact_time(const Vec<D>& dr, const Vec<D>& dv, double sigma_squared) {
+  const double b = dr.dot(dv);
+  if (b >= 0.0) return kNever;
+  const double c = dr.squaredNorm() - sigma_squared;
+  if (c <= 0.0) return 0.0;
+  const double v2 = dv.squaredNorm();
+  const double disc = b * b - v2 * c;
+  if (disc <= 0.0) return kNever;
+  return c / (-b + std::sqrt(disc));
+}
+
+// Minimum-image displacement in a periodic cube of side L.
+template <int D>
+inline Vec<D> minimum_image(Vec<D> d, double box, double inv_box) {
+  for (int k = 0; k < D; ++k) d[k] -= box * std::nearbyint(d[k] * inv_box);
+  return d;
+}
+
+}  // namespace kickgas

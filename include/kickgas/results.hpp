@@ -1,0 +1,44 @@
+#pragma once
+// Merged results per (alpha, phi) point, the summary JSON and the summary table.
+#include <map>
+#include <string>
+#include <vector>
+
+#include "kickgas/observer.hpp"
+#include "kickgas/params.hpp"
+#include "kickgas/run.hpp"
+#include "kickgas/statistics.hpp"
+
+namespace kickgas {
+
+struct ReplicaRow {
+  int replica = 0;
+  ReplicaOutcome outcome;
+};
+
+struct PointResult {
+  int index = 0;
+  ModelParams model;
+  DerivedUnits units;
+  std::vector<ReplicaRow> replicas;  // ordered by replica number
+  Report merged;                     // the replicas' reports merged in replica order
+  std::uint64_t collisions() const;
+};
+
+// Series names that measure the machine, not the physics: excluded from reproducibility checks.
+bool is_performance_series(const std::string& name);
+
+// Merges the replicas' reports in replica order (floating-point sums in a fixed order, so the
+// result never depends on which rank ran which replica).
+void merge_replicas(PointResult& point);
+
+// Mean and standard error of every series of the point (all batches of all replicas).
+std::map<std::string, Estimate> point_estimates(const PointResult& point);
+
+// {"points": [{"alpha", "phi", "N", "replicas", "collisions", "observables": {NAME: {"mean",
+// "stderr"}}}]}, written to a temporary file and renamed.
+std::string summary_json(const std::vector<PointResult>& points);
+void write_file_atomically(const std::string& path, const std::string& contents);
+std::string summary_table(const std::vector<PointResult>& points);
+
+}  // namespace kickgas

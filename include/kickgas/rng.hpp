@@ -1,0 +1,151 @@
+#pragma once
+// Counter-based random streams (Random123 Philox4x64-10).
+//
+// A stream is keyed by (seed, point, replica, purpose). Every random number a replica uses
+// comes from its own streams, so the numbers never depend on which MPI rank runs the replica
+// or in which order replicas run. Philox at counter b seeds block b: 4096 words from
+// xoshiro256++, several times cheaper per word than Philox itself. The state is (block, words
+// used), which makes checkpoints exact: restore reseeds the block and skips the used words.
+#include <Random123/philox.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+namespace kickgas {
+
+// The one registry of purposes. Add new purposes at the end; never renumber.
+enum class StreamPurpose : std::uint8_t {
+  InitialPositions = 1,
+  InitialVelocities = 2,
+  SynchronousKicks = 3,
+  PoissonKickTimes = 4,
+  PoissonKickValues = 5,
+  CollapseGuard = 6,
+};
+
+struct StreamKey {
+  std::uint64_t seed = 0;
+  std::uint32_t point = 0;    // index of the (alpha, phi) point
+  std::uint32_t replica = 0;  // replica number within the point
+};
+
+class RandomStream {
+ public:
+  using Philox = r123::Philox4x64;
+  static constexpr std::uint32_t kBlockWords = 4096;  // words per Philox-seeded block
+
+  RandomStream() = default;
+  RandomStream(const StreamKey& key, StreamPurpose purpose) {
+    key_[0] = key.seed;
+    key_[1] = (std::uint64_t{static_cast<std::uint8_t>(purpose)} << 56) |
+              (std::uint64_t{key.point & 0xffffffu} << 32) | key.replica;
+  }
+
+  // Uniform in the open interval (0, 1): 53 random bits, never exactly 0 or 1.
+  double uniform() {
+    const std::uint64_t bits = next_word() >> 11;
+    return (static_cast<double>(bits) + 0.5) * 0x1.0p-53;
+  }
+
+  // Standard normal deviate: Marsaglia & Tsang's ziggurat with 256 layers. One 64-bit word
+  // per deviate in 99% of cases (layer index, sign and a 53-bit uniform), no transcendental
+  // function on that path; kicks make normal deviates the hottest loop of the code.
+  double normal() {
+    const ZigguratTables& z = ziggurat_tables();
+    while (true) {
+      const std::uint64_t u = next_word();
+      const int layer = static_cast<int>(u & 0xff);
+      const double sign = (u & 0x100) ? -1.0 : 1.0;
+      const double x = static_cast<double>(u >> 11) * 0x1.0p-53 * z.x[layer];
+      if (x < z.x[layer + 1]) return sign * x;
+      if (layer == 0) {  // the tail beyond R, by Marsaglia's exponential method
+        double a, b;
+        do {
+          a = -std::log(uniform()) / z.x[1];
+          b = -std::log(uniform());
+        } while (2.0 * b < a * a);
+        return sign * (z.x[1] + a);
+      }
+      const double y = z.f[layer] + uniform() * (z.f[layer + 1] - z.f[layer]);
+      if (y < std::exp(-0.5 * x * x)) return sign * x;
+    }
+  }
+
+  // Exponential deviate with unit mean.
+  double exponential() { return -std::log(uniform()); }
+
+  // The complete state, for checkpoints.
+  struct State {
+    std::uint64_t counter = 0;
+    std::uint32_t word_index = kBlockWords;
+  };
+  State state() const { return {counter_, word_index_}; }
+  void restore(const State& s) {
+    counter_ = s.counter;
+    word_index_ = s.word_index;
+    if (word_index_ < kBlockWords) {
+      seed_block(counter_ - 1);
+      for (std::uint32_t w = 0; w < word_index_; ++w) xoshiro_next();
+    }
+  }
+
+ private:
+  struct ZigguratTables {
+    std::array<double, 257> x;  // layer i spans heights f[i]..f[i+1] with width x[i]
+    std::array<double, 257> f;  // f[i] = exp(-x[i]^2 / 2)
+  };
+  // Built once; immutable and shared by all streams (no state).
+  static const ZigguratTables& ziggurat_tables() {
+    static const ZigguratTables tables = [] {
+      constexpr double R = 3.6541528853610088;      // start of the tail
+      constexpr double area = 0.00492867323399;     // area of every layer
+      ZigguratTables t{};
+      const auto f = [](double x) { return std::exp(-0.5 * x * x); };
+      t.x[0] = area / f(R);
+      t.x[1] = R;
+      for (int i = 1; i < 255; ++i) t.x[i + 1] = std::sqrt(-2.0 * std::log(area / t.x[i] + f(t.x[i])));
+      t.x[256] = 0.0;
+      for (int i = 0; i < 257; ++i) t.f[i] = f(t.x[i]);
+      return t;
+    }();
+    return tables;
+  }
+
+  std::uint64_t next_word() {
+    if (word_index_ == kBlockWords) {
+      seed_block(counter_);
+      ++counter_;
+      word_index_ = 0;
+    }
+    ++word_index_;
+    return xoshiro_next();
+  }
+  void seed_block(std::uint64_t counter) {
+    const Philox::ctr_type ctr = {{counter, 0, 0, 0}};
+    const Philox::key_type key = {{key_[0], key_[1]}};
+    const Philox::ctr_type out = Philox()(ctr, key);
+    for (int k = 0; k < 4; ++k) block_[k] = out[k];
+    if ((block_[0] | block_[1] | block_[2] | block_[3]) == 0) block_[0] = 1;  // never all zero
+  }
+  // xoshiro256++ (Blackman & Vigna); block_ is its state.
+  std::uint64_t xoshiro_next() {
+    auto rotl = [](std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); };
+    const std::uint64_t result = rotl(block_[0] + block_[3], 23) + block_[0];
+    const std::uint64_t t = block_[1] << 17;
+    block_[2] ^= block_[0];
+    block_[3] ^= block_[1];
+    block_[1] ^= block_[2];
+    block_[0] ^= block_[3];
+    block_[2] ^= t;
+    block_[3] = rotl(block_[3], 45);
+    return result;
+  }
+
+  std::array<std::uint64_t, 2> key_{};
+  std::array<std::uint64_t, 4> block_{};
+  std::uint64_t counter_ = 0;
+  std::uint32_t word_index_ = kBlockWords;
+};
+
+}  // namespace kickgas

@@ -1,0 +1,201 @@
+#include "kickgas/config.hpp"
+
+#include <boost/program_options.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "kickgas/observables/registry.hpp"
+
+namespace po = boost::program_options;
+
+namespace kickgas {
+
+namespace {
+
+std::vector<double> parse_list(const std::string& option, const std::string& text) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    std::size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    while (used < item.size() && std::isspace(static_cast<unsigned char>(item[used]))) ++used;
+    if (used == 0 || used != item.size() || !std::isfinite(v))
+      throw UsageError("--" + option + " " + text + ": '" + item + "' is not a number; expected a comma-separated list of numbers");
+    out.push_back(v);
+  }
+  if (out.empty()) throw UsageError("--" + option + ": empty list");
+  return out;
+}
+
+std::vector<std::string> parse_names(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+template <class T>
+void require(const std::string& option, T value, bool ok, const std::string& allowed) {
+  if (!ok) {
+    std::ostringstream msg;
+    msg << "--" << option << " " << value << ": out of range; allowed " << allowed;
+    throw UsageError(msg.str());
+  }
+}
+
+void require_writable_parent(const std::string& option, const std::string& path) {
+  if (path.empty()) return;
+  const std::filesystem::path p(path);
+  const auto dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec))
+    throw UsageError("--" + option + " " + path + ": directory '" + dir.string() + "' does not exist");
+}
+
+}  // namespace
+
+ModelParams RunConfig::point_model(int p) const {
+  ModelParams m = model;
+  m.alpha = alphas[p / phis.size()];
+  m.phi = phis[p % phis.size()];
+  return m;
+}
+
+bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
+  std::string alphas = "0.9", phis = "0.2", observables, drive = "auto", kick_scheme = "synchronous",
+              lattice = "hexagonal", config_file;
+  bool keep_mean_kick = false;
+  po::options_description opts("kickgas run options (units: sigma = m = T_E = 1)");
+  // clang-format off
+  opts.add_options()
+    ("help,h", "print this help and exit")
+    ("config", po::value(&config_file), "INI file with the same keys as the options (the command line wins)")
+    ("alpha", po::value(&alphas)->default_value(alphas), "coefficient(s) of normal restitution, comma-separated; 0 <= alpha <= 1")
+    ("phi", po::value(&phis)->default_value(phis), "packing fraction(s), comma-separated; 0 < phi <= 0.8 (2D), <= 0.5 (3D)")
+    ("N", po::value(&cfg.model.N)->default_value(1000), "number of particles; 2 <= N <= 10000000")
+    ("dim", po::value(&cfg.model.dim)->default_value(2), "dimension: 2 (disks) or 3 (spheres)")
+    ("seed", po::value(&cfg.seed)->default_value(1), "random seed (any 64-bit unsigned integer)")
+    ("replicas", po::value(&cfg.replicas)->default_value(1), "independent replicas per (alpha, phi) point; 1 <= R <= 100000")
+    ("first-replica", po::value(&cfg.first_replica)->default_value(0), "number of the first replica (separate jobs run disjoint replicas); >= 0")
+    ("kicks-per-collision", po::value(&cfg.model.kicks_per_collision)->default_value(10.0), "K: kicks per Enskog mean free time, dt = 1/(K omega_E); 0.01 <= K <= 100000")
+    ("kick-scheme", po::value(&kick_scheme)->default_value(kick_scheme), "synchronous (all particles every dt) | poisson (each particle at its own Poisson times, rate K omega_E)")
+    ("keep-mean-kick", po::bool_switch(&keep_mean_kick), "synchronous kicks: do not subtract the mean kick (total momentum then diffuses)")
+    ("drive", po::value(&drive)->default_value(drive), "auto (driven iff alpha < 1) | always | never")
+    ("lattice", po::value(&lattice)->default_value(lattice), "initial lattice: hexagonal | square")
+    ("equilibration", po::value(&cfg.control.equilibration)->default_value(50.0), "collisions per particle (pair collisions / N) before measuring; >= 0")
+    ("production", po::value(&cfg.control.production)->default_value(200.0), "collisions per particle measured; > 0")
+    ("batches", po::value(&cfg.control.batches)->default_value(16), "batches per replica for the error bars; 2 <= B <= 100000")
+    ("sample-interval", po::value(&cfg.control.sample_interval)->default_value(1.0), "static samples every this many Enskog mean free times; > 0")
+    ("observables", po::value(&observables)->default_value(""), "optional observables, comma-separated (see docs/observables.md)")
+    ("cell-side", po::value(&cfg.control.min_cell_side)->default_value(1.0), "engine tuning: smallest cell side, sigma; 1 <= x <= 10")
+    ("max-cells-per-particle", po::value(&cfg.control.max_cells_per_particle)->default_value(2.0), "engine tuning: cap on cells / N at low density; 0.1 <= x <= 100")
+    ("summary-json", po::value(&cfg.summary_json), "write the summary JSON here")
+    ("output", po::value(&cfg.output), "write the HDF5 result file here")
+    ("checkpoint-interval", po::value(&cfg.checkpoint_interval)->default_value(0.0), "seconds between checkpoints (0: only on SIGTERM/SIGUSR1); >= 0")
+    ("resume", po::bool_switch(&cfg.resume), "continue from the checkpoints of an interrupted run with the same configuration")
+    ("progress-interval", po::value(&cfg.progress_interval)->default_value(10.0), "seconds between progress reports on rank 0; > 0")
+    ("quiet", po::bool_switch(&cfg.quiet), "no progress reports");
+  // clang-format on
+  po::variables_map vm;
+  try {
+    po::store(po::parse_command_line(argc, argv, opts), vm);
+    if (vm.count("help")) {
+      std::cout << "usage: kickgas run [options]\n\n" << opts << "\n";
+      return false;
+    }
+    if (vm.count("config")) {
+      const auto path = vm["config"].as<std::string>();
+      std::ifstream in(path);
+      if (!in) throw UsageError("--config " + path + ": cannot open the file for reading");
+      po::store(po::parse_config_file(in, opts), vm);
+    }
+    po::notify(vm);
+  } catch (const po::error& e) {
+    throw UsageError(std::string(e.what()) + " (see kickgas run --help)");
+  }
+  for (const auto& [key, value] : vm) {
+    std::ostringstream s;
+    const auto& any = value.value();
+    if (auto* v = boost::any_cast<std::string>(&any)) s << *v;
+    else if (auto* i = boost::any_cast<int>(&any)) s << *i;
+    else if (auto* d = boost::any_cast<double>(&any)) s.precision(17), s << *d;
+    else if (auto* u = boost::any_cast<std::uint64_t>(&any)) s << *u;
+    else if (auto* b = boost::any_cast<bool>(&any)) s << (*b ? "true" : "false");
+    cfg.as_text[key] = s.str();
+  }
+
+  cfg.alphas = parse_list("alpha", alphas);
+  cfg.phis = parse_list("phi", phis);
+  auto& m = cfg.model;
+  require("dim", m.dim, m.dim == 2 || m.dim == 3, "2 or 3");
+  for (double a : cfg.alphas) require("alpha", a, a >= 0.0 && a <= 1.0, "0 <= alpha <= 1");
+  const double phi_max = m.dim == 2 ? 0.8 : 0.5;
+  for (double p : cfg.phis)
+    require("phi", p, p > 0.0 && p <= phi_max, m.dim == 2 ? "0 < phi <= 0.8 in 2D" : "0 < phi <= 0.5 in 3D");
+  require("N", m.N, m.N >= 2 && m.N <= 10000000, "2 <= N <= 10000000");
+  require("kicks-per-collision", m.kicks_per_collision,
+          m.kicks_per_collision >= 0.01 && m.kicks_per_collision <= 1e5, "0.01 <= K <= 100000");
+  require("replicas", cfg.replicas, cfg.replicas >= 1 && cfg.replicas <= 100000, "1 <= R <= 100000");
+  require("first-replica", cfg.first_replica, cfg.first_replica >= 0, ">= 0");
+  auto& c = cfg.control;
+  require("equilibration", c.equilibration, c.equilibration >= 0.0 && std::isfinite(c.equilibration), ">= 0");
+  require("production", c.production, c.production > 0.0 && std::isfinite(c.production), "> 0");
+  require("batches", c.batches, c.batches >= 2 && c.batches <= 100000, "2 <= B <= 100000");
+  require("production", c.production, c.production * m.N >= c.batches,
+          "at least one collision per batch: production * N >= batches");
+  require("sample-interval", c.sample_interval, c.sample_interval > 0.0 && std::isfinite(c.sample_interval), "> 0");
+  require("cell-side", c.min_cell_side, c.min_cell_side >= 1.0 && c.min_cell_side <= 10.0, "1 <= x <= 10");
+  require("max-cells-per-particle", c.max_cells_per_particle, c.max_cells_per_particle >= 0.1 && c.max_cells_per_particle <= 100.0, "0.1 <= x <= 100");
+  require("checkpoint-interval", cfg.checkpoint_interval, cfg.checkpoint_interval >= 0.0, ">= 0");
+  require("progress-interval", cfg.progress_interval, cfg.progress_interval > 0.0, "> 0");
+
+  if (kick_scheme == "synchronous") m.kick_scheme = KickScheme::Synchronous;
+  else if (kick_scheme == "poisson") m.kick_scheme = KickScheme::Poisson;
+  else throw UsageError("--kick-scheme " + kick_scheme + ": allowed synchronous | poisson");
+  m.subtract_mean_kick = !keep_mean_kick;
+  if (lattice == "hexagonal") m.lattice = Lattice::Hexagonal;
+  else if (lattice == "square") m.lattice = Lattice::Square;
+  else throw UsageError("--lattice " + lattice + ": allowed hexagonal | square");
+  if (drive == "auto") cfg.drive = DrivePolicy::Auto;
+  else if (drive == "always") cfg.drive = DrivePolicy::Always;
+  else if (drive == "never") cfg.drive = DrivePolicy::Never;
+  else throw UsageError("--drive " + drive + ": allowed auto | always | never");
+  for (double a : cfg.alphas) {
+    if (a == 1.0 && cfg.drive == DrivePolicy::Always)
+      throw UsageError("--alpha 1 with --drive always: a driven elastic system has no steady state "
+                       "(the noise heats it without bound); use alpha < 1, or --drive auto for the "
+                       "undriven elastic fluid");
+    if (a < 1.0 && cfg.drive == DrivePolicy::Never)
+      throw UsageError("--alpha " + std::to_string(a) + " with --drive never: an undriven inelastic "
+                       "system cools forever and has no steady state; use --drive auto");
+  }
+  c.observables = parse_names(observables);
+  const auto known = optional_observable_names();
+  for (const auto& name : c.observables) {
+    bool ok = name == "thermo";
+    for (const auto& k : known) ok = ok || k == name;
+    if (!ok) {
+      std::string list = "thermo";
+      for (const auto& k : known) list += ", " + k;
+      throw UsageError("--observables " + observables + ": unknown observable '" + name + "'; allowed: " + list);
+    }
+  }
+  require_writable_parent("summary-json", cfg.summary_json);
+  require_writable_parent("output", cfg.output);
+  if (cfg.resume && cfg.output.empty())
+    throw UsageError("--resume needs --output (checkpoints live beside the result file)");
+  return true;
+}
+
+}  // namespace kickgas

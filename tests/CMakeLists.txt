@@ -1,0 +1,15 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# kickgas_test(NAME SOURCES... [LABELS l1 l2]): one GoogleTest binary, registered with ctest.
+function(kickgas_test name)
+  cmake_parse_arguments(KT "" "" "SOURCES;LABELS" ${ARGN})
+  add_executable(${name} ${KT_SOURCES})
+  target_link_libraries(${name} PRIVATE kickgas_core kickgas_warnings GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} PROPERTIES LABELS "${KT_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+kickgas_test(test_theory SOURCES test_theory.cpp LABELS unit)
+kickgas_test(test_engine SOURCES test_engine.cpp LABELS unit)
+kickgas_test(test_rng SOURCES test_rng.cpp LABELS unit)
+kickgas_test(test_physics SOURCES test_physics.cpp LABELS physics)

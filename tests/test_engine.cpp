@@ -1,0 +1,251 @@
+// Unit tests of the engine: collision rule, conservation laws, overlaps, determinism, extremes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "kickgas/engine.hpp"
+#include "kickgas/lattice.hpp"
+#include "kickgas/params.hpp"
+
+using namespace kickgas;
+
+namespace {
+
+// Keeps every collision record.
+template <int D>
+class Recorder : public Observer<D> {
+ public:
+  std::string name() const override { return "recorder"; }
+  void on_collision(const CollisionRecord<D>& c) override { records.push_back(c); }
+  void on_kick(const KickRecord<D>& k) override { kick_energy += k.energy_change; }
+  void merge(const Observer<D>&) override {}
+  void report(Report&) const override {}
+  std::unique_ptr<Observer<D>> clone_empty() const override { return std::make_unique<Recorder>(); }
+  std::vector<CollisionRecord<D>> records;
+  double kick_energy = 0.0;
+};
+
+EngineConfig undriven(double box, double alpha) {
+  EngineConfig c;
+  c.box_length = box;
+  c.alpha = alpha;
+  c.max_window = 2.0;  // short windows, so the two-disk tests can stop after one collision
+  return c;
+}
+
+double kinetic_energy(std::span<const Vec<2>> v) {
+  double k = 0.0;
+  for (const auto& x : v) k += 0.5 * x.squaredNorm();
+  return k;
+}
+
+Vec<2> momentum(std::span<const Vec<2>> v) {
+  Vec<2> p = Vec<2>::Zero();
+  for (const auto& x : v) p += x;
+  return p;
+}
+
+// A driven system at (alpha, phi) with the model's units.
+Engine<2> driven_engine(int N, double phi, double alpha, double K, std::uint64_t seed) {
+  ModelParams m;
+  m.N = N;
+  m.phi = phi;
+  m.alpha = alpha;
+  m.kicks_per_collision = K;
+  const DerivedUnits u = derive_units(m);
+  EngineConfig c;
+  c.box_length = u.box_length;
+  c.alpha = alpha;
+  c.drive = DriveMode::Synchronous;
+  c.kick_interval = u.kick_interval;
+  c.noise_strength_sq = u.xi0_squared;
+  StreamKey key{seed, 0, 0};
+  RandomStream vs(key, StreamPurpose::InitialVelocities);
+  return Engine<2>(c, lattice_positions<2>(N, u.box_length, Lattice::Hexagonal),
+                   maxwellian_velocities<2>(N, 1.0, vs), key);
+}
+
+Engine<2> elastic_engine(int N, double phi, std::uint64_t seed) {
+  ModelParams m;
+  m.N = N;
+  m.phi = phi;
+  m.alpha = 1.0;
+  const DerivedUnits u = derive_units(m);
+  StreamKey key{seed, 0, 0};
+  RandomStream vs(key, StreamPurpose::InitialVelocities);
+  return Engine<2>(undriven(u.box_length, 1.0), lattice_positions<2>(N, u.box_length, Lattice::Hexagonal),
+                   maxwellian_velocities<2>(N, 1.0, vs), key);
+}
+
+void run_collisions(Engine<2>& e, std::uint64_t n) {
+  while (e.collisions() < n) e.advance_window();
+}
+
+}  // namespace
+
+TEST(TwoDisks, HeadOnMatchesAnalyticRule) {
+  for (double alpha : {1.0, 0.7, 0.0}) {
+    std::vector<Vec<2>> x{{5.0, 5.0}, {8.0, 5.0}}, v{{1.0, 0.0}, {-1.0, 0.0}};
+    Engine<2> e(undriven(20.0, alpha), x, v, StreamKey{});
+    Recorder<2> rec;
+    e.add_observer(&rec);
+    run_collisions(e, 1);
+    ASSERT_EQ(rec.records.size(), 1u);
+    const auto& c = rec.records[0];
+    EXPECT_NEAR(c.time, 1.0, 1e-14);  // gap 2 closed at relative speed 2
+    EXPECT_NEAR(c.vi_after[0], -alpha, 1e-14);
+    EXPECT_NEAR(c.vj_after[0], alpha, 1e-14);
+    EXPECT_NEAR(c.impulse, 1.0 + alpha, 1e-14);
+    EXPECT_NEAR(c.distance, 1.0, 1e-12);
+  }
+}
+
+TEST(TwoDisks, ObliqueMatchesAnalyticRule) {
+  const double alpha = 0.6, b = 0.5;
+  std::vector<Vec<2>> x{{2.0, 5.0}, {5.0, 5.0 + b}}, v{{1.0, 0.0}, {0.0, 0.0}};
+  Engine<2> e(undriven(20.0, alpha), x, v, StreamKey{});
+  Recorder<2> rec;
+  e.add_observer(&rec);
+  run_collisions(e, 1);
+  ASSERT_EQ(rec.records.size(), 1u);
+  const auto& c = rec.records[0];
+  const double t = 3.0 - std::sqrt(1.0 - b * b);
+  EXPECT_NEAR(c.time, t, 1e-13);
+  const Vec<2> n(-std::sqrt(1.0 - b * b), -b);  // from particle 1 (j) to particle 0 (i)
+  EXPECT_NEAR((c.normal - n).norm(), 0.0, 1e-12);
+  const double gn = n[0];  // g = (1, 0)
+  const Vec<2> vi = Vec<2>(1.0, 0.0) - 0.5 * (1 + alpha) * gn * n;
+  const Vec<2> vj = 0.5 * (1 + alpha) * gn * n;
+  EXPECT_NEAR((c.vi_after - vi).norm(), 0.0, 1e-13);
+  EXPECT_NEAR((c.vj_after - vj).norm(), 0.0, 1e-13);
+  // Normal relative velocity reversed and scaled by alpha, tangential part unchanged.
+  const Vec<2> g0 = c.vi_before - c.vj_before, g1 = c.vi_after - c.vj_after;
+  EXPECT_NEAR(g1.dot(n), -alpha * g0.dot(n), 1e-13);
+  const Vec<2> tangent(-n[1], n[0]);
+  EXPECT_NEAR(g1.dot(tangent), g0.dot(tangent), 1e-13);
+}
+
+TEST(Conservation, DrivenMomentumStaysZero) {
+  Engine<2> e = driven_engine(400, 0.3, 0.5, 10.0, 11);
+  run_collisions(e, 200000);
+  EXPECT_LT(momentum(e.velocities()).norm(), 1e-12 * std::sqrt(400.0));
+  EXPECT_GT(e.kicks(), 100u);
+}
+
+TEST(Conservation, CollisionsConserveMomentumAndLoseTheRightEnergy) {
+  Engine<2> e = driven_engine(300, 0.2, 0.3, 20.0, 5);
+  Recorder<2> rec;
+  e.add_observer(&rec);
+  run_collisions(e, 20000);
+  for (const auto& c : rec.records) {
+    const Vec<2> dp = (c.vi_after + c.vj_after) - (c.vi_before + c.vj_before);
+    ASSERT_LT(dp.norm(), 1e-12 * (1.0 + c.vi_before.norm() + c.vj_before.norm()));
+    const double gn = c.normal_relative_velocity();
+    const double expected = (1.0 - 0.09) * gn * gn / 4.0;
+    ASSERT_NEAR(c.energy_loss(), expected, 1e-12 * (1.0 + c.vi_before.squaredNorm() + c.vj_before.squaredNorm()));
+  }
+}
+
+TEST(Conservation, ElasticEnergyOverAMillionCollisions) {
+  Engine<2> e = elastic_engine(500, 0.3, 3);
+  const double k0 = kinetic_energy(e.velocities());
+  run_collisions(e, 1000000);
+  EXPECT_NEAR(kinetic_energy(e.velocities()) / k0, 1.0, 1e-10);
+  EXPECT_LT(momentum(e.velocities()).norm(), 1e-11);
+}
+
+TEST(Overlaps, NoneAtContactOrBetweenWindows) {
+  for (double phi : {0.05, 0.5, 0.75}) {
+    ModelParams m;
+    m.N = 200;
+    m.phi = phi;
+    Engine<2> e = phi == 0.05 ? elastic_engine(200, phi, 1) : driven_engine(200, phi, 0.8, 5.0, 2);
+    Recorder<2> rec;
+    e.add_observer(&rec);
+    for (int w = 0; w < 3000; ++w) {
+      e.advance_window();
+      const auto x = e.positions();
+      const double L = e.box_length();
+      for (int i = 0; i < e.size(); ++i)
+        for (int j = i + 1; j < e.size(); ++j) {
+          const Vec<2> d = minimum_image<2>(x[i] - x[j], L, 1.0 / L);
+          ASSERT_GT(d.norm(), 1.0 - 1e-10) << "phi " << phi << " pair " << i << "," << j;
+        }
+    }
+    ASSERT_GT(rec.records.size(), 1000u);
+    for (const auto& c : rec.records) ASSERT_NEAR(c.distance, 1.0, 1e-10);
+  }
+}
+
+TEST(Determinism, SameSeedSameTrajectoryBitForBit) {
+  Engine<2> a = driven_engine(300, 0.2, 0.7, 10.0, 42);
+  Engine<2> b = driven_engine(300, 0.2, 0.7, 10.0, 42);
+  Engine<2> c = driven_engine(300, 0.2, 0.7, 10.0, 43);
+  run_collisions(a, 30000);
+  run_collisions(b, 30000);
+  run_collisions(c, 30000);
+  ASSERT_EQ(a.collisions(), b.collisions());
+  bool same_as_other_seed = true;
+  for (int i = 0; i < a.size(); ++i) {
+    for (int k = 0; k < 2; ++k) {
+      ASSERT_EQ(a.positions()[i][k], b.positions()[i][k]);
+      ASSERT_EQ(a.velocities()[i][k], b.velocities()[i][k]);
+      same_as_other_seed = same_as_other_seed && a.velocities()[i][k] == c.velocities()[i][k];
+    }
+  }
+  EXPECT_FALSE(same_as_other_seed);
+}
+
+TEST(Extremes, TwoParticlesWithNoise) {
+  for (double alpha : {0.0, 0.5}) {
+    Engine<2> e = driven_engine(2, 0.1, alpha, 50.0, 9);
+    run_collisions(e, 2000);
+    EXPECT_EQ(e.collisions(), 2000u);
+    EXPECT_LT(momentum(e.velocities()).norm(), 1e-12);
+  }
+}
+
+TEST(Extremes, CompletelyInelasticPairHasNoZeroTimeLoop) {
+  // N = 2 cannot collapse: every collision must leave g.n = 0 and time must advance.
+  Engine<2> e = driven_engine(2, 0.2, 0.0, 100.0, 4);
+  Recorder<2> rec;
+  e.add_observer(&rec);
+  run_collisions(e, 5000);
+  double last = -1.0;
+  for (const auto& c : rec.records) {
+    ASSERT_NEAR((c.vi_after - c.vj_after).dot(c.normal), 0.0, 1e-12 * (1.0 + c.impulse));
+    ASSERT_GT(c.time, last);
+    last = c.time;
+  }
+}
+
+TEST(Extremes, InelasticCollapseIsAClearError) {
+  // alpha = 0 without a collapse guard: a many-body system collapses (here within ~1e5
+  // collisions); the watchdog must turn that into an error naming the run and the particles.
+  ModelParams m;
+  m.N = 200;
+  m.phi = 0.05;
+  m.alpha = 0.0;
+  m.kicks_per_collision = 100.0;
+  const DerivedUnits u = derive_units(m);
+  EngineConfig c;
+  c.box_length = u.box_length;
+  c.alpha = 0.0;
+  c.drive = DriveMode::Synchronous;
+  c.kick_interval = u.kick_interval;
+  c.noise_strength_sq = u.xi0_squared;
+  c.label = describe(m);
+  StreamKey key{4, 0, 0};
+  RandomStream vs(key, StreamPurpose::InitialVelocities);
+  Engine<2> e(c, lattice_positions<2>(m.N, u.box_length, Lattice::Hexagonal),
+              maxwellian_velocities<2>(m.N, 1.0, vs), key);
+  try {
+    run_collisions(e, 2000000);
+    FAIL() << "no collapse detected";
+  } catch (const InelasticCollapse& err) {
+    const std::string msg = err.what();
+    EXPECT_NE(msg.find("inelastic collapse (alpha=0 phi=0.05"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("among particles"), std::string::npos) << msg;
+  }
+}

@@ -1,0 +1,707 @@
+// Kinetic-theory formulas (include/kickgas/theory.hpp) against direct evaluations of their definitions:
+// Monte Carlo over Maxwellian pairs with a fixed seed, and deterministic quadrature over the
+// Sonine-corrected velocity distribution. docs/theory.md explains the derivations being checked.
+//
+// Monte Carlo tolerance: 4 standard errors of the estimate, computed from the same sample. A
+// collisional average sum(w A)/sum(w) has SE^2 = sum w^2 (A - mean)^2 / (sum w)^2 (delta method for a
+// ratio of sums of independent samples). The seeds are fixed, so the outcome is deterministic; 4 SE
+// keeps the chance that a correct formula fails a given check at about 6e-5 for any other seed.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include "kickgas/theory.hpp"
+
+namespace th = kickgas::theory;
+
+namespace {
+
+constexpr double pi = std::numbers::pi;
+
+// ---- Small vector helpers (third component unused in 2D) ------------------------------------------
+
+using Vec = std::array<double, 3>;
+// x^n for small integer n (also negative), cheaper than std::pow in the sampling loops.
+double ipow(double x, int n) {
+  double result = 1.0;
+  for (int k = 0; k < std::abs(n); ++k) result *= x;
+  return n < 0 ? 1.0 / result : result;
+}
+
+double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec add(const Vec& a, const Vec& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+Vec sub(const Vec& a, const Vec& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec scaled(const Vec& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+
+// Second Sonine polynomial at x = c^2, written out from eq. expansion (independent of the library's).
+double S2(double x, int d) {
+  const double dd = d;
+  return 0.5 * x * x - 0.5 * (dd + 2.0) * x + dd * (dd + 2.0) / 8.0;
+}
+
+// ---- Weighted Monte Carlo mean with its standard error ----------------------------------------------
+
+class WeightedMean {
+ public:
+  void add(double weight, double value) {
+    sum_w_ += weight;
+    sum_wa_ += weight * value;
+    sum_w2_ += weight * weight;
+    sum_w2a_ += weight * weight * value;
+    sum_w2a2_ += weight * weight * value * value;
+  }
+  double mean() const { return sum_wa_ / sum_w_; }
+  double standard_error() const {
+    const double mu = mean();
+    const double spread = sum_w2a2_ - 2.0 * mu * sum_w2a_ + mu * mu * sum_w2_;
+    return std::sqrt(std::max(spread, 0.0)) / sum_w_;
+  }
+
+ private:
+  double sum_w_ = 0.0, sum_wa_ = 0.0, sum_w2_ = 0.0, sum_w2a_ = 0.0, sum_w2a2_ = 0.0;
+};
+
+#define EXPECT_WITHIN_4SE(estimate, expected) \
+  EXPECT_NEAR((estimate).mean(), (expected), 4.0 * (estimate).standard_error())
+
+// ---- Monte Carlo sampler of precollision pairs -------------------------------------------------------
+
+struct PairSample {
+  Vec c1, c2, s;  // reduced velocities and the contact unit vector, g.s < 0
+  Vec g;          // c1 - c2
+  double gn;      // g.s (negative)
+};
+
+// c1, c2 from the Maxwellian pi^{-d/2} exp(-c^2) (components N(0, 1/2)); sigma-hat uniform on the unit
+// sphere and reflected into the precollision hemisphere g.s < 0 (which keeps it uniform there). The
+// caller weights each sample by |g.s| (times any extra factor of f2) to form collisional averages, or
+// uses unit weights for hemisphere averages.
+template <class F>
+void for_each_precollision_pair(int d, std::size_t count, std::uint64_t seed, F&& visit) {
+  std::mt19937_64 engine(seed);
+  std::normal_distribution<double> velocity(0.0, std::sqrt(0.5));
+  std::normal_distribution<double> direction(0.0, 1.0);
+  for (std::size_t i = 0; i < count; ++i) {
+    PairSample p{};
+    for (int k = 0; k < d; ++k) {
+      p.c1[k] = velocity(engine);
+      p.c2[k] = velocity(engine);
+      p.s[k] = direction(engine);
+    }
+    p.s = scaled(p.s, 1.0 / std::sqrt(dot(p.s, p.s)));
+    p.g = sub(p.c1, p.c2);
+    p.gn = dot(p.g, p.s);
+    if (p.gn > 0.0) {
+      p.s = scaled(p.s, -1.0);
+      p.gn = -p.gn;
+    }
+    visit(p);
+  }
+}
+
+// Postcollision velocities: c1* = c1 - (1+alpha)/2 (g.s) s, c2* = c2 + (1+alpha)/2 (g.s) s.
+std::array<Vec, 2> postcollision(const PairSample& p, double alpha) {
+  const Vec kick = scaled(p.s, 0.5 * (1.0 + alpha) * p.gn);
+  return {sub(p.c1, kick), add(p.c2, kick)};
+}
+
+// ---- Gauss-Legendre quadrature -------------------------------------------------------------------
+
+struct QuadratureRule {
+  std::vector<double> x, w;
+};
+
+QuadratureRule gauss_legendre(int n, double a, double b) {
+  QuadratureRule rule;
+  for (int i = 0; i < n; ++i) {
+    double z = std::cos(pi * (i + 0.75) / (n + 0.5));
+    double derivative = 0.0;
+    for (int iteration = 0; iteration < 100; ++iteration) {
+      double p0 = 1.0, p1 = z;
+      for (int k = 2; k <= n; ++k) {
+        const double p2 = ((2.0 * k - 1.0) * z * p1 - (k - 1.0) * p0) / k;
+        p0 = p1;
+        p1 = p2;
+      }
+      derivative = n * (z * p1 - p0) / (z * z - 1.0);
+      const double step = p1 / derivative;
+      z -= step;
+      if (std::abs(step) < 1e-16) break;
+    }
+    rule.x.push_back(0.5 * (a + b) + 0.5 * (b - a) * z);
+    rule.w.push_back((b - a) / ((1.0 - z * z) * derivative * derivative));
+  }
+  return rule;
+}
+
+// Composite Gauss-Legendre: robust for the distributions, whose kinks sit inside some panels.
+template <class F>
+double integrate_panels(F&& f, double a, double b, int panels = 64, int nodes = 16) {
+  double total = 0.0;
+  const double width = (b - a) / panels;
+  for (int p = 0; p < panels; ++p) {
+    const QuadratureRule rule = gauss_legendre(nodes, a + p * width, a + (p + 1) * width);
+    for (std::size_t i = 0; i < rule.x.size(); ++i) total += rule.w[i] * f(rule.x[i]);
+  }
+  return total;
+}
+
+// ---- Deterministic quadrature of collisional averages over the Sonine-corrected f ------------------
+
+// For observables A_k(c1, c2, s) accumulates, over the precollision hemisphere with weight
+// |g.s| phi(c1) phi(c2), the integrals of A_k, A_k Sigma, 1 and Sigma, Sigma = S2(c1^2) + S2(c2^2).
+// To first order in a2, <A>_coll = A0 + a2 A1 with A0 = N0/D0 and A1 = N1/D0 - N0 D1/D0^2.
+// Coordinates: g along the first (2D) or third (3D) axis, G at angle beta to it, sigma-hat at angle
+// theta to -g-hat (and azimuth varphi in 3D). Each factor is integrated exactly or to ~1e-14: the radial
+// integrands are polynomial x Gaussian on [0, 12] and [0, 6]; the angular ones are polynomials in
+// cos beta, cos theta (3D) or trigonometric polynomials (periodic trapezoid rules).
+template <std::size_t K>
+struct SonineAverages {
+  std::array<double, K> N0{}, N1{};
+  double D0 = 0.0, D1 = 0.0;
+  double mean(std::size_t k) const { return N0[k] / D0; }
+  double a2_slope(std::size_t k) const { return N1[k] / D0 - N0[k] * D1 / (D0 * D0); }
+};
+
+template <std::size_t K, class F>
+SonineAverages<K> sonine_collision_quadrature(int d, F&& observables) {
+  SonineAverages<K> sums;
+  const QuadratureRule g_rule = gauss_legendre(40, 0.0, 12.0);
+  const QuadratureRule G_rule = gauss_legendre(32, 0.0, 6.0);
+  auto accumulate = [&](double measure, const PairSample& p) {
+    const double sigma = S2(dot(p.c1, p.c1), d) + S2(dot(p.c2, p.c2), d);
+    const double w = measure * std::abs(p.gn);
+    const std::array<double, K> a = observables(p);
+    for (std::size_t k = 0; k < K; ++k) {
+      sums.N0[k] += w * a[k];
+      sums.N1[k] += w * a[k] * sigma;
+    }
+    sums.D0 += w;
+    sums.D1 += w * sigma;
+  };
+  for (std::size_t ig = 0; ig < g_rule.x.size(); ++ig) {
+    const double g = g_rule.x[ig];
+    for (std::size_t iG = 0; iG < G_rule.x.size(); ++iG) {
+      const double G = G_rule.x[iG];
+      const double radial = g_rule.w[ig] * G_rule.w[iG] * ipow(g * G, d - 1) * std::exp(-0.5 * g * g - 2.0 * G * G);
+      if (d == 2) {
+        constexpr int n_beta = 32;
+        const QuadratureRule theta_rule = gauss_legendre(24, -0.5 * pi, 0.5 * pi);
+        for (int ib = 0; ib < n_beta; ++ib) {
+          const double beta = 2.0 * pi * ib / n_beta;
+          const Vec gv{g, 0.0, 0.0}, Gv{G * std::cos(beta), G * std::sin(beta), 0.0};
+          for (std::size_t it = 0; it < theta_rule.x.size(); ++it) {
+            const double theta = theta_rule.x[it];
+            PairSample p{};
+            p.g = gv;
+            p.c1 = add(Gv, scaled(gv, 0.5));
+            p.c2 = sub(Gv, scaled(gv, 0.5));
+            p.s = {-std::cos(theta), std::sin(theta), 0.0};
+            p.gn = dot(p.g, p.s);
+            accumulate(radial * (2.0 * pi / n_beta) * theta_rule.w[it], p);
+          }
+        }
+      } else {
+        constexpr int n_phi = 16;
+        const QuadratureRule x_rule = gauss_legendre(12, -1.0, 1.0);   // x = cos beta
+        const QuadratureRule mu_rule = gauss_legendre(12, 0.0, 1.0);   // mu = cos theta
+        for (std::size_t ix = 0; ix < x_rule.x.size(); ++ix) {
+          const double x = x_rule.x[ix];
+          const Vec gv{0.0, 0.0, g}, Gv{G * std::sqrt(1.0 - x * x), 0.0, G * x};
+          for (std::size_t im = 0; im < mu_rule.x.size(); ++im) {
+            const double mu = mu_rule.x[im], sin_theta = std::sqrt(1.0 - mu * mu);
+            for (int ip = 0; ip < n_phi; ++ip) {
+              const double varphi = 2.0 * pi * ip / n_phi;
+              PairSample p{};
+              p.g = gv;
+              p.c1 = add(Gv, scaled(gv, 0.5));
+              p.c2 = sub(Gv, scaled(gv, 0.5));
+              p.s = {sin_theta * std::cos(varphi), sin_theta * std::sin(varphi), -mu};
+              p.gn = dot(p.g, p.s);
+              accumulate(radial * x_rule.w[ix] * mu_rule.w[im] * (2.0 * pi / n_phi), p);
+            }
+          }
+        }
+      }
+    }
+  }
+  return sums;
+}
+
+double abs_cos_theta(const PairSample& p) { return std::abs(p.gn) / std::sqrt(dot(p.g, p.g)); }
+
+}  // namespace
+
+// ---- Geometry, equation of state, collision frequency ----------------------------------------------
+
+TEST(TheoryGeometry, SphereSurfacesAndPackingFraction) {
+  EXPECT_NEAR(th::omega_d(2), 2.0 * pi, 1e-14);
+  EXPECT_NEAR(th::omega_d(3), 4.0 * pi, 1e-14);
+  // phi = n x (volume of a sphere of radius 1/2): pi n/4 (2D), pi n/6 (3D).
+  EXPECT_NEAR(th::packing_fraction(1.0, 2), pi / 4.0, 1e-14);
+  EXPECT_NEAR(th::packing_fraction(1.0, 3), pi / 6.0, 1e-14);
+  for (int d : {2, 3}) EXPECT_NEAR(th::packing_fraction(th::number_density(0.37, d), d), 0.37, 1e-14);
+  EXPECT_THROW(th::omega_d(4), std::invalid_argument);
+  EXPECT_THROW(th::chi_E(0.1, 1), std::invalid_argument);
+}
+
+TEST(TheoryEquationOfState, EnskogAtAlphaOneIsHendersonAndCarnahanStarling) {
+  for (double phi : {0.0, 0.05, 0.2, 0.4, 0.6}) {
+    EXPECT_NEAR(th::Z_E(1.0, phi, 2), (1.0 + phi * phi / 8.0) / ((1.0 - phi) * (1.0 - phi)), 1e-12);
+    EXPECT_NEAR(th::Z_E(1.0, phi, 3), (1.0 + phi + phi * phi - phi * phi * phi) / std::pow(1.0 - phi, 3), 1e-12);
+    for (int d : {2, 3}) EXPECT_NEAR(th::Z_E(1.0, phi, d), th::Z_elastic_reference(phi, d), 1e-12);
+  }
+  EXPECT_NEAR(th::chi_E(0.3, 2), (1.0 - 7.0 * 0.3 / 16.0) / (0.7 * 0.7), 1e-14);
+  EXPECT_NEAR(th::chi_E(0.3, 3), 1.7 / (2.0 * 0.343), 1e-14);
+  // Inelastic: the collisional transfer scales with (1 + alpha)/2.
+  EXPECT_NEAR(th::Z_E(0.0, 0.2, 2) - 1.0, 0.5 * (th::Z_E(1.0, 0.2, 2) - 1.0), 1e-14);
+}
+
+TEST(TheoryCollisionFrequency, TextbookDiluteRatesPerParticle) {
+  // Per-particle rates <v>/lambda: 2D 2 n sigma sqrt(pi T/m), 3D 4 n sigma^2 sqrt(pi T/m).
+  const double T = 1.7, phi = 0.1;
+  EXPECT_NEAR(th::omega0(T, phi, 2), 2.0 * th::number_density(phi, 2) * std::sqrt(pi * T), 1e-12);
+  EXPECT_NEAR(th::omega0(T, phi, 3), 4.0 * th::number_density(phi, 3) * std::sqrt(pi * T), 1e-12);
+  for (int d : {2, 3}) EXPECT_NEAR(th::omegaE(T, phi, d), th::chi_E(phi, d) * th::omega0(T, phi, d), 1e-12);
+}
+
+TEST(TheoryEnskogState, TemperatureAndNoiseStrengthAreInverse) {
+  for (int d : {2, 3})
+    for (double alpha : {0.0, 0.3, 0.9, 0.99})
+      for (double phi : {0.05, 0.4})
+        for (double TE : {0.25, 1.0, 3.0}) {
+          const double xi0sq = th::xi0_squared_for_TE(TE, alpha, phi, d);
+          EXPECT_NEAR(th::T_E(xi0sq, alpha, phi, d), TE, 1e-12 * TE);
+          EXPECT_NEAR(th::Gamma_E(TE, alpha, phi, d), xi0sq, 1e-12 * xi0sq);
+          // Gamma_E ~ T^{3/2}, so T_E ~ (xi0^2)^{2/3}.
+          EXPECT_NEAR(th::T_E(8.0 * xi0sq, alpha, phi, d), 4.0 * TE, 1e-11 * TE);
+        }
+  EXPECT_THROW(th::T_E(1.0, 1.0, 0.1, 2), std::domain_error);
+}
+
+// ---- Enskog hemisphere moments -----------------------------------------------------------------------
+
+TEST(TheoryMoments, EnskogMomentsMatchMonteCarlo) {
+  // M^E_nm(T) = (2/Omega_d) chi_E int f f int_hemisphere v12^n |cos|^m = chi_E v0^n E[g^n |cos|^m | g.s<0]
+  // with sigma-hat uniform on the hemisphere (unit weights).
+  const double T = 0.7, phi = 0.2;
+  const std::vector<std::array<int, 2>> nm = {{1, 0}, {1, 1}, {2, 2}, {3, 3}, {4, 1}, {0, 2}, {2, 0}};
+  for (int d : {2, 3}) {
+    SCOPED_TRACE(d);
+    std::vector<WeightedMean> estimate(nm.size());
+    for_each_precollision_pair(d, 400000, 11 + d, [&](const PairSample& p) {
+      const double g = std::sqrt(dot(p.g, p.g)), mu = abs_cos_theta(p);
+      for (std::size_t k = 0; k < nm.size(); ++k) estimate[k].add(1.0, ipow(g, nm[k][0]) * ipow(mu, nm[k][1]));
+    });
+    const double chi = th::chi_E(phi, d), v0 = std::sqrt(2.0 * T);
+    for (std::size_t k = 0; k < nm.size(); ++k) {
+      SCOPED_TRACE(nm[k][0] * 10 + nm[k][1]);
+      const double scale = chi * std::pow(v0, nm[k][0]);
+      EXPECT_NEAR(estimate[k].mean() * scale, th::ME_nm(nm[k][0], nm[k][1], T, phi, d), 4.0 * estimate[k].standard_error() * scale);
+    }
+    EXPECT_NEAR(th::ME_nm(0, 0, T, phi, d), chi, 1e-13);  // M_00 is chi^(-) (eq. g-min)
+  }
+  EXPECT_THROW(th::ME_nm(-2, 0, 1.0, 0.1, 2), std::domain_error);
+  EXPECT_THROW(th::ME_nm(0, -1, 1.0, 0.1, 2), std::domain_error);
+}
+
+TEST(TheoryMoments, MomentRatiosGiveCollisionalAverages) {
+  // eq. a1: <v12^n |cos|^m>_coll = M_{n+1,m+1}/M_11, and <v12^n ...> = v0^n <g^n ...> in reduced units.
+  const double T = 2.3, phi = 0.3;
+  for (int d : {2, 3})
+    for (int n = -d; n <= 5; ++n)
+      for (int m = -1; m <= 5; ++m) {
+        const double ratio = th::ME_nm(n + 1, m + 1, T, phi, d) / th::ME_nm(1, 1, T, phi, d);
+        const double expected = std::pow(2.0 * T, 0.5 * n) * th::coll_avg_E_gn_cosm(n, m, d);
+        EXPECT_NEAR(ratio, expected, 1e-12 * expected) << "d=" << d << " n=" << n << " m=" << m;
+      }
+}
+
+TEST(TheoryMoments, ThermodynamicsFromMoments) {
+  // omega = n sigma^{d-1} (Omega_d/2) M_11 (eq. omegadef); the first lines of eqs. press and gammadef
+  // with f2 = chi_E f f are n (Omega_d/2) M_22/v0^2 and n v0 T (Omega_d/2) M_33/v0^3.
+  const double T = 1.3, phi = 0.25, alpha = 0.6;
+  for (int d : {2, 3}) {
+    const double n = th::number_density(phi, d), half_sphere = 0.5 * th::omega_d(d), v0 = std::sqrt(2.0 * T);
+    const double omega = th::omegaE(T, phi, d);
+    EXPECT_NEAR(omega, n * half_sphere * th::ME_nm(1, 1, T, phi, d), 1e-12 * omega);
+    EXPECT_NEAR(th::Z_E(alpha, phi, d) - 1.0,
+                (1.0 + alpha) / (2.0 * d) * n * half_sphere * th::ME_nm(2, 2, T, phi, d) / (v0 * v0), 1e-12);
+    EXPECT_NEAR(th::Gamma_E(T, alpha, phi, d),
+                th::gamma0(alpha, d) * n * T * half_sphere * th::ME_nm(3, 3, T, phi, d) / (v0 * v0), 1e-12);
+    // The same quantities from Enskog collisional averages (eqs. press, gammadef, g-min-coll).
+    EXPECT_NEAR(th::Z_from_collisions(omega, th::coll_avg_E_gn_cosm(1, 1, d), T, alpha, d), th::Z_E(alpha, phi, d), 1e-12);
+    EXPECT_NEAR(th::Gamma_from_collisions(omega, th::coll_avg_E_gn_cosm(2, 2, d), T, alpha, d), th::Gamma_E(T, alpha, phi, d), 1e-12);
+    EXPECT_NEAR(th::chi_minus_from_collisions(omega, th::coll_avg_E_gn_cosm(-1, -1, d), T, phi, d), th::chi_E(phi, d), 1e-12);
+    // Enskog values give B_nm = 1 and b_nm = 1.
+    for (int nn = 0; nn <= 3; ++nn)
+      for (int mm = 0; mm <= 3; ++mm) {
+        EXPECT_NEAR(th::reduced_moment_B(nn, mm, 1.0, 1.0, th::coll_avg_E_gn_cosm(nn - 1, mm - 1, d), d), 1.0, 1e-13);
+        EXPECT_NEAR(th::reduced_moment_b(nn, std::pow(1.7, 0.5 * nn), 1.7), 1.0, 1e-13);
+      }
+  }
+}
+
+TEST(TheoryMoments, EnskogCollisionalAveragesMatchQuadrature) {
+  // <g^n |cos|^m>^E_coll on a grid including negative powers, from the definition by quadrature.
+  for (int d : {2, 3}) {
+    constexpr std::size_t K = 5 * 4;
+    auto sums = sonine_collision_quadrature<K>(d, [](const PairSample& p) {
+      std::array<double, K> a{};
+      const double g = std::sqrt(dot(p.g, p.g)), mu = abs_cos_theta(p);
+      for (int n = -1; n <= 3; ++n)
+        for (int m = -1; m <= 2; ++m) a[(n + 1) * 4 + (m + 1)] = ipow(g, n) * ipow(mu, m);
+      return a;
+    });
+    for (int n = -1; n <= 3; ++n)
+      for (int m = -1; m <= 2; ++m) {
+        const double expected = th::coll_avg_E_gn_cosm(n, m, d);
+        EXPECT_NEAR(sums.mean((n + 1) * 4 + (m + 1)), expected, 1e-11 * expected) << "d=" << d << " n=" << n << " m=" << m;
+      }
+  }
+}
+
+// ---- Molecular-chaos collisional averages, Maxwellian -----------------------------------------------
+
+TEST(TheoryCollisionalAverages, MaxwellianAveragesMatchMonteCarlo) {
+  const double alpha = 0.6;
+  for (int d : {2, 3}) {
+    SCOPED_TRACE(d);
+    WeightedMean g2, G2, gn2, gstar2, c1sq, c1c2, c1c2_post, cos_psi, psi_deg, b, abs_cos, c1c2_over_g, c1c2_over_gn;
+    const std::vector<std::array<int, 2>> nm = {{1, 0}, {2, 0}, {-1, 0}, {0, 1}, {1, 1}, {2, 2}, {-1, -1}, {1, -1}, {4, 0}};
+    std::vector<WeightedMean> gn_cosm(nm.size());
+    for_each_precollision_pair(d, 1000000, 1000 + d, [&](const PairSample& p) {
+      const double w = std::abs(p.gn), g_sq = dot(p.g, p.g), g = std::sqrt(g_sq), mu = abs_cos_theta(p);
+      const Vec G = scaled(add(p.c1, p.c2), 0.5);
+      const auto [c1s, c2s] = postcollision(p, alpha);
+      const Vec gs = sub(c1s, c2s);
+      const double cos12 = dot(p.c1, p.c2) / std::sqrt(dot(p.c1, p.c1) * dot(p.c2, p.c2));
+      g2.add(w, g_sq);
+      G2.add(w, dot(G, G));
+      gn2.add(w, p.gn * p.gn);
+      gstar2.add(w, dot(gs, gs));
+      c1sq.add(w, dot(p.c1, p.c1));
+      c1c2.add(w, dot(p.c1, p.c2));
+      c1c2_post.add(w, dot(c1s, c2s));
+      cos_psi.add(w, cos12);
+      psi_deg.add(w, std::acos(cos12) * 180.0 / pi);
+      b.add(w, std::sqrt(std::max(0.0, 1.0 - mu * mu)));
+      abs_cos.add(w, mu);
+      c1c2_over_g.add(w, dot(p.c1, p.c2) / g);
+      c1c2_over_gn.add(w, dot(p.c1, p.c2) / std::abs(p.gn));
+      for (std::size_t k = 0; k < nm.size(); ++k) gn_cosm[k].add(w, ipow(g, nm[k][0]) * ipow(mu, nm[k][1]));
+    });
+    EXPECT_WITHIN_4SE(g2, th::coll_g_squared(0.0, d));
+    EXPECT_WITHIN_4SE(G2, th::coll_G_squared(0.0, d));
+    EXPECT_WITHIN_4SE(gn2, th::coll_gn_squared(0.0, d));
+    EXPECT_WITHIN_4SE(gstar2, th::coll_gstar_squared(alpha, 0.0, d));
+    EXPECT_WITHIN_4SE(c1sq, th::coll_c1_squared(0.0, d));
+    EXPECT_WITHIN_4SE(c1c2, th::coll_c1_dot_c2(0.0, d));
+    EXPECT_WITHIN_4SE(c1c2_post, th::coll_c1star_dot_c2star(alpha, 0.0, d));
+    EXPECT_WITHIN_4SE(cos_psi, th::coll_cos_psi12(d));
+    EXPECT_WITHIN_4SE(psi_deg, th::coll_psi12_degrees(d));
+    EXPECT_WITHIN_4SE(b, th::coll_impact_parameter(d));
+    EXPECT_WITHIN_4SE(abs_cos, th::coll_abs_cos_theta(d));
+    EXPECT_WITHIN_4SE(c1c2_over_g, th::coll_c1_dot_c2_over_g(d));
+    EXPECT_WITHIN_4SE(c1c2_over_gn, th::coll_c1_dot_c2_over_abs_gn(d));
+    for (std::size_t k = 0; k < nm.size(); ++k)
+      EXPECT_WITHIN_4SE(gn_cosm[k], th::coll_avg_E_gn_cosm(nm[k][0], nm[k][1], d)) << "n=" << nm[k][0] << " m=" << nm[k][1];
+    // The paper's printed <g*^2> = <g^2> - (1 - alpha^2) is far outside the errors.
+    EXPECT_GT(std::abs(gstar2.mean() - (th::coll_g_squared(0.0, d) - (1.0 - alpha * alpha))), 50.0 * gstar2.standard_error());
+  }
+}
+
+TEST(TheoryCollisionalAverages, KnownValues) {
+  EXPECT_NEAR(th::coll_g_squared(0.0, 2), 3.0, 1e-15);
+  EXPECT_NEAR(th::coll_c1_squared(0.0, 2), 1.25, 1e-15);
+  EXPECT_NEAR(th::coll_c1_dot_c2(0.0, 2), -0.25, 1e-15);
+  EXPECT_NEAR(th::coll_impact_parameter(2), 0.5, 1e-15);
+  EXPECT_NEAR(th::coll_abs_cos_theta(2), pi / 4.0, 1e-15);
+  EXPECT_NEAR(th::coll_abs_cos_theta(3), 2.0 / 3.0, 1e-15);
+  // Paper (text below eq. averages): <cos psi12> = -0.233 in 2D.
+  EXPECT_NEAR(th::coll_cos_psi12(2), -0.233, 5e-4);
+  // High-precision values (mpmath, 20 digits, docs/theory.md).
+  EXPECT_NEAR(th::coll_cos_psi12(2), -0.23340622603533051, 1e-12);
+  EXPECT_NEAR(th::coll_cos_psi12(3), -0.16094757082487300, 1e-12);
+  EXPECT_NEAR(th::coll_psi12_degrees(2), 107.13008769833314, 1e-9);
+  EXPECT_NEAR(th::coll_psi12_degrees(3), 100.91883092036783, 1e-9);
+}
+
+// ---- First-order a2 corrections -------------------------------------------------------------------
+
+TEST(TheoryCollisionalAverages, SonineCorrectionsMatchQuadrature) {
+  const double alpha = 0.35;
+  for (int d : {2, 3}) {
+    SCOPED_TRACE(d);
+    auto sums = sonine_collision_quadrature<8>(d, [&](const PairSample& p) {
+      const Vec G = scaled(add(p.c1, p.c2), 0.5);
+      const auto [c1s, c2s] = postcollision(p, alpha);
+      const Vec gs = sub(c1s, c2s);
+      return std::array<double, 8>{dot(p.g, p.g), dot(G, G), p.gn * p.gn, dot(gs, gs),
+                                   dot(p.c1, p.c1), dot(p.c1, p.c2), dot(c1s, c2s), std::abs(p.gn)};
+    });
+    // The normalisation is omega (eq. omegadef): its relative a2 slope is the Sonine factor's.
+    EXPECT_NEAR(sums.D1 / sums.D0, th::omega_sonine_factor(1.0) - 1.0, 1e-12);
+    // Pressure: omega <|g.s|>_coll has no a2 term (text above eq. pressmc), Gamma ~ omega <(g.s)^2> has 3/16.
+    EXPECT_NEAR(sums.a2_slope(7) / sums.mean(7) + sums.D1 / sums.D0, 0.0, 1e-12);
+    EXPECT_NEAR(sums.a2_slope(2) / sums.mean(2) + sums.D1 / sums.D0, 3.0 / 16.0, 1e-12);
+    // The library is linear in a2: value at a2 = 0 and slope.
+    const std::array<double (*)(double, int), 5> plain = {th::coll_g_squared, th::coll_G_squared, th::coll_gn_squared,
+                                                        th::coll_c1_squared, th::coll_c1_dot_c2};
+    const std::array<std::size_t, 5> index = {0, 1, 2, 4, 5};
+    for (std::size_t k = 0; k < plain.size(); ++k) {
+      EXPECT_NEAR(sums.mean(index[k]), plain[k](0.0, d), 1e-11) << "observable " << index[k];
+      EXPECT_NEAR(sums.a2_slope(index[k]), plain[k](1.0, d) - plain[k](0.0, d), 1e-11) << "observable " << index[k];
+    }
+    EXPECT_NEAR(sums.mean(3), th::coll_gstar_squared(alpha, 0.0, d), 1e-11);
+    EXPECT_NEAR(sums.a2_slope(3), th::coll_gstar_squared(alpha, 1.0, d) - th::coll_gstar_squared(alpha, 0.0, d), 1e-11);
+    EXPECT_NEAR(sums.mean(6), th::coll_c1star_dot_c2star(alpha, 0.0, d), 1e-11);
+    EXPECT_NEAR(sums.a2_slope(6), th::coll_c1star_dot_c2star(alpha, 1.0, d) - th::coll_c1star_dot_c2star(alpha, 0.0, d), 1e-11);
+  }
+  // The paper's 2D coefficients (eq. averages): 3(1 + a2/4), (1/2)(1 + a2/2), (5/4)(1 + 7a2/20), -(1/4)(1 - a2/4).
+  EXPECT_NEAR(th::coll_g_squared(0.1, 2), 3.0 * (1.0 + 0.1 / 4.0), 1e-15);
+  EXPECT_NEAR(th::coll_G_squared(0.1, 2), 0.5 * (1.0 + 0.1 / 2.0), 1e-15);
+  EXPECT_NEAR(th::coll_c1_squared(0.1, 2), 1.25 * (1.0 + 0.7 * 0.1 / 2.0), 1e-15);
+  EXPECT_NEAR(th::coll_c1_dot_c2(0.1, 2), -0.25 * (1.0 - 0.1 / 4.0), 1e-15);
+}
+
+TEST(TheoryCollisionalAverages, SonineCorrectionsMatchMonteCarloCovariance) {
+  // d<A>_coll/da2 at a2 = 0 is the covariance of A with Sigma = S2(c1^2) + S2(c2^2) under the Maxwellian
+  // collisional weight. Two passes over the same samples: means first, then the covariance as a
+  // weighted mean of (A - <A>)(Sigma - <Sigma>).
+  const int d = 2;
+  constexpr std::size_t K = 4;
+  auto observables = [](const PairSample& p) {
+    const Vec G = scaled(add(p.c1, p.c2), 0.5);
+    return std::array<double, K>{dot(p.g, p.g), dot(G, G), dot(p.c1, p.c1), p.gn * p.gn};
+  };
+  auto sigma_of = [&](const PairSample& p) { return S2(dot(p.c1, p.c1), d) + S2(dot(p.c2, p.c2), d); };
+  std::array<WeightedMean, K> means;
+  WeightedMean sigma_mean;
+  for_each_precollision_pair(d, 600000, 77, [&](const PairSample& p) {
+    const auto a = observables(p);
+    for (std::size_t k = 0; k < K; ++k) means[k].add(std::abs(p.gn), a[k]);
+    sigma_mean.add(std::abs(p.gn), sigma_of(p));
+  });
+  std::array<WeightedMean, K> covariance;
+  for_each_precollision_pair(d, 600000, 77, [&](const PairSample& p) {
+    const auto a = observables(p);
+    const double ds = sigma_of(p) - sigma_mean.mean();
+    for (std::size_t k = 0; k < K; ++k) covariance[k].add(std::abs(p.gn), (a[k] - means[k].mean()) * ds);
+  });
+  EXPECT_WITHIN_4SE(covariance[0], th::coll_g_squared(1.0, d) - th::coll_g_squared(0.0, d));
+  EXPECT_WITHIN_4SE(covariance[1], th::coll_G_squared(1.0, d) - th::coll_G_squared(0.0, d));
+  EXPECT_WITHIN_4SE(covariance[2], th::coll_c1_squared(1.0, d) - th::coll_c1_squared(0.0, d));
+  EXPECT_WITHIN_4SE(covariance[3], th::coll_gn_squared(1.0, d) - th::coll_gn_squared(0.0, d));
+}
+
+// ---- Sonine coefficient a2 ---------------------------------------------------------------------------
+
+TEST(TheorySonine, A2FromMomentEquationsByQuadrature) {
+  // First Sonine approximation: the stationary moment equations with Fokker-Planck heating give
+  // <Delta c^4> = (d+2) <Delta c^2> for the collisional changes Delta psi = psi(c1*) + psi(c2*) - psi(c1)
+  // - psi(c2), averaged with weight |g.s| f f; linear in a2, a2 = ((d+2) N0[D2] - N0[D4]) / (N1[D4] -
+  // (d+2) N1[D2]).
+  for (int d : {2, 3})
+    for (double alpha : {0.0, 0.5, 0.9}) {
+      auto sums = sonine_collision_quadrature<2>(d, [&](const PairSample& p) {
+        const auto [c1s, c2s] = postcollision(p, alpha);
+        const double before2 = dot(p.c1, p.c1), before2b = dot(p.c2, p.c2);
+        const double after2 = dot(c1s, c1s), after2b = dot(c2s, c2s);
+        return std::array<double, 2>{after2 + after2b - before2 - before2b,
+                                     after2 * after2 + after2b * after2b - before2 * before2 - before2b * before2b};
+      });
+      const double dd = d;
+      const double a2 = ((dd + 2.0) * sums.N0[0] - sums.N0[1]) / (sums.N1[1] - (dd + 2.0) * sums.N1[0]);
+      EXPECT_NEAR(th::a2_sonine(alpha, d), a2, 1e-11) << "d=" << d << " alpha=" << alpha;
+    }
+}
+
+TEST(TheorySonine, A2ShapeAndCumulant) {
+  for (int d : {2, 3}) {
+    EXPECT_NEAR(th::a2_sonine(1.0, d), 0.0, 1e-15);
+    EXPECT_NEAR(th::a2_sonine(1.0 / std::sqrt(2.0), d), 0.0, 1e-15);
+    EXPECT_NEAR(th::a2_sonine(0.0, d), 16.0 / (73.0 + 56.0 * d), 1e-15);
+    for (double alpha = 0.0; alpha <= 1.0; alpha += 0.05) {
+      const double a2 = th::a2_sonine(alpha, d);
+      EXPECT_LT(std::abs(a2), 0.1);
+      if (alpha < 0.7) {
+        EXPECT_GT(a2, 0.0);
+      } else if (alpha > 0.71 && alpha < 0.999) {
+        EXPECT_LT(a2, 0.0);
+      }
+      EXPECT_NEAR(th::a2_from_c4(0.25 * d * (d + 2) * (1.0 + a2), d), a2, 1e-14);
+    }
+  }
+  EXPECT_NEAR(th::sonine_S2(1.5, 2), S2(1.5, 2), 1e-15);
+}
+
+// ---- B-moment relations on a synthetic non-Enskog f2 ---------------------------------------------------
+
+TEST(TheoryReducedMoments, RelationsHoldForSyntheticPairFunction) {
+  // f2 = chi_E f(c1) f(c2) h with h = 1 + beta (g.s)^2 at kinetic temperature T = tau T_E: G stays
+  // independent of (g, theta) with <G^2>_coll = d/4, as the appendix relations assume, but the moments
+  // are not Enskog's: B_nm = tau^{n/2} [1 + beta (d+n)(m+1)/(d+m)] and omega/omega_E = B_11.
+  const double beta = 1.0, tau = 1.3;
+  for (int d : {2, 3}) {
+    SCOPED_TRACE(d);
+    const double dd = d;
+    auto B = [&](int n, int m) { return std::pow(tau, 0.5 * n) * (1.0 + beta * (dd + n) * (m + 1) / (dd + m)); };
+    WeightedMean c1c2, c1sq, c1c2_over_g, c1c2_over_gn, c1c2_dyn_pre;
+    const std::vector<std::array<int, 2>> nm = {{0, 0}, {2, 0}, {0, 1}, {2, 1}, {3, 1}, {2, 2}, {3, 3}};
+    std::vector<WeightedMean> lowered(nm.size());  // <g^{n-1} |cos|^{m-1}>_coll
+    for_each_precollision_pair(d, 800000, 500 + d, [&](const PairSample& p) {
+      const double h = 1.0 + beta * p.gn * p.gn, w = std::abs(p.gn) * h;
+      const double g = std::sqrt(dot(p.g, p.g)), mu = abs_cos_theta(p), y = dot(p.c1, p.c2);
+      c1c2.add(w, y);
+      c1sq.add(w, dot(p.c1, p.c1));
+      c1c2_over_g.add(w, y / g);
+      c1c2_over_gn.add(w, y / std::abs(p.gn));
+      c1c2_dyn_pre.add(h, y);  // weight |g.s| h / |g.s|: the <.. |g cos|^{-1}>/<|g cos|^{-1}> ratio
+      for (std::size_t k = 0; k < nm.size(); ++k) lowered[k].add(w, ipow(g, nm[k][0] - 1) * ipow(mu, nm[k][1] - 1));
+    });
+    EXPECT_WITHIN_4SE(c1c2, th::coll_c1_dot_c2_from_B(B(1, 1), B(3, 1), tau, d));
+    EXPECT_WITHIN_4SE(c1sq, th::coll_c1_squared_from_B(B(1, 1), B(3, 1), tau, d));
+    EXPECT_WITHIN_4SE(c1c2_over_g, th::coll_c1_dot_c2_over_g_from_B(B(0, 1), B(1, 1), B(2, 1), tau, d));
+    EXPECT_WITHIN_4SE(c1c2_over_gn, th::coll_c1_dot_c2_over_abs_gn_from_B(B(0, 0), B(1, 1), B(2, 0), tau, d));
+    EXPECT_WITHIN_4SE(c1c2_dyn_pre, th::c1_dot_c2_dyn_precollision_from_B(B(0, 0), B(2, 0), tau, d));
+    // The printed eq. a20 (B21/B01 in the bracket) is clearly excluded.
+    const double printed_a20 = 0.25 * dd * std::sqrt(0.5 * pi * tau) * B(0, 0) / B(1, 1) * (1.0 - B(2, 1) / (tau * B(0, 1)));
+    EXPECT_GT(std::abs(c1c2_over_gn.mean() - printed_a20), 10.0 * c1c2_over_gn.standard_error());
+    // eq. a6: B_nm recovered from measured collisional averages and omega/omega_E = B_11.
+    for (std::size_t k = 0; k < nm.size(); ++k) {
+      const int n = nm[k][0], m = nm[k][1];
+      const double from_average = th::reduced_moment_B(n, m, B(1, 1), tau, lowered[k].mean(), d);
+      const double error = from_average / lowered[k].mean() * lowered[k].standard_error();
+      EXPECT_NEAR(from_average, B(n, m), 4.0 * error) << "n=" << n << " m=" << m;
+    }
+  }
+}
+
+// ---- Distributions -------------------------------------------------------------------------------
+
+TEST(TheoryDistributions, NormalisationAndMoments) {
+  for (int d : {2, 3}) {
+    SCOPED_TRACE(d);
+    for (double a2 : {0.0, 0.08, -0.05}) {
+      auto Pr = [&](double g) { return th::P_relative_speed(g, a2, d); };
+      auto Pcm = [&](double G) { return th::P_cm_speed(G, a2, d); };
+      EXPECT_NEAR(integrate_panels(Pr, 0.0, 14.0), 1.0, 1e-12);
+      EXPECT_NEAR(integrate_panels(Pcm, 0.0, 7.0), 1.0, 1e-12);
+      EXPECT_NEAR(integrate_panels([&](double g) { return g * g * Pr(g); }, 0.0, 14.0), th::coll_g_squared(a2, d), 1e-11);
+      EXPECT_NEAR(integrate_panels([&](double G) { return G * G * Pcm(G); }, 0.0, 7.0), th::coll_G_squared(a2, d), 1e-11);
+    }
+    auto Pv = [&](double v) { return th::P_colliding_speed(v, d); };
+    EXPECT_NEAR(integrate_panels(Pv, 0.0, 9.0), 1.0, 1e-12);
+    EXPECT_NEAR(integrate_panels([&](double v) { return v * v * Pv(v); }, 0.0, 9.0), th::coll_c1_squared(0.0, d), 1e-11);
+    auto Pb = [&](double b) { return th::P_impact_parameter(b, d); };
+    EXPECT_NEAR(integrate_panels(Pb, 0.0, 1.0), 1.0, 1e-13);
+    EXPECT_NEAR(integrate_panels([&](double b) { return b * Pb(b); }, 0.0, 1.0), th::coll_impact_parameter(d), 1e-13);
+    // <sqrt(1-b^2)> with b = sin(theta), which removes the endpoint square root.
+    EXPECT_NEAR(integrate_panels([&](double t) { return std::cos(t) * Pb(std::sin(t)) * std::cos(t); }, 0.0, 0.5 * pi),
+                th::coll_abs_cos_theta(d), 1e-13);
+    auto Ppsi = [&](double psi) { return th::P_psi12(psi, d); };
+    EXPECT_NEAR(integrate_panels(Ppsi, 0.0, pi, 16, 16), 1.0, 1e-8);
+    EXPECT_NEAR(integrate_panels([&](double psi) { return std::cos(psi) * Ppsi(psi); }, 0.0, pi, 16, 16),
+                th::coll_cos_psi12(d), 1e-8);
+    for (double psi : {0.2, 1.0, 2.5}) EXPECT_NEAR(th::P_cos_psi12(std::cos(psi), d) * std::sin(psi), Ppsi(psi), 1e-13);
+    // P(c1.c2) has |y|^{3/2} terms at y = 0; y = +-u^2 makes both halves smooth.
+    auto Py_folded = [&](double u) { return 2.0 * u * (th::P_c1_dot_c2(u * u, d) + th::P_c1_dot_c2(-u * u, d)); };
+    auto yPy_folded = [&](double u) {
+      return 2.0 * u * u * u * (th::P_c1_dot_c2(u * u, d) - th::P_c1_dot_c2(-u * u, d));
+    };
+    EXPECT_NEAR(integrate_panels(Py_folded, 0.0, 6.0), 1.0, 1e-12);
+    EXPECT_NEAR(integrate_panels(yPy_folded, 0.0, 6.0), th::coll_c1_dot_c2(0.0, d), 1e-12);
+  }
+  // The paper's 2D forms (eqs. b1, b2, Pc_1).
+  for (double x : {0.3, 1.1, 2.4}) {
+    const double a2 = 0.07;
+    EXPECT_NEAR(th::P_relative_speed(x, a2, 2),
+                std::sqrt(2.0 / pi) * x * x * std::exp(-0.5 * x * x) * (1.0 + a2 / 16.0 * (std::pow(x, 4) - 8.0 * x * x + 9.0)), 1e-14);
+    EXPECT_NEAR(th::P_cm_speed(x, a2, 2), 4.0 * x * std::exp(-2.0 * x * x) * (1.0 + a2 * (std::pow(x, 4) - x * x)), 1e-14);
+  }
+  // High-speed tail quoted below eq. Pc_1: P(v) ~ 2 sqrt(2/pi) v^2 exp(-v^2).
+  const double v = 25.0;
+  EXPECT_NEAR(th::P_colliding_speed(v, 2) / (2.0 * std::sqrt(2.0 / pi) * v * v * std::exp(-v * v)), 1.0, 2e-3);
+}
+
+TEST(TheoryDistributions, SoninePartsMatchQuadratureMoments) {
+  // The a2 polynomials of P_r (degree 4 in g) and P_CM (degree 4 in G) are fixed by normalisation and by
+  // the a2 slopes of their second and fourth moments, here computed from the definition.
+  for (int d : {2, 3}) {
+    SCOPED_TRACE(d);
+    auto sums = sonine_collision_quadrature<4>(d, [](const PairSample& p) {
+      const Vec G = scaled(add(p.c1, p.c2), 0.5);
+      const double g2 = dot(p.g, p.g), G2 = dot(G, G);
+      return std::array<double, 4>{g2, g2 * g2, G2, G2 * G2};
+    });
+    auto slope = [&](auto&& moment) { return moment(1.0) - moment(0.0); };
+    auto rel_moment = [&](int power) {
+      return [=](double a2) {
+        return integrate_panels([&](double g) { return ipow(g, power) * th::P_relative_speed(g, a2, d); }, 0.0, 14.0);
+      };
+    };
+    auto cm_moment = [&](int power) {
+      return [=](double a2) {
+        return integrate_panels([&](double G) { return ipow(G, power) * th::P_cm_speed(G, a2, d); }, 0.0, 7.0);
+      };
+    };
+    EXPECT_NEAR(rel_moment(4)(0.0), sums.mean(1), 1e-10);
+    EXPECT_NEAR(slope(rel_moment(2)), sums.a2_slope(0), 1e-10);
+    EXPECT_NEAR(slope(rel_moment(4)), sums.a2_slope(1), 1e-10);
+    EXPECT_NEAR(cm_moment(4)(0.0), sums.mean(3), 1e-10);
+    EXPECT_NEAR(slope(cm_moment(2)), sums.a2_slope(2), 1e-10);
+    EXPECT_NEAR(slope(cm_moment(4)), sums.a2_slope(3), 1e-10);
+  }
+}
+
+TEST(TheoryDistributions, MaxwellianDistributionsMatchMonteCarloHistograms) {
+  // Probability of each bin: Monte Carlo fraction of |g.s|-weighted samples against the integral of the
+  // density over the bin.
+  struct Histogram {
+    double lo, hi;
+    std::vector<WeightedMean> bins;
+  };
+  constexpr int n_bins = 12;
+  auto make = [](double lo, double hi) { return Histogram{lo, hi, std::vector<WeightedMean>(n_bins)}; };
+  auto fill = [](Histogram& h, double w, double x) {
+    const int bin = static_cast<int>(std::floor((x - h.lo) / (h.hi - h.lo) * n_bins));
+    for (int k = 0; k < n_bins; ++k) h.bins[k].add(w, k == bin ? 1.0 : 0.0);
+  };
+  auto check = [](const Histogram& h, auto&& density, const char* name) {
+    const double width = (h.hi - h.lo) / n_bins;
+    for (int k = 0; k < n_bins; ++k) {
+      const double mass = integrate_panels(density, h.lo + k * width, h.lo + (k + 1) * width, 2, 12);
+      EXPECT_WITHIN_4SE(h.bins[k], mass) << name << " bin " << k;
+    }
+  };
+  for (int d : {2, 3}) {
+    SCOPED_TRACE(d);
+    Histogram rel = make(0.0, 5.0), cm = make(0.0, 2.5), speed = make(0.0, 3.5), impact = make(0.0, 1.0),
+              psi = make(0.0, pi), y = make(-2.5, 2.5);
+    for_each_precollision_pair(d, 500000, 2000 + d, [&](const PairSample& p) {
+      const double w = std::abs(p.gn), c1 = std::sqrt(dot(p.c1, p.c1)), c2 = std::sqrt(dot(p.c2, p.c2));
+      const Vec G = scaled(add(p.c1, p.c2), 0.5);
+      const double mu = abs_cos_theta(p);
+      fill(rel, w, std::sqrt(dot(p.g, p.g)));
+      fill(cm, w, std::sqrt(dot(G, G)));
+      fill(speed, w, c1);
+      fill(impact, w, std::sqrt(std::max(0.0, 1.0 - mu * mu)));
+      fill(psi, w, std::acos(dot(p.c1, p.c2) / (c1 * c2)));
+      fill(y, w, dot(p.c1, p.c2));
+    });
+    check(rel, [&](double x) { return th::P_relative_speed(x, 0.0, d); }, "P_r");
+    check(cm, [&](double x) { return th::P_cm_speed(x, 0.0, d); }, "P_CM");
+    check(speed, [&](double x) { return th::P_colliding_speed(x, d); }, "P(v)");
+    check(impact, [&](double x) { return th::P_impact_parameter(x, d); }, "P(b)");
+    check(psi, [&](double x) { return th::P_psi12(x, d); }, "P(psi12)");
+    check(y, [&](double x) { return th::P_c1_dot_c2(x, d); }, "P(c1.c2)");
+  }
+}
