@@ -34,6 +34,10 @@ add_library(kickgas_core
   src/results.cpp
   src/run.cpp
   src/driver.cpp
+  src/h5io.cpp
+  src/result_file.cpp
+  src/commands.cpp
+  src/checkpoint.cpp
 )
 target_include_directories(kickgas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(kickgas_core SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR})

@@ -13,6 +13,7 @@ namespace kickgas {
 
 struct ReplicaRow {
   int replica = 0;
+  int rank = 0;  // the MPI rank that ran it (it writes the replica's rows of the result file)
   ReplicaOutcome outcome;
 };
 
