@@ -27,7 +27,7 @@ std::map<std::string, Estimate> run_point(double alpha, double phi, int N, doubl
   PointResult p;
   p.model = m;
   p.units = derive_units(m);
-  p.replicas.push_back({0, run_replica(m, c, StreamKey{seed, 0, 0})});
+  p.replicas.push_back({0, 0, run_replica(m, c, StreamKey{seed, 0, 0})});
   EXPECT_FALSE(p.replicas[0].outcome.failed) << p.replicas[0].outcome.error;
   merge_replicas(p);
   return point_estimates(p);
