@@ -5,8 +5,9 @@
 // after max_window (to rebase the clocks). At the start of a window every particle clock is
 // synchronised and only events that happen before the window ends are predicted: with frequent
 // kicks this is the whole saving, because a kick invalidates every prediction anyway.
-// Events are collisions, cell crossings and Poisson kicks, in one binary heap with lazy
-// invalidation by per-particle counters. At the window end all particles are drifted to the
+// Each particle holds its next collision (partner and the partner's collision counter, for
+// lazy invalidation), its next cell crossing and its next Poisson kick; an indexed heap keeps
+// the particles ordered by the earliest of the three. At the window end all particles are drifted to the
 // end, wrapped into the box, and clocks are rebased to zero, so times and positions keep full
 // precision however long the run.
 #include <algorithm>
@@ -22,6 +23,7 @@
 #include "kickgas/cell_grid.hpp"
 #include "kickgas/collision.hpp"
 #include "kickgas/collision_policy.hpp"
+#include "kickgas/event_heap.hpp"
 #include "kickgas/kinematics.hpp"
 #include "kickgas/observer.hpp"
 #include "kickgas/rng.hpp"
@@ -62,8 +64,6 @@ class Engine {
         policy_(policy),
         pos_(std::move(positions)),
         vel_(std::move(velocities)),
-        clock_(pos_.size(), 0.0),
-        count_(pos_.size(), 0),
         box_(config.box_length),
         inv_box_(1.0 / config.box_length),
         kick_stream_(key, StreamPurpose::SynchronousKicks),
@@ -75,36 +75,42 @@ class Engine {
     if (box_ <= 2.02)
       throw std::invalid_argument("box side L = " + std::to_string(box_) +
                                   " sigma is too small (need L > 2.02 sigma): raise N or lower phi");
+    clock_.assign(n, 0.0);
+    count_.assign(n, 0);
+    coll_time_.assign(n, kNever);
+    coll_partner_.assign(n, -1);
+    coll_partner_count_.assign(n, 0);
+    cross_time_.assign(n, kNever);
+    cross_code_.assign(n, 0);
+    heap_.reset(n);
     grid_.configure(box_, std::max(cfg_.min_cell_side, 1.0) * (1.0 + 1e-12),
                     std::max(27.0, cfg_.max_cells_per_particle * n));
     grid_.build(pos_);
     time_to_kick_ = cfg_.drive == DriveMode::Synchronous ? cfg_.kick_interval : kNever;
     time_to_sample_ = cfg_.sample_interval > 0.0 ? cfg_.sample_interval : kNever;
     kick_buffer_.resize(cfg_.drive == DriveMode::Synchronous ? n : 0);
-    if (cfg_.drive == DriveMode::Poisson) {
-      next_poisson_kick_.resize(n);
-      for (auto& t : next_poisson_kick_) t = poisson_time_stream_.exponential() / cfg_.poisson_rate;
-    }
+    next_kick_.assign(n, kNever);
+    if (cfg_.drive == DriveMode::Poisson)
+      for (auto& t : next_kick_) t = poisson_time_stream_.exponential() / cfg_.poisson_rate;
   }
 
   void add_observer(Observer<D>* obs) { observers_.push_back(obs); }
   void clear_observers() { observers_.clear(); }
 
-  // Runs one prediction window: the event loop of kickgas.
+  // Runs one window: the event loop of kickgas.
   void advance_window() {
     const double window = begin_window();
-    while (!heap_.empty() && heap_.front().time < window) {
-      const Event ev = pop_event();
-      switch (ev.kind) {
-        case EventKind::Collision:
-          if (count_[ev.i] == ev.count_i && count_[ev.j] == ev.count_j) collide(ev.i, ev.j, ev.time);
-          break;
-        case EventKind::CellCrossing:
-          if (count_[ev.i] == ev.count_i) cross_cell(ev.i, ev.j, ev.time);
-          break;
-        case EventKind::PoissonKick:
-          poisson_kick(ev.i, ev.time);
-          break;
+    while (!heap_.empty() && heap_.top_key() < window) {
+      const int i = heap_.top();
+      const double t = heap_.top_key();
+      if (t == next_kick_[i]) {
+        poisson_kick(i, t);
+      } else if (t == cross_time_[i]) {
+        cross_cell(i, t);
+      } else if (count_[coll_partner_[i]] != coll_partner_count_[i]) {
+        predict(i, -1);  // the partner has collided since: this prediction is stale
+      } else {
+        collide(i, coll_partner_[i], t);
       }
     }
     end_window(window);
@@ -121,61 +127,92 @@ class Engine {
   std::span<const Vec<D>> positions() const { return pos_; }
   std::span<const Vec<D>> velocities() const { return vel_; }
   std::size_t memory_bytes() const {
-    return pos_.capacity() * sizeof(Vec<D>) * 2 + clock_.capacity() * sizeof(double) +
-           count_.capacity() * sizeof(std::uint32_t) + heap_.capacity() * sizeof(Event) +
-           kick_buffer_.capacity() * sizeof(Vec<D>) + next_poisson_kick_.capacity() * sizeof(double) +
-           grid_.memory_bytes();
+    const std::size_t n = pos_.capacity();
+    return n * (2 * sizeof(Vec<D>) + 4 * sizeof(double) + 3 * sizeof(int) + 2 * sizeof(std::uint32_t)) +
+           kick_buffer_.capacity() * sizeof(Vec<D>) + heap_.memory_bytes() + grid_.memory_bytes();
+  }
+
+  // Everything needed to continue the run exactly, taken between windows (all clocks are 0).
+  struct Snapshot {
+    std::vector<Vec<D>> positions, velocities;
+    std::vector<double> next_kick;
+    double elapsed, clock_error, time_to_kick, time_to_sample, burst_start_time;
+    std::uint64_t collisions, kicks, poisson_kicks, windows, crossings;
+    int burst_count;
+    std::vector<int> burst_particles;
+    RandomStream::State kick_stream, poisson_time_stream, poisson_value_stream;
+  };
+  Snapshot snapshot() const {
+    return {pos_, vel_, next_kick_, elapsed_, clock_error_, time_to_kick_, time_to_sample_,
+            burst_start_time_, collisions_, kicks_, poisson_kicks_, windows_, crossings_,
+            burst_count_, burst_particles_, kick_stream_.state(), poisson_time_stream_.state(),
+            poisson_value_stream_.state()};
+  }
+  void restore(const Snapshot& s) {
+    pos_ = s.positions;
+    vel_ = s.velocities;
+    next_kick_ = s.next_kick;
+    elapsed_ = s.elapsed;
+    clock_error_ = s.clock_error;
+    time_to_kick_ = s.time_to_kick;
+    time_to_sample_ = s.time_to_sample;
+    burst_start_time_ = s.burst_start_time;
+    collisions_ = s.collisions;
+    kicks_ = s.kicks;
+    poisson_kicks_ = s.poisson_kicks;
+    windows_ = s.windows;
+    crossings_ = s.crossings;
+    burst_count_ = s.burst_count;
+    burst_particles_ = s.burst_particles;
+    kick_stream_.restore(s.kick_stream);
+    poisson_time_stream_.restore(s.poisson_time_stream);
+    poisson_value_stream_.restore(s.poisson_value_stream);
+    std::fill(clock_.begin(), clock_.end(), 0.0);
+    grid_.build(pos_);
   }
 
  private:
-  enum class EventKind : std::uint8_t { Collision, CellCrossing, PoissonKick };
-  struct Event {
-    double time;  // relative to the window start
-    int i;
-    int j;        // collision: partner (j > i); crossing: 2 k + (dir > 0), dimension k
-    std::uint32_t count_i, count_j;
-    EventKind kind;
-  };
-  // Min-heap order; ties broken by kind and particles so the order never depends on the heap.
-  static bool later(const Event& a, const Event& b) {
-    if (a.time != b.time) return a.time > b.time;
-    if (a.kind != b.kind) return a.kind > b.kind;
-    if (a.i != b.i) return a.i > b.i;
-    return a.j > b.j;
-  }
-  void push_event(const Event& e) {
-    heap_.push_back(e);
-    std::push_heap(heap_.begin(), heap_.end(), later);
-  }
-  Event pop_event() {
-    std::pop_heap(heap_.begin(), heap_.end(), later);
-    const Event e = heap_.back();
-    heap_.pop_back();
-    return e;
-  }
-
   double begin_window() {
     const double window = std::min({time_to_kick_, time_to_sample_, cfg_.max_window});
     window_ = window;
-    heap_.clear();
+    std::fill(coll_time_.begin(), coll_time_.end(), kNever);
+    std::fill(coll_partner_.begin(), coll_partner_.end(), -1);
+    // Every pair once (half stencil); each partner keeps the earlier of its candidates.
+    const double half = 0.5 * box_;
     grid_.for_each_pair(pos_, vel_, [&](int i, const Vec<D>& ri, const Vec<D>& vi, int j,
                                         const Vec<D>& rj, const Vec<D>& vj) {
-      const double t = pair_contact_time(ri, rj, vi - vj, window);
+      // All positions are in [0, L) here, so one branch-free image shift suffices.
+      Vec<D> dr = ri - rj;
+      for (int k = 0; k < D; ++k)
+        dr[k] -= box_ * (static_cast<double>(dr[k] > half) - static_cast<double>(dr[k] < -half));
+      const double t = approaching_contact(dr, vi - vj, window);
       if (t < window) {
-        const int a = std::min(i, j), b = std::max(i, j);
-        heap_.push_back({t, a, b, count_[a], count_[b], EventKind::Collision});
+        offer_collision(i, j, t);
+        offer_collision(j, i, t);
       }
     });
-    if (!grid_.single_cell())
-      for (int i = 0; i < size(); ++i) add_crossing_event(i, 0.0, /*use_heap=*/false);
-    if (cfg_.drive == DriveMode::Poisson)
-      for (int i = 0; i < size(); ++i)
-        if (next_poisson_kick_[i] < window)
-          heap_.push_back({next_poisson_kick_[i], i, 0, 0, 0, EventKind::PoissonKick});
-    std::make_heap(heap_.begin(), heap_.end(), later);
+    key_buffer_.resize(size());
+    for (int i = 0; i < size(); ++i) {
+      cross_time_[i] = kNever;
+      if (!grid_.single_cell()) find_crossing(i);
+      key_buffer_[i] = next_event_time(i);
+    }
+    heap_.rebuild(key_buffer_, window);
     ++windows_;
     return window;
   }
+
+  void offer_collision(int i, int j, double t) {
+    // Ties go to the lower partner index, so the choice never depends on the scan order.
+    if (t < coll_time_[i] || (t == coll_time_[i] && j < coll_partner_[i])) {
+      coll_time_[i] = t;
+      coll_partner_[i] = j;
+      coll_partner_count_[i] = count_[j];
+    }
+  }
+
+  double next_event_time(int i) const { return std::min({coll_time_[i], cross_time_[i], next_kick_[i]}); }
+  void reschedule(int i) { heap_.update(i, next_event_time(i), window_); }
 
   // Contact time of a pair whose positions are given at the same instant, or kNever if it is
   // not before `horizon`.
@@ -186,44 +223,85 @@ class Engine {
       while (dr[k] > half) dr[k] -= box_;
       while (dr[k] < -half) dr[k] += box_;
     }
+    return approaching_contact(dr, dv, horizon);
+  }
+
+  // Contact time for a minimum-image separation dr, or kNever if not before `horizon`.
+  static double approaching_contact(const Vec<D>& dr, const Vec<D>& dv, double horizon) {
     const double b = dr.dot(dv);
-    if (b >= 0.0) return kNever;
-    // |dr + dv t|^2 >= |dr|^2 + 2 b t, so contact needs t >= (|dr|^2 - 1) / (-2 b).
-    if (dr.squaredNorm() - 1.0 > -2.0 * b * horizon) return kNever;
+    // |dr + dv t|^2 >= |dr|^2 + 2 b t, so contact needs b < 0 and t >= (|dr|^2 - 1) / (-2 b).
+    // Both tests in one branch, which is almost always taken: cheap to predict.
+    const double gap = dr.squaredNorm() - 1.0;
+    if (!(static_cast<int>(b < 0.0) & static_cast<int>(gap <= -2.0 * b * horizon))) return kNever;
     return contact_time<D>(dr, dv, 1.0);
   }
 
-  // The time at which i leaves its cell, if before the window ends.
-  void add_crossing_event(int i, double now, bool use_heap) {
+  // The contact time of i and j, computed from the later of their two clocks: a function of
+  // the two particles' states only, never of when or why the prediction is made, so cell
+  // bookkeeping (and checkpoint restarts) cannot change a trajectory by a single bit.
+  double predicted_contact(int i, int j) const {
+    const double tref = std::max(clock_[i], clock_[j]);
+    const Vec<D> ri = pos_[i] + vel_[i] * (tref - clock_[i]);
+    const Vec<D> rj = pos_[j] + vel_[j] * (tref - clock_[j]);
+    return tref + pair_contact_time(ri, rj, vel_[i] - vel_[j], window_ - tref);
+  }
+
+  // Re-predicts i's next collision with every neighbour (but `skip`, the partner it has just
+  // left: after a collision the pair separates, g.n = alpha |g.n| >= 0 and exactly 0 at
+  // alpha = 0, so re-testing it could only give a spurious zero-time re-collision) and its
+  // next cell crossing, and reschedules it.
+  void predict(int i, int skip) {
+    coll_time_[i] = kNever;
+    coll_partner_[i] = -1;
+    grid_.for_each_neighbour(i, [&](int j) {
+      if (j == skip) return;
+      const double t = predicted_contact(i, j);
+      if (t < window_) offer_collision(i, j, t);
+    });
+    if (!grid_.single_cell()) find_crossing(i);
+    reschedule(i);
+  }
+
+  // The time at which i leaves its cell, if before the window ends (from i's own clock).
+  void find_crossing(int i) {
     const auto& cell = grid_.unwrapped_cell(i);
     const double side = grid_.side();
-    double best = window_ - now;
+    double best = window_ - clock_[i];
     int code = -1;
     for (int k = 0; k < D; ++k) {
       const double v = vel_[i][k];
-      const double x = pos_[i][k] + v * (now - clock_[i]);
-      const double lower = cell[k] * side;
-      // Distance to the wall ahead; most particles cannot reach it before the window ends,
-      // so the division is only done for those that can.
-      const double gap = v > 0.0 ? lower + side - x : x - lower;
-      const double speed = std::abs(v);
-      if (gap < speed * best) {
-        best = std::max(0.0, gap / speed);
-        code = 2 * k + (v > 0.0 ? 1 : 0);
+      // The wall ahead, without a branch on the sign of v (it would mispredict half the time).
+      const double wall = (cell[k] + static_cast<double>(v > 0.0)) * side;
+      const double ahead = wall - pos_[i][k];  // same sign as v, up to round-off
+      // Most particles cannot reach the wall before the window ends: (ahead / v) < best
+      // tested without a division.
+      if (ahead * v < v * v * best) {
+        best = std::max(0.0, ahead / v);
+        code = 2 * k + static_cast<int>(v > 0.0);
       }
     }
-    if (code < 0) return;
-    const Event e{now + best, i, code, count_[i], 0, EventKind::CellCrossing};
-    if (use_heap) push_event(e); else heap_.push_back(e);
+    cross_time_[i] = code < 0 ? kNever : clock_[i] + best;
+    cross_code_[i] = code;
   }
 
-  void cross_cell(int i, int code, double t) {
-    const int k = code / 2, dir = (code % 2) ? 1 : -1;
+  void cross_cell(int i, double t) {
+    const int k = cross_code_[i] / 2, dir = (cross_code_[i] % 2) ? 1 : -1;
     grid_.move(i, k, dir);
     ++crossings_;
-    const Vec<D> ri = pos_[i] + vel_[i] * (t - clock_[i]);
-    grid_.for_each_new_neighbour(i, k, dir, [&](int j) { predict_pair(i, ri, j, t); });
-    add_crossing_event(i, t, /*use_heap=*/true);
+    grid_.for_each_new_neighbour(i, k, dir, [&](int j) {
+      const double tc = predicted_contact(i, j);
+      if (tc < window_) {
+        offer_collision(i, j, tc);
+        // j may now have i as its earliest partner
+        if (tc < coll_time_[j] || (tc == coll_time_[j] && i < coll_partner_[j])) {
+          offer_collision(j, i, tc);
+          reschedule(j);
+        }
+      }
+    });
+    find_crossing(i);
+    if (cross_time_[i] <= t) cross_time_[i] = t;  // round-off: never schedule into the past
+    reschedule(i);
   }
 
   void end_window(double end) {
@@ -240,7 +318,7 @@ class Engine {
       }
     }
     if (cfg_.drive == DriveMode::Poisson)
-      for (auto& t : next_poisson_kick_) t -= end;
+      for (auto& t : next_kick_) t -= end;
     advance_clock(end);
     time_to_kick_ -= end;
     time_to_sample_ -= end;
@@ -293,28 +371,8 @@ class Engine {
     ++collisions_;
     watchdog(i, j, t);
     for (auto* o : observers_) o->on_collision(rec);
-    predict(i, t, j);
-    predict(j, t, i);
-  }
-
-  // Predicts i's collisions before the window ends. The partner it has just left is skipped:
-  // after a collision the pair separates (g.n = alpha |g.n| >= 0, exactly 0 at alpha = 0), so
-  // re-testing it could only produce a spurious zero-time re-collision from round-off.
-  void predict(int i, double now, int skip) {
-    const Vec<D> ri = pos_[i] + vel_[i] * (now - clock_[i]);
-    grid_.for_each_neighbour(i, [&](int j) {
-      if (j != skip) predict_pair(i, ri, j, now);
-    });
-    if (!grid_.single_cell()) add_crossing_event(i, now, /*use_heap=*/true);
-  }
-
-  void predict_pair(int i, const Vec<D>& ri, int j, double now) {
-    const Vec<D> rj = pos_[j] + vel_[j] * (now - clock_[j]);
-    const double t = now + pair_contact_time(ri, rj, vel_[i] - vel_[j], window_ - now);
-    if (t < window_) {
-      const int a = std::min(i, j), b = std::max(i, j);
-      push_event({t, a, b, count_[a], count_[b], EventKind::Collision});
-    }
+    predict(i, j);
+    predict(j, i);
   }
 
   void synchronous_kick() {
@@ -347,11 +405,9 @@ class Engine {
     ++count_[i];
     ++poisson_kicks_;
     if (poisson_kicks_ % static_cast<std::uint64_t>(size()) == 0) ++kicks_;
-    next_poisson_kick_[i] = t + poisson_time_stream_.exponential() / cfg_.poisson_rate;
-    if (next_poisson_kick_[i] < window_)
-      push_event({next_poisson_kick_[i], i, 0, 0, 0, EventKind::PoissonKick});
+    next_kick_[i] = t + poisson_time_stream_.exponential() / cfg_.poisson_rate;
     for (auto* o : observers_) o->on_kick(rec);
-    predict(i, t, -1);
+    predict(i, -1);
   }
 
   // Turns an endless burst of collisions in a vanishing time (inelastic collapse) into an error.
@@ -385,10 +441,14 @@ class Engine {
   CollisionPolicy<D>* policy_;
   std::vector<Vec<D>> pos_, vel_;
   std::vector<double> clock_;  // each particle's local time, relative to the window start
-  std::vector<std::uint32_t> count_;
-  std::vector<Event> heap_;
+  std::vector<std::uint32_t> count_;  // collisions and kicks of each particle (invalidation)
+  // Each particle's next events, relative to the window start (kNever: none in this window).
+  std::vector<double> coll_time_, cross_time_, next_kick_;
+  std::vector<int> coll_partner_, cross_code_;
+  std::vector<std::uint32_t> coll_partner_count_;
+  std::vector<double> key_buffer_;
+  EventHeap heap_;
   std::vector<Vec<D>> kick_buffer_;
-  std::vector<double> next_poisson_kick_;
   std::vector<Observer<D>*> observers_;
   CellGrid<D> grid_;
   double box_, inv_box_;

@@ -44,7 +44,8 @@ class RandomStream {
 
   // Uniform in the open interval (0, 1): 53 random bits, never exactly 0 or 1.
   double uniform() {
-    const std::uint64_t bits = next_word() >> 11;
+    // Through int64: the unsigned conversion is several times slower on x86-64.
+    const auto bits = static_cast<std::int64_t>(next_word() >> 11);
     return (static_cast<double>(bits) + 0.5) * 0x1.0p-53;
   }
 
@@ -52,12 +53,13 @@ class RandomStream {
   // per deviate in 99% of cases (layer index, sign and a 53-bit uniform), no transcendental
   // function on that path; kicks make normal deviates the hottest loop of the code.
   double normal() {
-    const ZigguratTables& z = ziggurat_tables();
+    const ZigguratTables& z = *tables_;
     while (true) {
       const std::uint64_t u = next_word();
       const int layer = static_cast<int>(u & 0xff);
-      const double sign = (u & 0x100) ? -1.0 : 1.0;
-      const double x = static_cast<double>(u >> 11) * 0x1.0p-53 * z.x[layer];
+      // Branch-free sign: a 50/50 branch here would mispredict every other deviate.
+      const double sign = static_cast<double>(1 - static_cast<int>((u >> 7) & 2));
+      const double x = static_cast<double>(static_cast<std::int64_t>(u >> 11)) * 0x1.0p-53 * z.x[layer];
       if (x < z.x[layer + 1]) return sign * x;
       if (layer == 0) {  // the tail beyond R, by Marsaglia's exponential method
         double a, b;
@@ -142,6 +144,7 @@ class RandomStream {
     return result;
   }
 
+  const ZigguratTables* tables_ = &ziggurat_tables();
   std::array<std::uint64_t, 2> key_{};
   std::array<std::uint64_t, 4> block_{};
   std::uint64_t counter_ = 0;
