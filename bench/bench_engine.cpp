@@ -1,6 +1,6 @@
 // Engine benchmark: collisions per second, ns per particle-kick and peak memory, one core.
 //
-//   bench_engine [--N 5041] [--collisions-per-particle 200] [--cell-side 1.0] [--max-cells-per-particle 2]
+//   bench_engine [--N 5041] [--collisions-per-particle 200] [--cell-side 1.0] [--max-cells-per-particle 4]
 //                [--case NAME]
 // Cases (issue 2): elastic phi = 0.05, 0.2, 0.5; driven alpha = 0.9, phi = 0.2 at K = 10, 100.
 #include <sys/resource.h>
@@ -73,7 +73,7 @@ void run_case(const Case& c, int N, double cpp, double cell_side, double max_cel
 
 int main(int argc, char** argv) {
   int N = 5041;
-  double cpp = 200.0, cell_side = 1.0, max_cells = 2.0;
+  double cpp = 200.0, cell_side = 1.0, max_cells = 4.0;
   std::string only;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];

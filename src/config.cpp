@@ -99,7 +99,7 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
     ("sample-interval", po::value(&cfg.control.sample_interval)->default_value(1.0), "static samples every this many Enskog mean free times; > 0")
     ("observables", po::value(&observables)->default_value(""), "optional observables, comma-separated (see docs/observables.md)")
     ("cell-side", po::value(&cfg.control.min_cell_side)->default_value(1.0), "engine tuning: smallest cell side, sigma; 1 <= x <= 10")
-    ("max-cells-per-particle", po::value(&cfg.control.max_cells_per_particle)->default_value(2.0), "engine tuning: cap on cells / N at low density; 0.1 <= x <= 100")
+    ("max-cells-per-particle", po::value(&cfg.control.max_cells_per_particle)->default_value(4.0), "engine tuning: cap on cells / N at low density; 0.1 <= x <= 100")
     ("summary-json", po::value(&cfg.summary_json), "write the summary JSON here")
     ("output", po::value(&cfg.output), "write the HDF5 result file here")
     ("checkpoint-interval", po::value(&cfg.checkpoint_interval)->default_value(0.0), "seconds between checkpoints (0: only on SIGTERM/SIGUSR1); >= 0")

@@ -43,7 +43,7 @@ struct EngineConfig {
   double poisson_rate = 0.0;       // Poisson: kicks per particle per unit time
   double sample_interval = 0.0;    // time between static samples (0: none)
   double min_cell_side = 1.0;      // cells are at least this wide (>= sigma); see docs/performance.md
-  double max_cells_per_particle = 2.0;  // caps the cell count at low density
+  double max_cells_per_particle = 4.0;  // caps the cell count at low density
   double max_window = 100.0;       // longest window (clock rebasing) when nothing else ends one
   int collapse_burst_limit = 20000;    // watchdog: collisions within collapse_time_span...
   double collapse_time_span = 1e-9;    // ...of simulated time means inelastic collapse

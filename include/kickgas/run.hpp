@@ -17,7 +17,7 @@ struct RunControl {
   double sample_interval = 1.0;  // static samples every this many Enskog mean free times
   std::vector<std::string> observables;  // optional observers, by name (thermo is always on)
   double min_cell_side = 1.0;            // engine tuning (docs/performance.md)
-  double max_cells_per_particle = 2.0;
+  double max_cells_per_particle = 4.0;
 };
 
 struct ReplicaOutcome {
