@@ -2,11 +2,12 @@
 
 #include <chrono>
 #include <memory>
+#include <stdexcept>
 
 #include "kickgas/engine.hpp"
 #include "kickgas/lattice.hpp"
 #include "kickgas/observables/registry.hpp"
-#include "kickgas/observables/thermo.hpp"
+#include "kickgas/serialize.hpp"
 
 namespace kickgas {
 
@@ -18,77 +19,264 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+enum class Phase : std::uint8_t { Equilibration, Production, Finished };
+
 template <int D>
-ReplicaOutcome run(const ModelParams& model, const RunControl& control, const StreamKey& key) {
-  const auto wall0 = Clock::now();
-  const DerivedUnits units = derive_units(model);
-  RandomStream init_stream(key, StreamPurpose::InitialVelocities);
-  auto positions = lattice_positions<D>(model.N, units.box_length, model.lattice);
-  auto velocities = maxwellian_velocities<D>(model.N, 1.0, init_stream);
+void put_snapshot(ByteWriter& w, const typename Engine<D>::Snapshot& s) {
+  w.put_vector(s.positions);
+  w.put_vector(s.velocities);
+  w.put_vector(s.next_kick);
+  w.put(s.elapsed); w.put(s.clock_error); w.put(s.time_to_kick); w.put(s.time_to_sample);
+  w.put(s.burst_start_time);
+  w.put(s.collisions); w.put(s.kicks); w.put(s.poisson_kicks); w.put(s.windows); w.put(s.crossings);
+  w.put(s.burst_count);
+  w.put_vector(s.burst_particles);
+  w.put(s.kick_stream); w.put(s.poisson_time_stream); w.put(s.poisson_value_stream);
+}
 
-  EngineConfig cfg;
-  cfg.box_length = units.box_length;
-  cfg.alpha = model.alpha;
-  if (units.driven) {
-    cfg.drive = model.kick_scheme == KickScheme::Synchronous ? DriveMode::Synchronous : DriveMode::Poisson;
-    cfg.kick_interval = units.kick_interval;
-    cfg.poisson_rate = units.poisson_rate;
-    cfg.noise_strength_sq = units.xi0_squared;
-    cfg.subtract_mean_kick = model.subtract_mean_kick;
-  }
-  cfg.sample_interval = control.sample_interval / units.omega_E;
-  cfg.min_cell_side = control.min_cell_side;
-  cfg.max_cells_per_particle = control.max_cells_per_particle;
-  cfg.label = describe(model) + " replica " + std::to_string(key.replica);
-
-  ObserverContext ctx{model, units};
-  auto observers = make_observers<D>(control.observables, ctx);
-  Engine<D> engine(cfg, std::move(positions), std::move(velocities), key,
-                   /*policy=*/nullptr);
-
-  ReplicaOutcome out;
-  const double n = model.N;
-  try {
-    const auto eq_target = static_cast<std::uint64_t>(control.equilibration * n);
-    while (engine.collisions() < eq_target) engine.advance_window();
-    for (auto& o : observers) engine.add_observer(o.get());
-    const std::uint64_t c_start = engine.collisions();
-    const double t_start = engine.time();
-    const std::uint64_t k_start = engine.kicks();
-    const double per_batch = control.production * n / control.batches;
-    for (int b = 0; b < control.batches; ++b) {
-      const auto batch_wall0 = Clock::now();
-      const StateView<D> s0 = engine.state();
-      const double t0 = s0.time;
-      const std::uint64_t c0 = engine.collisions(), k0 = engine.kicks();
-      for (auto& o : observers) o->begin_batch(s0);
-      const auto target = c_start + static_cast<std::uint64_t>(per_batch * (b + 1));
-      while (engine.collisions() < target) engine.advance_window();
-      const StateView<D> s1 = engine.state();
-      const BatchInfo info{s1.time - t0, engine.collisions() - c0, engine.kicks() - k0,
-                           seconds_since(batch_wall0)};
-      for (auto& o : observers) o->end_batch(s1, info);
-    }
-    out.collisions = engine.collisions() - c_start;
-    out.kicks = engine.kicks() - k_start;
-    out.simulated_time = engine.time() - t_start;
-  } catch (const InelasticCollapse& e) {
-    out.failed = true;
-    out.error = e.what();
-  }
-  for (const auto& o : observers) o->report(out.report);
-  out.wall_seconds = seconds_since(wall0);
-  out.windows = engine.windows();
-  out.cell_crossings = engine.cell_crossings();
-  out.engine_bytes = engine.memory_bytes();
-  return out;
+template <int D>
+typename Engine<D>::Snapshot get_snapshot(ByteReader& r) {
+  typename Engine<D>::Snapshot s;
+  s.positions = r.get_vector<Vec<D>>();
+  s.velocities = r.get_vector<Vec<D>>();
+  s.next_kick = r.get_vector<double>();
+  s.elapsed = r.get<double>(); s.clock_error = r.get<double>(); s.time_to_kick = r.get<double>();
+  s.time_to_sample = r.get<double>(); s.burst_start_time = r.get<double>();
+  s.collisions = r.get<std::uint64_t>(); s.kicks = r.get<std::uint64_t>();
+  s.poisson_kicks = r.get<std::uint64_t>(); s.windows = r.get<std::uint64_t>();
+  s.crossings = r.get<std::uint64_t>();
+  s.burst_count = r.get<int>();
+  s.burst_particles = r.get_vector<int>();
+  s.kick_stream = r.get<RandomStream::State>();
+  s.poisson_time_stream = r.get<RandomStream::State>();
+  s.poisson_value_stream = r.get<RandomStream::State>();
+  return s;
 }
 
 }  // namespace
 
+struct Replica::Impl {
+  virtual ~Impl() = default;
+  virtual bool advance(const std::function<bool()>& should_pause) = 0;
+  virtual void save(ByteWriter& out) const = 0;
+  virtual void load(ByteReader& in) = 0;
+  Phase phase = Phase::Equilibration;
+  std::uint64_t target = 0;
+  std::uint64_t done = 0;
+  ReplicaOutcome result;
+};
+
+namespace {
+
+template <int D>
+class ReplicaImpl final : public Replica::Impl {
+ public:
+  ReplicaImpl(const ModelParams& model, const RunControl& control, const StreamKey& key)
+      : model_(model), control_(control), units_(derive_units(model)),
+        engine_(make_engine(model, control, key, units_)) {
+    observers_ = make_observers<D>(control.observables, ObserverContext{model, units_});
+    eq_target_ = static_cast<std::uint64_t>(control.equilibration * model.N);
+    per_batch_ = control.production * model.N / control.batches;
+    target = eq_target_ + static_cast<std::uint64_t>(per_batch_ * control.batches);
+  }
+
+  bool advance(const std::function<bool()>& should_pause) override {
+    const auto wall0 = Clock::now();
+    try {
+      while (phase != Phase::Finished) {
+        if (should_pause()) break;
+        step();
+      }
+    } catch (const InelasticCollapse& e) {
+      result.failed = true;
+      result.error = e.what();
+      finish();
+    }
+    wall_ += seconds_since(wall0);
+    done = engine_.collisions();
+    if (phase == Phase::Finished) result.wall_seconds = wall_;
+    return phase == Phase::Finished;
+  }
+
+  void save(ByteWriter& w) const override {
+    w.put(phase);
+    w.put(wall_);
+    if (phase == Phase::Finished) {
+      write_outcome(w, result);
+      return;
+    }
+    if (phase == Phase::Equilibration) {
+      put_snapshot<D>(w, engine_.snapshot());
+      return;
+    }
+    // Production: restart from the start of the current batch.
+    w.put(batch_);
+    w.put(c_start_); w.put(k_start_); w.put(t_start_);
+    put_snapshot<D>(w, batch_start_engine_);
+    w.put_vector(batch_start_observers_);
+  }
+
+  void load(ByteReader& r) override {
+    phase = r.get<Phase>();
+    wall_ = r.get<double>();
+    if (phase == Phase::Finished) {
+      result = read_outcome(r);
+      done = target;
+      return;
+    }
+    if (phase == Phase::Equilibration) {
+      engine_.restore(get_snapshot<D>(r));
+      done = engine_.collisions();
+      return;
+    }
+    batch_ = r.get<int>();
+    c_start_ = r.get<std::uint64_t>(); k_start_ = r.get<std::uint64_t>(); t_start_ = r.get<double>();
+    batch_start_engine_ = get_snapshot<D>(r);
+    batch_start_observers_ = r.get_vector<char>();
+    engine_.restore(batch_start_engine_);
+    ByteReader obs(batch_start_observers_.data(), batch_start_observers_.size());
+    for (auto& o : observers_) o->load_state(obs);
+    for (auto& o : observers_) engine_.add_observer(o.get());
+    open_batch();
+    done = engine_.collisions();
+  }
+
+ private:
+  static Engine<D> make_engine(const ModelParams& model, const RunControl& control, const StreamKey& key,
+                               const DerivedUnits& units) {
+    RandomStream init_stream(key, StreamPurpose::InitialVelocities);
+    EngineConfig cfg;
+    cfg.box_length = units.box_length;
+    cfg.alpha = model.alpha;
+    if (units.driven) {
+      cfg.drive = model.kick_scheme == KickScheme::Synchronous ? DriveMode::Synchronous : DriveMode::Poisson;
+      cfg.kick_interval = units.kick_interval;
+      cfg.poisson_rate = units.poisson_rate;
+      cfg.noise_strength_sq = units.xi0_squared;
+      cfg.subtract_mean_kick = model.subtract_mean_kick;
+    }
+    cfg.sample_interval = control.sample_interval / units.omega_E;
+    cfg.min_cell_side = control.min_cell_side;
+    cfg.max_cells_per_particle = control.max_cells_per_particle;
+    cfg.label = describe(model) + " replica " + std::to_string(key.replica);
+    return Engine<D>(cfg, lattice_positions<D>(model.N, units.box_length, model.lattice),
+                     maxwellian_velocities<D>(model.N, 1.0, init_stream), key);
+  }
+
+  void step() {
+    if (phase == Phase::Equilibration) {
+      if (engine_.collisions() >= eq_target_) {
+        start_production();
+        return;
+      }
+      engine_.advance_window();
+      return;
+    }
+    const auto batch_end = c_start_ + static_cast<std::uint64_t>(per_batch_ * (batch_ + 1));
+    if (engine_.collisions() < batch_end) {
+      engine_.advance_window();
+      return;
+    }
+    close_batch();
+    if (++batch_ == control_.batches) {
+      finish();
+      return;
+    }
+    remember_batch_start();
+    open_batch();
+  }
+
+  void start_production() {
+    phase = Phase::Production;
+    for (auto& o : observers_) engine_.add_observer(o.get());
+    c_start_ = engine_.collisions();
+    k_start_ = engine_.kicks();
+    t_start_ = engine_.time();
+    batch_ = 0;
+    remember_batch_start();
+    open_batch();
+  }
+
+  void remember_batch_start() {
+    batch_start_engine_ = engine_.snapshot();
+    ByteWriter w;
+    for (const auto& o : observers_) o->save_state(w);
+    batch_start_observers_ = std::move(w.bytes);
+  }
+
+  void open_batch() {
+    batch_wall0_ = Clock::now();
+    batch_t0_ = engine_.time();
+    batch_c0_ = engine_.collisions();
+    batch_k0_ = engine_.kicks();
+    const StateView<D> s = engine_.state();
+    for (auto& o : observers_) o->begin_batch(s);
+  }
+
+  void close_batch() {
+    const StateView<D> s = engine_.state();
+    const BatchInfo info{s.time - batch_t0_, engine_.collisions() - batch_c0_,
+                         engine_.kicks() - batch_k0_, seconds_since(batch_wall0_)};
+    for (auto& o : observers_) o->end_batch(s, info);
+  }
+
+  void finish() {
+    phase = Phase::Finished;
+    for (const auto& o : observers_) o->report(result.report);
+    if (engine_.collisions() >= c_start_ && c_start_ > 0) {
+      result.collisions = engine_.collisions() - c_start_;
+      result.kicks = engine_.kicks() - k_start_;
+      result.simulated_time = engine_.time() - t_start_;
+    }
+    result.windows = engine_.windows();
+    result.cell_crossings = engine_.cell_crossings();
+    result.engine_bytes = engine_.memory_bytes();
+    engine_.clear_observers();
+  }
+
+  ModelParams model_;
+  RunControl control_;
+  DerivedUnits units_;
+  Engine<D> engine_;
+  std::vector<std::unique_ptr<Observer<D>>> observers_;
+  std::uint64_t eq_target_ = 0;
+  double per_batch_ = 0.0;
+  int batch_ = 0;
+  std::uint64_t c_start_ = 0, k_start_ = 0;
+  double t_start_ = 0.0;
+  typename Engine<D>::Snapshot batch_start_engine_{};
+  std::vector<char> batch_start_observers_;
+  Clock::time_point batch_wall0_{};
+  double batch_t0_ = 0.0;
+  std::uint64_t batch_c0_ = 0, batch_k0_ = 0;
+  double wall_ = 0.0;
+};
+
+}  // namespace
+
+Replica::Replica(const ModelParams& model, const RunControl& control, const StreamKey& key) {
+  if (model.dim == 3) impl_ = std::make_unique<ReplicaImpl<3>>(model, control, key);
+  else impl_ = std::make_unique<ReplicaImpl<2>>(model, control, key);
+}
+Replica::~Replica() = default;
+Replica::Replica(Replica&&) noexcept = default;
+Replica& Replica::operator=(Replica&&) noexcept = default;
+
+bool Replica::advance(const std::function<bool()>& should_pause) { return impl_->advance(should_pause); }
+bool Replica::finished() const { return impl_->phase == Phase::Finished; }
+std::uint64_t Replica::collisions_done() const { return impl_->done; }
+std::uint64_t Replica::collisions_target() const { return impl_->target; }
+ReplicaOutcome Replica::outcome() const {
+  if (!finished()) throw std::logic_error("replica outcome asked before it finished");
+  return impl_->result;
+}
+void Replica::save_checkpoint(ByteWriter& out) const { impl_->save(out); }
+void Replica::load_checkpoint(ByteReader& in) { impl_->load(in); }
+
 ReplicaOutcome run_replica(const ModelParams& model, const RunControl& control, const StreamKey& key) {
-  if (model.dim == 3) return run<3>(model, control, key);
-  return run<2>(model, control, key);
+  Replica r(model, control, key);
+  r.advance([] { return false; });
+  return r.outcome();
 }
 
 }  // namespace kickgas

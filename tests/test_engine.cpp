@@ -21,6 +21,8 @@ class Recorder : public Observer<D> {
   void on_kick(const KickRecord<D>& k) override { kick_energy += k.energy_change; }
   void merge(const Observer<D>&) override {}
   void report(Report&) const override {}
+  void save_state(ByteWriter&) const override {}
+  void load_state(ByteReader&) override {}
   std::unique_ptr<Observer<D>> clone_empty() const override { return std::make_unique<Recorder>(); }
   std::vector<CollisionRecord<D>> records;
   double kick_energy = 0.0;

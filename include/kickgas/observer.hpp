@@ -2,7 +2,7 @@
 // Observers read the engine's records and own their accumulators.
 //
 // Each observer turns its accumulators into one value per batch of the production run
-// ("series"), and keeps integer histograms. merge() appends another instance's series and adds
+// ("series"), and keeps integer histograms (and, rarely, non-estimate arrays). merge() appends another instance's series and adds
 // its histograms, so merging the halves of a run equals the whole; the ensemble reduction relies
 // on it. An observer that is not switched on is never constructed, so it costs nothing.
 #include <cstdint>
@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "kickgas/bytes.hpp"
 #include "kickgas/collision.hpp"
 #include "kickgas/vec.hpp"
 
@@ -74,9 +75,14 @@ struct Report {
   std::map<std::string, std::vector<double>> series;
   std::map<std::string, Histogram> histograms;
   std::map<std::string, std::string> notes;  // e.g. heavy-tail warnings, per statistic
+  // Vectors that are not batch estimates, so the summary never reads them: per-batch profiles
+  // (one row of fixed length per batch, e.g. g(r)) and per-replica snapshots (one row of N values
+  // per replica). merge appends them like series; notes[name] gives each array's row layout.
+  std::map<std::string, std::vector<double>> arrays;
 
   void merge(const Report& o) {
     for (const auto& [k, v] : o.series) series[k].insert(series[k].end(), v.begin(), v.end());
+    for (const auto& [k, v] : o.arrays) arrays[k].insert(arrays[k].end(), v.begin(), v.end());
     for (const auto& [k, h] : o.histograms) {
       auto it = histograms.find(k);
       if (it == histograms.end()) histograms.emplace(k, h); else it->second.merge(h);
@@ -97,6 +103,10 @@ class Observer {
   virtual void end_batch(const StateView<D>&, const BatchInfo&) {}
   virtual void merge(const Observer<D>& other) = 0;
   virtual void report(Report& out) const = 0;
+  // Checkpoints: the state at a batch boundary (results so far, and any state an observer
+  // carries from one batch to the next, e.g. the recollision tracker's last partners).
+  virtual void save_state(ByteWriter& out) const = 0;
+  virtual void load_state(ByteReader& in) = 0;
   virtual std::unique_ptr<Observer<D>> clone_empty() const = 0;
 };
 

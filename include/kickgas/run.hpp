@@ -1,9 +1,13 @@
 #pragma once
-// One replica: initial state, equilibration, production in batches. Knows nothing of MPI.
+// One replica: initial state, equilibration, production in batches, checkpoints.
+// Knows nothing of MPI.
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "kickgas/bytes.hpp"
 #include "kickgas/observer.hpp"
 #include "kickgas/params.hpp"
 #include "kickgas/rng.hpp"
@@ -25,7 +29,7 @@ struct ReplicaOutcome {
   std::uint64_t collisions = 0;         // production collisions
   std::uint64_t kicks = 0;              // production kicks (synchronous, or Poisson / N)
   double simulated_time = 0.0;          // production duration
-  double wall_seconds = 0.0;            // equilibration + production
+  double wall_seconds = 0.0;            // equilibration + production (summed over restarts)
   std::uint64_t windows = 0;            // prediction windows
   std::uint64_t cell_crossings = 0;
   std::size_t engine_bytes = 0;         // engine memory at the end
@@ -33,6 +37,35 @@ struct ReplicaOutcome {
   std::string error;                    // set when the replica stopped (inelastic collapse)
 };
 
+// A replica that can be advanced in pieces, checkpointed between windows and resumed with a
+// result bit-identical to an uninterrupted run.
+class Replica {
+ public:
+  Replica(const ModelParams& model, const RunControl& control, const StreamKey& key);
+  ~Replica();
+  Replica(Replica&&) noexcept;
+  Replica& operator=(Replica&&) noexcept;
+
+  // Advances until the replica is finished (returns true) or should_pause() says stop
+  // (checked between windows; returns false).
+  bool advance(const std::function<bool()>& should_pause);
+  bool finished() const;
+  std::uint64_t collisions_done() const;   // equilibration + production so far
+  std::uint64_t collisions_target() const;
+  ReplicaOutcome outcome() const;          // valid once finished
+
+  // A checkpoint restarts from the last batch boundary of the production run (or from the
+  // current window during equilibration), so that observers need no mid-batch state.
+  void save_checkpoint(ByteWriter& out) const;
+  void load_checkpoint(ByteReader& in);
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// Runs a replica to the end in one go.
 ReplicaOutcome run_replica(const ModelParams& model, const RunControl& control, const StreamKey& key);
 
 }  // namespace kickgas

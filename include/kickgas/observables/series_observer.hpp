@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "kickgas/observer.hpp"
+#include "kickgas/serialize.hpp"
 
 namespace kickgas {
 
@@ -15,6 +16,9 @@ class SeriesObserver : public Observer<D> {
     results_.merge(o->results_);
   }
   void report(Report& out) const override { out.merge(results_); }
+  // Observers that carry state across batches override these and call the base versions.
+  void save_state(ByteWriter& out) const override { write_report(out, results_); }
+  void load_state(ByteReader& in) override { results_ = read_report(in); }
 
  protected:
   void push(const std::string& key, double value) { results_.series[key].push_back(value); }
