@@ -16,3 +16,11 @@ kickgas_test(test_physics SOURCES test_physics.cpp LABELS physics)
 kickgas_test(test_observables SOURCES test_observables.cpp LABELS unit)
 kickgas_test(test_physics_observables SOURCES test_physics_observables.cpp LABELS physics)
 kickgas_test(test_result_file SOURCES test_result_file.cpp LABELS unit)
+
+# Checkpoint/restart: bit-identical results after SIGTERM and SIGKILL (lead's test).
+add_test(NAME checkpoint_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:kickgas>)
+set_tests_properties(checkpoint_resume PROPERTIES LABELS "unit" TIMEOUT 300)
+
+# Same configuration and seed on 1 and 2 ranks: bit-identical result files (lead's test).
+add_test(NAME ranks_bit_identical COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/ranks_test.sh $<TARGET_FILE:kickgas>)
+set_tests_properties(ranks_bit_identical PROPERTIES LABELS "unit" TIMEOUT 300)

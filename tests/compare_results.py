@@ -1,0 +1,58 @@
+#!/usr/bin/python3
+"""Compares the /points groups of two kickgas result files bit for bit.
+
+Datasets that measure the machine (wall-clock times, collisions per second, ns per
+particle-kick, engine memory) are skipped; every other dataset and attribute must be identical.
+Exit status 0 when identical, 1 with a list of differences otherwise.
+"""
+import sys
+
+import h5py
+import numpy as np
+
+MACHINE = ("wall_seconds", "collisions_per_second", "ns_per_particle_kick", "engine_bytes")
+
+
+def skipped(name):
+    return any(m in name for m in MACHINE)
+
+
+def same(a, b):
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        if a.shape != b.shape or a.dtype != b.dtype:
+            return False
+        if a.dtype.kind == "f":
+            return bool(np.array_equal(a, b, equal_nan=True))
+        return bool(np.array_equal(a, b))
+    return a == b
+
+
+def main(left, right):
+    problems = []
+    with h5py.File(left, "r") as fa, h5py.File(right, "r") as fb:
+        names_a, names_b = set(), set()
+        fa["points"].visit(lambda n: names_a.add(n))
+        fb["points"].visit(lambda n: names_b.add(n))
+        for n in sorted(names_a ^ names_b):
+            problems.append(f"only in one file: /points/{n}")
+        for n in sorted(names_a & names_b):
+            if skipped(n):
+                continue
+            oa, ob = fa["points"][n], fb["points"][n]
+            for k in set(oa.attrs) | set(ob.attrs):
+                if skipped(k):
+                    continue
+                if k not in oa.attrs or k not in ob.attrs or not same(oa.attrs[k], ob.attrs[k]):
+                    problems.append(f"attribute differs: /points/{n}@{k}")
+            if isinstance(oa, h5py.Dataset) and not same(oa[()], ob[()]):
+                problems.append(f"dataset differs: /points/{n}")
+    for p in problems:
+        print(p)
+    if not problems:
+        print(f"identical: {left} {right} (machine-dependent datasets skipped)")
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1], sys.argv[2]))

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Checkpoint and restart: a run stopped by SIGTERM and one killed by SIGKILL, both resumed with
+# --resume, give result files bit-identical to an uninterrupted run; no partial result file
+# ever appears. Usage: resume_test.sh KICKGAS_BINARY
+set -euo pipefail
+kickgas=$1
+here=$(cd "$(dirname "$0")" && pwd)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+common=(run --alpha 0.6 --phi 0.2 --N 600 --replicas 3 --equilibration 20 --production 900
+        --batches 8 --quiet --progress-interval 0.05)
+args=("${common[@]}" --seed 17)
+
+"$kickgas" "${args[@]}" --output "$work/ref.h5" > /dev/null
+
+# 1. SIGTERM in the middle: exit status 5, checkpoints left, no result file.
+"$kickgas" "${args[@]}" --output "$work/term.h5" --checkpoint-interval 0.1 > /dev/null &
+pid=$!
+sleep 0.8
+kill -TERM "$pid"
+status=0; wait "$pid" || status=$?
+[ "$status" -eq 5 ] || { echo "FAIL: SIGTERM exit status $status, expected 5"; exit 1; }
+[ ! -e "$work/term.h5" ] || { echo "FAIL: a result file exists after SIGTERM"; exit 1; }
+ls "$work/term.h5.ckpt"/task_* > /dev/null
+"$kickgas" "${args[@]}" --output "$work/term.h5" --resume > /dev/null
+/usr/bin/python3 "$here/compare_results.py" "$work/ref.h5" "$work/term.h5"
+[ ! -e "$work/term.h5.ckpt" ] || { echo "FAIL: checkpoints not removed after success"; exit 1; }
+
+# 2. SIGKILL (no chance to clean up): resume from the last periodic checkpoint.
+"$kickgas" "${args[@]}" --output "$work/kill.h5" --checkpoint-interval 0.1 > /dev/null &
+pid=$!
+sleep 1.0
+kill -KILL "$pid"
+wait "$pid" || true
+[ ! -e "$work/kill.h5" ] || { echo "FAIL: a result file exists after SIGKILL"; exit 1; }
+"$kickgas" "${args[@]}" --output "$work/kill.h5" --resume > /dev/null
+/usr/bin/python3 "$here/compare_results.py" "$work/ref.h5" "$work/kill.h5"
+
+# 3. A checkpoint of another configuration is refused (exit 2).
+"$kickgas" "${args[@]}" --output "$work/other.h5" --checkpoint-interval 0.1 > /dev/null &
+pid=$!
+sleep 0.6
+kill -TERM "$pid"; wait "$pid" || true
+status=0
+"$kickgas" "${common[@]}" --seed 18 --output "$work/other.h5" --resume > /dev/null 2> "$work/err" || status=$?
+[ "$status" -eq 2 ] || { echo "FAIL: resuming another configuration gave status $status"; cat "$work/err"; exit 1; }
+grep -q "different configuration" "$work/err"
+echo "resume test: ok"
