@@ -74,7 +74,7 @@ ModelParams RunConfig::point_model(int p) const {
 
 bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
   std::string alphas = "0.9", phis = "0.2", observables, drive = "auto", kick_scheme = "synchronous",
-              lattice = "hexagonal", config_file;
+              lattice = "hexagonal", config_file, guard = "none";
   bool keep_mean_kick = false;
   po::options_description opts("kickgas run options (units: sigma = m = T_E = 1)");
   // clang-format off
@@ -100,6 +100,12 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
     ("observables", po::value(&observables)->default_value(""), "optional observables, comma-separated (see docs/observables.md)")
     ("cell-side", po::value(&cfg.control.min_cell_side)->default_value(1.0), "engine tuning: smallest cell side, sigma; 1 <= x <= 10")
     ("max-cells-per-particle", po::value(&cfg.control.max_cells_per_particle)->default_value(4.0), "engine tuning: cap on cells / N at low density; 0.1 <= x <= 100")
+    ("collapse-guard", po::value(&guard)->default_value(guard), "none | rotation | rotation-no-recollision | velocity-cutoff | tc | viscoelastic (docs/collapse-guards.md)")
+    ("rotation-max-angle", po::value(&cfg.control.guard.rotation_max_angle_deg)->default_value(2.5), "rotation guards: largest rotation angle, degrees; 0 < x <= 90")
+    ("guard-below-alpha", po::value(&cfg.control.guard.below_alpha)->default_value(0.5), "rotation guards act only when alpha < this; 0 <= x <= 1")
+    ("velocity-cutoff", po::value(&cfg.control.guard.velocity_cutoff)->default_value(0.0), "velocity-cutoff: elastic when |g.n| < V; viscoelastic: velocity scale V (sqrt(T_E/m) units); > 0 for those guards")
+    ("tc-time", po::value(&cfg.control.guard.tc_time)->default_value(0.0), "tc: elastic when either particle collided within this time (sigma sqrt(m/T_E)); > 0 for tc")
+    ("collapse-burst-limit", po::value(&cfg.control.collapse_burst_limit)->default_value(20000), "watchdog: this many collisions within 1e-9 time units is inelastic collapse (an error); 100 <= n <= 1e9")
     ("summary-json", po::value(&cfg.summary_json), "write the summary JSON here")
     ("output", po::value(&cfg.output), "write the HDF5 result file here")
     ("checkpoint-interval", po::value(&cfg.checkpoint_interval)->default_value(0.0), "seconds between checkpoints (0: only on SIGTERM/SIGUSR1); >= 0")
@@ -180,6 +186,22 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
       throw UsageError("--alpha " + std::to_string(a) + " with --drive never: an undriven inelastic "
                        "system cools forever and has no steady state; use --drive auto");
   }
+  try {
+    c.guard.kind = parse_guard_kind(guard);
+  } catch (const std::invalid_argument&) {
+    throw UsageError("--collapse-guard " + guard +
+                     ": allowed none | rotation | rotation-no-recollision | velocity-cutoff | tc | viscoelastic");
+  }
+  require("rotation-max-angle", c.guard.rotation_max_angle_deg,
+          c.guard.rotation_max_angle_deg > 0.0 && c.guard.rotation_max_angle_deg <= 90.0, "0 < x <= 90 degrees");
+  require("guard-below-alpha", c.guard.below_alpha, c.guard.below_alpha >= 0.0 && c.guard.below_alpha <= 1.0, "0 <= x <= 1");
+  require("collapse-burst-limit", c.collapse_burst_limit, c.collapse_burst_limit >= 100, "100 <= n <= 1000000000");
+  if (c.guard.kind == GuardKind::VelocityCutoff || c.guard.kind == GuardKind::Viscoelastic)
+    require("velocity-cutoff", c.guard.velocity_cutoff,
+            c.guard.velocity_cutoff > 0.0 && std::isfinite(c.guard.velocity_cutoff),
+            "> 0 with --collapse-guard " + guard);
+  if (c.guard.kind == GuardKind::TC)
+    require("tc-time", c.guard.tc_time, c.guard.tc_time > 0.0 && std::isfinite(c.guard.tc_time), "> 0 with --collapse-guard tc");
   c.observables = parse_names(observables);
   const auto known = optional_observable_names();
   for (const auto& name : c.observables) {

@@ -73,7 +73,8 @@ class ReplicaImpl final : public Replica::Impl {
  public:
   ReplicaImpl(const ModelParams& model, const RunControl& control, const StreamKey& key)
       : model_(model), control_(control), units_(derive_units(model)),
-        engine_(make_engine(model, control, key, units_)) {
+        guard_(make_collapse_guard<D>(control.guard, model.alpha, model.N, key)),
+        engine_(make_engine(model, control, key, units_, guard_.get())) {
     observers_ = make_observers<D>(control.observables, ObserverContext{model, units_});
     eq_target_ = static_cast<std::uint64_t>(control.equilibration * model.N);
     per_batch_ = control.production * model.N / control.batches;
@@ -107,6 +108,9 @@ class ReplicaImpl final : public Replica::Impl {
     }
     if (phase == Phase::Equilibration) {
       put_snapshot<D>(w, engine_.snapshot());
+      ByteWriter g;
+      if (guard_) guard_->save_state(g);
+      w.put_vector(g.bytes);
       return;
     }
     // Production: restart from the start of the current batch.
@@ -114,6 +118,7 @@ class ReplicaImpl final : public Replica::Impl {
     w.put(c_start_); w.put(k_start_); w.put(t_start_);
     put_snapshot<D>(w, batch_start_engine_);
     w.put_vector(batch_start_observers_);
+    w.put_vector(batch_start_guard_);
   }
 
   void load(ByteReader& r) override {
@@ -126,6 +131,7 @@ class ReplicaImpl final : public Replica::Impl {
     }
     if (phase == Phase::Equilibration) {
       engine_.restore(get_snapshot<D>(r));
+      load_guard(r.get_vector<char>());
       done = engine_.collisions();
       return;
     }
@@ -133,7 +139,9 @@ class ReplicaImpl final : public Replica::Impl {
     c_start_ = r.get<std::uint64_t>(); k_start_ = r.get<std::uint64_t>(); t_start_ = r.get<double>();
     batch_start_engine_ = get_snapshot<D>(r);
     batch_start_observers_ = r.get_vector<char>();
+    batch_start_guard_ = r.get_vector<char>();
     engine_.restore(batch_start_engine_);
+    load_guard(batch_start_guard_);
     ByteReader obs(batch_start_observers_.data(), batch_start_observers_.size());
     for (auto& o : observers_) o->load_state(obs);
     for (auto& o : observers_) engine_.add_observer(o.get());
@@ -143,7 +151,7 @@ class ReplicaImpl final : public Replica::Impl {
 
  private:
   static Engine<D> make_engine(const ModelParams& model, const RunControl& control, const StreamKey& key,
-                               const DerivedUnits& units) {
+                               const DerivedUnits& units, CollisionPolicy<D>* guard) {
     RandomStream init_stream(key, StreamPurpose::InitialVelocities);
     EngineConfig cfg;
     cfg.box_length = units.box_length;
@@ -158,9 +166,10 @@ class ReplicaImpl final : public Replica::Impl {
     cfg.sample_interval = control.sample_interval / units.omega_E;
     cfg.min_cell_side = control.min_cell_side;
     cfg.max_cells_per_particle = control.max_cells_per_particle;
+    cfg.collapse_burst_limit = control.collapse_burst_limit;
     cfg.label = describe(model) + " replica " + std::to_string(key.replica);
     return Engine<D>(cfg, lattice_positions<D>(model.N, units.box_length, model.lattice),
-                     maxwellian_velocities<D>(model.N, 1.0, init_stream), key);
+                     maxwellian_velocities<D>(model.N, 1.0, init_stream), key, guard);
   }
 
   void step() {
@@ -202,6 +211,15 @@ class ReplicaImpl final : public Replica::Impl {
     ByteWriter w;
     for (const auto& o : observers_) o->save_state(w);
     batch_start_observers_ = std::move(w.bytes);
+    ByteWriter g;
+    if (guard_) guard_->save_state(g);
+    batch_start_guard_ = std::move(g.bytes);
+  }
+
+  void load_guard(const std::vector<char>& bytes) {
+    if (!guard_) return;
+    ByteReader r(bytes.data(), bytes.size());
+    guard_->load_state(r);
   }
 
   void open_batch() {
@@ -237,6 +255,7 @@ class ReplicaImpl final : public Replica::Impl {
   ModelParams model_;
   RunControl control_;
   DerivedUnits units_;
+  std::unique_ptr<CollapseGuard<D>> guard_;  // before engine_, which holds a pointer to it
   Engine<D> engine_;
   std::vector<std::unique_ptr<Observer<D>>> observers_;
   std::uint64_t eq_target_ = 0;
@@ -245,7 +264,7 @@ class ReplicaImpl final : public Replica::Impl {
   std::uint64_t c_start_ = 0, k_start_ = 0;
   double t_start_ = 0.0;
   typename Engine<D>::Snapshot batch_start_engine_{};
-  std::vector<char> batch_start_observers_;
+  std::vector<char> batch_start_observers_, batch_start_guard_;
   Clock::time_point batch_wall0_{};
   double batch_t0_ = 0.0;
   std::uint64_t batch_c0_ = 0, batch_k0_ = 0;

@@ -246,10 +246,8 @@ class Engine {
     return tref + pair_contact_time(ri, rj, vel_[i] - vel_[j], window_ - tref);
   }
 
-  // Re-predicts i's next collision with every neighbour (but `skip`, the partner it has just
-  // left: after a collision the pair separates, g.n = alpha |g.n| >= 0 and exactly 0 at
-  // alpha = 0, so re-testing it could only give a spurious zero-time re-collision) and its
-  // next cell crossing, and reschedules it.
+  // Re-predicts i's next collision with every neighbour but `skip` (see collide) and its next
+  // cell crossing, and reschedules it.
   void predict(int i, int skip) {
     coll_time_[i] = kNever;
     coll_partner_[i] = -1;
@@ -371,8 +369,12 @@ class Engine {
     ++collisions_;
     watchdog(i, j, t);
     for (auto* o : observers_) o->on_collision(rec);
-    predict(i, j);
-    predict(j, i);
+    // A pair that separates (or slides, g.n = 0 at alpha = 0) cannot touch again before one of
+    // them changes velocity: skipping it avoids a spurious zero-time re-collision from round-off.
+    // A guard's rotation can turn the pair back into contact: then it must be tested.
+    const bool separating = (vel_[i] - vel_[j]).dot(normal) >= 0.0;
+    predict(i, separating ? j : -1);
+    predict(j, separating ? i : -1);
   }
 
   void synchronous_kick() {

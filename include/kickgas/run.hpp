@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "kickgas/bytes.hpp"
+#include "kickgas/collapse_guards.hpp"
 #include "kickgas/observer.hpp"
 #include "kickgas/params.hpp"
 #include "kickgas/rng.hpp"
@@ -22,6 +23,8 @@ struct RunControl {
   std::vector<std::string> observables;  // optional observers, by name (thermo is always on)
   double min_cell_side = 1.0;            // engine tuning (docs/performance.md)
   double max_cells_per_particle = 4.0;
+  GuardParams guard;                     // collapse guard (none by default)
+  int collapse_burst_limit = 20000;      // watchdog (see EngineConfig)
 };
 
 struct ReplicaOutcome {
