@@ -11,6 +11,7 @@
 // end, wrapped into the box, and clocks are rebased to zero, so times and positions keep full
 // precision however long the run.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -86,6 +87,9 @@ class Engine {
     grid_.configure(box_, std::max(cfg_.min_cell_side, 1.0) * (1.0 + 1e-12),
                     std::max(27.0, cfg_.max_cells_per_particle * n));
     grid_.build(pos_);
+    // With fewer than 5 cells per side, a pair can stay in each other's stencil while the
+    // nearest periodic image changes: then several images are tested (see contact_over_images).
+    small_box_ = grid_.cells_per_side() < 5;
     time_to_kick_ = cfg_.drive == DriveMode::Synchronous ? cfg_.kick_interval : kNever;
     time_to_sample_ = cfg_.sample_interval > 0.0 ? cfg_.sample_interval : kNever;
     kick_buffer_.resize(cfg_.drive == DriveMode::Synchronous ? n : 0);
@@ -173,7 +177,16 @@ class Engine {
 
  private:
   double begin_window() {
-    const double window = std::min({time_to_kick_, time_to_sample_, cfg_.max_window});
+    double window = std::min({time_to_kick_, time_to_sample_, cfg_.max_window});
+    if (small_box_) {
+      // No particle can be faster than sqrt(2 K) (m = 1) until the next kick: collisions do not
+      // create kinetic energy. Capping the window so relative displacements stay below L/2 makes
+      // the 3^D nearest images the only ones within reach.
+      double kinetic = 0.0;
+      for (const auto& v : vel_) kinetic += 0.5 * v.squaredNorm();
+      const double vmax = std::sqrt(2.0 * kinetic) + 1e-300;
+      window = std::min(window, box_ / (4.0 * vmax));
+    }
     window_ = window;
     std::fill(coll_time_.begin(), coll_time_.end(), kNever);
     std::fill(coll_partner_.begin(), coll_partner_.end(), -1);
@@ -185,7 +198,7 @@ class Engine {
       Vec<D> dr = ri - rj;
       for (int k = 0; k < D; ++k)
         dr[k] -= box_ * (static_cast<double>(dr[k] > half) - static_cast<double>(dr[k] < -half));
-      const double t = approaching_contact(dr, vi - vj, window);
+      const double t = small_box_ ? contact_over_images(dr, vi - vj, window) : approaching_contact(dr, vi - vj, window);
       if (t < window) {
         offer_collision(i, j, t);
         offer_collision(j, i, t);
@@ -223,7 +236,24 @@ class Engine {
       while (dr[k] > half) dr[k] -= box_;
       while (dr[k] < -half) dr[k] += box_;
     }
-    return approaching_contact(dr, dv, horizon);
+    return small_box_ ? contact_over_images(dr, dv, horizon) : approaching_contact(dr, dv, horizon);
+  }
+
+  // The earliest contact with any of the 3^D images around the minimum image (small boxes).
+  double contact_over_images(const Vec<D>& dr, const Vec<D>& dv, double horizon) const {
+    double best = kNever;
+    std::array<int, D> shift;
+    shift.fill(-1);
+    while (true) {
+      Vec<D> d = dr;
+      for (int k = 0; k < D; ++k) d[k] += shift[k] * box_;
+      best = std::min(best, approaching_contact(d, dv, horizon));
+      int k = 0;
+      while (k < D && shift[k] == 1) shift[k++] = -1;
+      if (k == D) break;
+      ++shift[k];
+    }
+    return best;
   }
 
   // Contact time for a minimum-image separation dr, or kNever if not before `horizon`.
@@ -372,7 +402,9 @@ class Engine {
     // A pair that separates (or slides, g.n = 0 at alpha = 0) cannot touch again before one of
     // them changes velocity: skipping it avoids a spurious zero-time re-collision from round-off.
     // A guard's rotation can turn the pair back into contact: then it must be tested.
-    const bool separating = (vel_[i] - vel_[j]).dot(normal) >= 0.0;
+    // (Round-off leaves g.n ~ -1e-16 |g| at alpha = 0: that counts as sliding, not approaching.)
+    const Vec<D> g = vel_[i] - vel_[j];
+    const bool separating = g.dot(normal) >= -1e-10 * g.norm();
     predict(i, separating ? j : -1);
     predict(j, separating ? i : -1);
   }
@@ -454,6 +486,7 @@ class Engine {
   std::vector<Observer<D>*> observers_;
   CellGrid<D> grid_;
   double box_, inv_box_;
+  bool small_box_ = false;
   double window_ = 0.0;
   double time_to_kick_ = kNever, time_to_sample_ = kNever;
   double elapsed_ = 0.0, clock_error_ = 0.0;
