@@ -1,2 +1,4 @@
 add_executable(bench_engine bench_engine.cpp)
 target_link_libraries(bench_engine PRIVATE kickgas_core kickgas_warnings)
+add_executable(bench_long bench_long.cpp)
+target_link_libraries(bench_long PRIVATE kickgas_core kickgas_warnings)
