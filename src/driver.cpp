@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 #include <thread>
 #include <vector>
 
@@ -45,20 +46,27 @@ struct Progress {
   double done = 0.0, busy = 0.0, finished = 0.0, stopped = 0.0;
 };
 
+std::string number(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
 // Checks that every point can start: box large enough for the minimum image, lattice fits.
 void validate_points(const RunConfig& cfg) {
   for (int p = 0; p < cfg.points(); ++p) {
     const ModelParams m = cfg.point_model(p);
     const DerivedUnits u = derive_units(m);
     if (u.box_length <= 2.02)
-      throw UsageError("--N " + std::to_string(m.N) + " with --phi " + std::to_string(m.phi) +
-                       ": box side " + std::to_string(u.box_length) +
+      throw UsageError("--N " + std::to_string(m.N) + " with --phi " + number(m.phi) +
+                       ": box side " + number(u.box_length) +
                        " sigma is below the allowed minimum 2.02 sigma; raise N or lower phi");
     try {
       if (m.dim == 2) (void)lattice_positions<2>(m.N, u.box_length, m.lattice);
       else (void)lattice_positions<3>(m.N, u.box_length, m.lattice);
     } catch (const std::invalid_argument& e) {
-      throw UsageError("--phi " + std::to_string(m.phi) + ": " + e.what());
+      throw UsageError("--phi " + number(m.phi) + " with --lattice " +
+                       (m.lattice == Lattice::Hexagonal ? "hexagonal" : "square") + ": " + e.what());
     }
   }
 }
