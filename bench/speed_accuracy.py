@@ -41,8 +41,9 @@ def table(title, rows):
     print("|---|" + "---|" * (len(NAMES) + 2))
     for label, p, wall in rows:
         rate = p["observables"].get("collisions_per_second", {}).get("mean")
+        speed = f"{rate / 1e6:.3f} M" if rate else "-"
         print(f"| {label} | " + " | ".join(cell(p["observables"], n) for n in NAMES) +
-              f" | {wall:.1f} | {rate/1e6:.3f} M |" if rate else " | - |")
+              f" | {wall:.1f} | {speed} |")
 
 
 def main():
