@@ -4,25 +4,35 @@
 #include <cstring>
 #include <iostream>
 
+#include "kickgas/commands.hpp"
 #include "kickgas/driver.hpp"
 
 namespace {
-void usage() {
-  std::cout << "usage: kickgas run [options]          simulate; kickgas run --help lists the options\n";
+void usage(std::ostream& out) {
+  out << "usage: kickgas run [options]              simulate (kickgas run --help lists the options)\n"
+         "       kickgas summary RESULT.h5 [--json]  print the summary of a result file\n"
+         "       kickgas merge -o OUT.h5 IN.h5 ...   combine the results of separate jobs\n";
 }
 }  // namespace
 
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);
   int status = 0;
-  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
-    usage();
-    status = argc < 2 ? 2 : 0;
-  } else if (std::strcmp(argv[1], "run") == 0) {
+  const char* command = argc >= 2 ? argv[1] : "";
+  if (argc < 2) {
+    usage(std::cerr);
+    status = 2;
+  } else if (std::strcmp(command, "--help") == 0 || std::strcmp(command, "-h") == 0) {
+    usage(std::cout);
+  } else if (std::strcmp(command, "run") == 0) {
     status = kickgas::run_command(argc - 1, argv + 1);
+  } else if (std::strcmp(command, "summary") == 0) {
+    status = kickgas::summary_command(argc - 1, argv + 1);
+  } else if (std::strcmp(command, "merge") == 0) {
+    status = kickgas::merge_command(argc - 1, argv + 1);
   } else {
-    std::cerr << "kickgas: unknown command '" << argv[1] << "'\n";
-    usage();
+    std::cerr << "kickgas: unknown command '" << command << "'\n";
+    usage(std::cerr);
     status = 2;
   }
   MPI_Finalize();
