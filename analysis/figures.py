@@ -1,0 +1,924 @@
+#!/usr/bin/python3
+"""Draws every figure of the paper for which a kickgas result file has data.
+
+    analysis/figures.py RESULT.h5 --out DIR [--only fig03,fig11] [--dpi 110]
+
+Each figure carries its kinetic-theory curve (analysis/kinetic_theory.py, the formulas of
+docs/theory.md) and the error bars the file has (standard errors of the batch means for scalars,
+Poisson errors for histogram bins). Figures whose data are missing are skipped with a reason,
+printed here and listed in the report. docs/analysis.md describes every figure.
+
+Figures against alpha overlay all scans of the file (one colour per (phi, N, K)); figures with
+several quantities, and the distributions, are drawn once per scan, named ..._phi0.05 etc.
+"""
+import argparse
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import EllipseCollection  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import kickgas_results as kr  # noqa: E402
+import kinetic_theory as kt  # noqa: E402
+
+ALPHA_GRID = np.linspace(0.0, 1.0, 201)
+MAX_SNAPSHOT_POINTS = 3
+COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+
+class FigureResult:
+    """One figure (or the reason it was not drawn). `fig` is a matplotlib Figure or None."""
+
+    def __init__(self, key, title, caption, fig=None, skipped=None, notes=None):
+        self.key, self.title, self.caption = key, title, caption
+        self.fig, self.skipped, self.notes = fig, skipped, list(notes or [])
+        self.path = None
+
+
+# ---- Helpers ------------------------------------------------------------------------------
+
+def _dim(points):
+    return int(points[0].get("dim", 2)) if points else 2
+
+
+def vs_alpha(points, name):
+    """(alpha, mean, stderr) arrays of a canonical observable over points that have it."""
+    a, m, e = [], [], []
+    for p in points:
+        o = kr.observable(p, name)
+        if o is not None:
+            a.append(p["alpha"])
+            m.append(o[0])
+            e.append(o[1] if np.isfinite(o[1]) else 0.0)
+    return np.array(a), np.array(m), np.array(e)
+
+
+def _errorbar(ax, a, m, e, **kw):
+    kw.setdefault("capsize", 2)
+    kw.setdefault("ms", 5)
+    kw.setdefault("lw", 1)
+    return ax.errorbar(a, m, yerr=e, **kw)
+
+
+def _ratio(m1, e1, m2, e2):
+    """m1/m2 with the error for independent m1, m2."""
+    r = m1 / m2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        err = np.abs(r) * np.sqrt((e1 / m1) ** 2 + (e2 / m2) ** 2)
+    return r, np.nan_to_num(err)
+
+
+def _match(points, names):
+    """Points that have every one of `names`, and the arrays of each (means, errors)."""
+    sel = [p for p in points if all(kr.observable(p, n) is not None for n in names)]
+    if not sel:
+        return [], {}
+    out = {}
+    for n in names:
+        _, m, e = vs_alpha(sel, n)
+        out[n] = (m, e)
+    return sel, out
+
+
+def _tag(key, keys):
+    """File-name tag for a scan group: phi only, unless two groups share phi."""
+    phi, N, K, d = key
+    tag = f"phi{phi:g}"
+    if sum(1 for k in keys if k[0] == phi) > 1:
+        tag += f"_N{N}_K{K:g}_d{d}"
+    return tag
+
+
+def _alpha_colors(points):
+    cmap = plt.get_cmap("viridis")
+    return {p["name"]: cmap(0.9 * p["alpha"]) for p in points}
+
+
+def _hist(p, name):
+    """The histogram `name` of point p if it has any entries, else None."""
+    h = p["histograms"].get(name)
+    return h if h is not None and h.total > 0 else None
+
+
+def _profile_xy(pr):
+    """r, value, error of a profile restricted to finite values (empty bins are NaN)."""
+    ok = np.isfinite(pr.value)
+    err = None if pr.error is None else np.nan_to_num(pr.error[ok])
+    return pr.r[ok], pr.value[ok], err
+
+
+def _finish(ax, xlabel=r"$\alpha$", ylabel=None, legend=True, **legend_kw):
+    ax.set_xlabel(xlabel)
+    if ylabel:
+        ax.set_ylabel(ylabel)
+    if legend and ax.get_legend_handles_labels()[0]:
+        legend_kw.setdefault("fontsize", 7)
+        ax.legend(**legend_kw)
+    ax.grid(alpha=0.3)
+
+
+def _hist_plot(ax, h, color, label, scale_x=1.0, scale_y=1.0):
+    ax.errorbar(h.centers * scale_x, h.density * scale_y, yerr=h.density_err * scale_y, fmt="o", ms=2.5,
+                lw=0.8, color=color, label=label, capsize=0)
+
+
+def _contact_values(p):
+    """Y, Y(-), Y(+), chi(-): {name: (value, err, source)} from observables, else from the pair
+    profiles (straight-line extrapolation to r = sigma, kickgas_results.extrapolate_to_contact)."""
+    out = {}
+    for name, prof in (("Y", "g_r"), ("Y_minus", "g_r_minus"), ("Y_plus", "g_r_plus")):
+        o = kr.observable(p, name)
+        if o is not None:
+            out[name] = (o[0], o[1] if np.isfinite(o[1]) else 0.0, "file")
+        elif prof in p["profiles"]:
+            v, e = kr.extrapolate_to_contact(p["profiles"][prof])
+            if np.isfinite(v):
+                out[name] = (v, e, "extrapolated")
+    o = kr.observable(p, "chi_minus")
+    if o is not None:
+        out["chi_minus"] = (o[0], o[1] if np.isfinite(o[1]) else 0.0, "file")
+    else:
+        b = kr.observable(p, "B_0_0")
+        if b is not None:
+            chi = p.get("chi_E", float(kt.chi_E(p["phi"], p.get("dim", 2))))
+            out["chi_minus"] = (chi * b[0], chi * (b[1] if np.isfinite(b[1]) else 0.0), "chi_E B_00")
+    return out
+
+
+def _contact_series(points, name):
+    a, m, e, src = [], [], [], set()
+    for p in points:
+        c = _contact_values(p).get(name)
+        if c is not None:
+            a.append(p["alpha"]), m.append(c[0]), e.append(c[1]), src.add(c[2])
+    return np.array(a), np.array(m), np.array(e), src
+
+
+# ---- Figures against alpha (all scans together) ----------------------------------------------
+
+def fig_temperature_omega(res):
+    pts = res["points"]
+    cap = ("Fig. 1. Left: kinetic temperature T/T_E against alpha; Enskog theory T = T_E (eq. T-Ensk) "
+           "is the dashed line at 1. Right: collision frequency omega/omega_E (filled), Enskog = 1 "
+           "(eq. omega-Ensk, at T_E); the dotted lines are the Enskog frequency at the measured "
+           "temperature, omega_E(T)/omega_E = sqrt(T/T_E); open symbols omega/omega_E(T), whose "
+           "Enskog value is 1 (it includes the undriven alpha = 1 point, where T_E is undefined). "
+           "Error bars: standard errors of the batch means.")
+    if not (kr.has_any(pts, ["T_over_TE", "omega_over_omegaE", "omega_over_omegaE_T"])):
+        return FigureResult("fig01_T_omega", "T/T_E and omega/omega_E", cap,
+                            skipped="no T_over_TE / omega_over_omegaE / omega_over_omegaE_T")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    groups = kr.scan_groups(pts)
+    for i, (key, gp) in enumerate(groups.items()):
+        c = COLORS[i % len(COLORS)]
+        lab = kr.group_label(key)
+        a, m, e = vs_alpha(gp, "T_over_TE")
+        if a.size:
+            _errorbar(a1, a, m, e, fmt="o-", color=c, label=lab)
+        a, m, e = vs_alpha(gp, "omega_over_omegaE")
+        if a.size:
+            _errorbar(a2, a, m, e, fmt="o-", color=c, label=lab + r": $\omega/\omega_E$")
+        at, mt, _ = vs_alpha(gp, "T_over_TE")
+        if at.size:
+            a2.plot(at, np.sqrt(mt), ":", color=c, lw=1, label=lab + r": $\sqrt{T/T_E}$ (Enskog at T)")
+        a, m, e = vs_alpha(gp, "omega_over_omegaE_T")
+        if a.size:
+            _errorbar(a2, a, m, e, fmt="s", mfc="none", color=c, label=lab + r": $\omega/\omega_E(T)$")
+    for ax in (a1, a2):
+        ax.axhline(1.0, color="k", ls="--", lw=1, label="Enskog")
+    a1.set_title(r"$T/T_E$")
+    a2.set_title(r"$\omega/\omega_E$")
+    _finish(a1, ylabel=r"$T/T_E$")
+    _finish(a2, ylabel=r"$\omega/\omega_E$")
+    fig.tight_layout()
+    return FigureResult("fig01_T_omega", "Temperature and collision frequency", cap, fig)
+
+
+def fig_a2(res):
+    pts = res["points"]
+    cap = ("Fig. 2. Fourth cumulant a2 = <c^4>/(d(d+2)/4) - 1 (eq. cumul) against alpha; the line is "
+           "the first Sonine approximation, eq. a2 (density independent). Error bars: standard errors.")
+    if not kr.has_any(pts, ["a2"]):
+        return FigureResult("fig02_a2", "a2", cap, skipped="no a2 observable")
+    d = _dim(pts)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for i, (key, gp) in enumerate(kr.scan_groups(pts).items()):
+        a, m, e = vs_alpha(gp, "a2")
+        if a.size:
+            _errorbar(ax, a, m, e, fmt="o", color=COLORS[i % len(COLORS)], label="MD " + kr.group_label(key))
+    ax.plot(ALPHA_GRID, kt.a2_sonine(ALPHA_GRID, d), "k-", lw=1.2, label=f"eq. a2 (d={d})")
+    ax.axhline(0.0, color="gray", lw=0.5)
+    _finish(ax, ylabel=r"$a_2$")
+    fig.tight_layout()
+    return FigureResult("fig02_a2", "Fourth cumulant a2", cap, fig)
+
+
+def fig_energy_balance(res):
+    pts = res["points"]
+    cap = ("Energy balance: collisional energy loss divided by the injected power, against alpha; "
+           "exactly 1 in the steady state (eq. gammadef, equivalent to B_33 = 1). A check of the run, "
+           "not a figure of the paper.")
+    if not kr.has_any(pts, ["energy_balance"]):
+        return FigureResult("extra_energy_balance", "Energy balance", cap, skipped="no energy_balance")
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for i, (key, gp) in enumerate(kr.scan_groups(pts).items()):
+        a, m, e = vs_alpha(gp, "energy_balance")
+        if a.size:
+            _errorbar(ax, a, m, e, fmt="o", color=COLORS[i % len(COLORS)], label=kr.group_label(key))
+    ax.axhline(1.0, color="k", ls="--", lw=1, label="exact: 1")
+    _finish(ax, ylabel="loss / injected power")
+    fig.tight_layout()
+    return FigureResult("extra_energy_balance", "Energy balance", cap, fig)
+
+
+# ---- Figures per scan --------------------------------------------------------------------
+
+def fig_g_r(key, gp, tag):
+    k = f"fig03_g_r_{tag}"
+    cap = (f"Fig. 3 ({kr.group_label(key)}). Pair distribution g(r) against r/sigma for each alpha; the "
+           "arrow marks the contact value of elastic hard disks at the same density, chi_E of eq. vlcs "
+           "(Verlet-Levesque; Carnahan-Starling in 3D). Left the whole range (logarithmic when the contact "
+           "value is large), right a zoom on the shells. Error bars: Poisson errors of the pair counts.")
+    sel = [p for p in gp if "g_r" in p["profiles"]]
+    if not sel:
+        return FigureResult(k, "g(r)", cap, skipped="no g_r histogram")
+    colors = _alpha_colors(sel)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    notes = set()
+    chi = float(kt.chi_E(key[0], key[3]))
+    for p in sel:
+        pr = p["profiles"]["g_r"]
+        notes.add(pr.method)
+        r, v, e = _profile_xy(pr)
+        for ax in (a1, a2):
+            ax.errorbar(r, v, yerr=e, fmt="-", lw=1, color=colors[p["name"]], label=f"alpha={p['alpha']:g}")
+    top = max(float(np.nanmax(p["profiles"]["g_r"].value)) if np.isfinite(p["profiles"]["g_r"].value).any()
+              else 1.0 for p in sel)
+    if top > 5.0 * chi:
+        a1.set_yscale("log")
+    a2.set_ylim(0.0, 2.0 * chi)
+    for ax in (a1, a2):
+        ax.annotate(f"EHD contact chi_E={chi:.3f}", xy=(1.0, chi), xytext=(1.4, 1.45 * chi),
+                    arrowprops=dict(arrowstyle="->"), fontsize=8)
+        ax.axhline(1.0, color="gray", lw=0.5)
+    a1.set_title("g(r)")
+    a2.set_title("zoom")
+    _finish(a1, xlabel=r"$r/\sigma$", ylabel=r"$g(r)$")
+    _finish(a2, xlabel=r"$r/\sigma$", legend=False)
+    fig.tight_layout()
+    return FigureResult(k, f"g(r), {kr.group_label(key)}", cap, fig,
+                        notes=[f"g(r) normalisation: {m}" for m in sorted(notes)])
+
+
+def fig_contact(key, gp, tag):
+    k = f"fig04_contact_{tag}"
+    cap = (f"Fig. 4 ({kr.group_label(key)}). (a) Static contact values Y, Y(-), Y(+) (extrapolated g(r), "
+           "g(-)(r), g(+)(r) at r -> sigma; eq. sumY: Y = (Y(-) + Y(+))/2) and the dynamic chi(-) = chi_E "
+           "B_00 (eq. g-min-coll); the dashed line is the elastic value chi_E (eq. vlcs). (b) chi(-)/Y(-), "
+           "to be compared with 1, and Y(-)/Y(+), to be compared with the dynamic ratio "
+           "chi(-)/chi(+) = alpha (eq. unc-min, dashed diagonal). Error bars: standard errors (ratios: "
+           "propagated as if independent).")
+    series = {n: _contact_series(gp, n) for n in ("Y", "Y_minus", "Y_plus", "chi_minus")}
+    if not any(s[0].size for s in series.values()):
+        return FigureResult(k, "Contact values", cap, skipped="no Y, Y_minus, Y_plus, chi_minus, B_0_0 or g_r")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    styles = {"Y": ("o", "Y"), "Y_minus": ("v", "Y(-)"), "Y_plus": ("^", "Y(+)"), "chi_minus": ("s", "chi(-)")}
+    notes = []
+    for n, (a, m, e, src) in series.items():
+        if a.size:
+            mk, lab = styles[n]
+            _errorbar(a1, a, m, e, fmt=mk + "-", label=lab + (" [extrapolated]" if "extrapolated" in src else ""))
+            if "extrapolated" in src:
+                notes.append(f"{lab}: extrapolated from the g(r) histogram (straight line through the "
+                             "first bins, kickgas_results.extrapolate_to_contact)")
+    a1.axhline(float(kt.chi_E(key[0], key[3])), color="k", ls="--", lw=1, label="chi_E (EHD)")
+    if max((s[1].max() for s in series.values() if s[1].size), default=1.0) > 20:
+        a1.set_yscale("log")
+    a1.set_title("(a) contact values")
+    _finish(a1, ylabel="pair correlation at contact")
+    by_alpha = {p["alpha"]: _contact_values(p) for p in gp}
+    rows = [(al, c) for al, c in sorted(by_alpha.items())]
+    have = False
+    ra = [(al, c["chi_minus"], c["Y_minus"]) for al, c in rows if "chi_minus" in c and "Y_minus" in c]
+    if ra:
+        al = np.array([x[0] for x in ra])
+        r, e = _ratio(np.array([x[1][0] for x in ra]), np.array([x[1][1] for x in ra]),
+                      np.array([x[2][0] for x in ra]), np.array([x[2][1] for x in ra]))
+        _errorbar(a2, al, r, e, fmt="s-", label="chi(-)/Y(-)")
+        have = True
+    rb = [(al, c["Y_minus"], c["Y_plus"]) for al, c in rows if "Y_plus" in c and "Y_minus" in c]
+    if rb:
+        al = np.array([x[0] for x in rb])
+        r, e = _ratio(np.array([x[1][0] for x in rb]), np.array([x[1][1] for x in rb]),
+                      np.array([x[2][0] for x in rb]), np.array([x[2][1] for x in rb]))
+        _errorbar(a2, al, r, e, fmt="o-", label="Y(-)/Y(+)")
+        have = True
+    a2.axhline(1.0, color="k", ls="--", lw=1, label="1")
+    a2.plot([0, 1], [0, 1], "k:", lw=1, label=r"$\chi^{(-)}/\chi^{(+)}=\alpha$")
+    a2.set_title("(b) ratios")
+    _finish(a2, ylabel="ratio")
+    if not have:
+        a2.text(0.5, 0.5, "no data for the ratios", transform=a2.transAxes, ha="center")
+    fig.tight_layout()
+    return FigureResult(k, f"Contact values Y, Y(+-), chi(-), {kr.group_label(key)}", cap, fig, notes=notes)
+
+
+def fig_pressure(key, gp, tag):
+    k = f"fig05_pressure_{tag}"
+    phi, _, _, d = key
+    cap = (f"Fig. 5 ({kr.group_label(key)}). Compressibility factor p/(nT) against alpha: measured from the "
+           "collisional virial (eq. press, circles) and through B_22 (squares; p/(nT) = 1 + B_22 (Z_E - 1) "
+           "T_E/T, from eq. B22 with the correction of docs/theory.md). Lines: molecular chaos, eq. "
+           "pressmc, p/(nT) = 1 + 2^{d-2}(1 + alpha) chi phi with chi = chi_E (Enskog, solid), the static "
+           "Y(-) (dashed) or the dynamic chi(-) (dotted).")
+    a, m, e = vs_alpha(gp, "Z")
+    if not a.size:
+        return FigureResult(k, "Pressure", cap, skipped="no Z observable")
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    _errorbar(ax, a, m, e, fmt="o", color="C0", label="MD, collisional virial")
+    sel, v = _match(gp, ["B_2_2", "T_over_TE"])
+    if sel:
+        al = np.array([p["alpha"] for p in sel])
+        z = kt.Z_from_B22(v["B_2_2"][0], v["T_over_TE"][0], al, phi, d)
+        ze = (kt.Z_E(al, phi, d) - 1.0) * v["B_2_2"][1] / v["T_over_TE"][0]
+        _errorbar(ax, al, z, ze, fmt="s", mfc="none", color="C1", label="MD, through B_22")
+    ax.plot(ALPHA_GRID, kt.Z_E(ALPHA_GRID, phi, d), "k-", lw=1.2, label="Enskog, chi = chi_E (eq. pressmc)")
+    for name, ls, lab in (("Y_minus", "--", "mc, chi = Y(-)"), ("chi_minus", ":", "mc, chi = chi(-)")):
+        a_, m_, e_, _ = _contact_series(gp, name)
+        if a_.size:
+            ax.plot(a_, kt.Z_mc(a_, phi, m_, d), ls, color="k", lw=1, marker=".", label=lab)
+    zmax = max(m.max() * 1.5, float(kt.Z_E(0.0, phi, d)) * 1.2)
+    ax.set_ylim(min(1.0, m.min()) * 0.98, zmax)
+    _finish(ax, ylabel=r"$p/(nT)$")
+    fig.tight_layout()
+    return FigureResult(k, f"Pressure, {kr.group_label(key)}", cap, fig)
+
+
+def _B_panel(ax, gp, names, title, label_fmt):
+    drawn = 0
+    vmax = 0.0
+    for i, n in enumerate(names):
+        a, m, e = vs_alpha(gp, n)
+        if a.size:
+            _errorbar(ax, a, m, e, fmt="o-", color=COLORS[i % len(COLORS)], label=label_fmt(n))
+            drawn += 1
+            vmax = max(vmax, float(np.nanmax(m)))
+    ax.axhline(1.0, color="k", ls="--", lw=1, label="Enskog: 1")
+    if vmax > 20:
+        ax.set_yscale("log")
+    ax.set_title(title)
+    return drawn
+
+
+def fig_B_nn(key, gp, tag):
+    k = f"fig06_B_nn_{tag}"
+    cap = (f"Fig. 6 ({kr.group_label(key)}). Reduced moments B_nn = M_nn(T)/M^E_nn(T_E) (eqs. Mnm, a4, a6) "
+           "for n = 1..4 against alpha; Enskog theory gives 1 (dashed). Exact checks: B_11 = omega/omega_E "
+           "(crosses, eq. a5) and B_33 = 1 (eq. B33).")
+    names = [f"B_{n}_{n}" for n in range(1, 5)]
+    if not kr.has_any(gp, names):
+        return FigureResult(k, "B_nn", cap, skipped="no B_n_n observables")
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    _B_panel(ax, gp, names, r"$B_{nn}$", lambda n: f"B_{n[2]}{n[4]}")
+    a, m, _ = vs_alpha(gp, "omega_over_omegaE")
+    if a.size:
+        ax.plot(a, m, "kx", label=r"$\omega/\omega_E$")
+    _finish(ax, ylabel=r"$B_{nn}$")
+    fig.tight_layout()
+    return FigureResult(k, f"Reduced moments B_nn, {kr.group_label(key)}", cap, fig)
+
+
+def fig_B_0m_n0(key, gp, tag):
+    k = f"fig07_B_0m_B_n0_{tag}"
+    cap = (f"Fig. 7 ({kr.group_label(key)}). Left: B_0m (m = 0..4), weights |cos theta|^m; right: B_n0 "
+           "(n = 0..4), weights g^n (eqs. Mnm, a4, a6). Enskog theory: 1 (dashed). B_00 = chi(-)/chi_E "
+           "(eq. B00, corrected) is heavy-tailed: its error bar is what the file gives (see the notes).")
+    left = [f"B_0_{m}" for m in range(5)]
+    right = [f"B_{n}_0" for n in range(5)]
+    if not kr.has_any(gp, left + right):
+        return FigureResult(k, "B_0m, B_n0", cap, skipped="no B_0_m / B_n_0 observables")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    _B_panel(a1, gp, left, r"$B_{0m}$", lambda n: f"B_0{n[4]}")
+    _B_panel(a2, gp, right, r"$B_{n0}$", lambda n: f"B_{n[2]}0")
+    _finish(a1, ylabel=r"$B_{0m}$")
+    _finish(a2, ylabel=r"$B_{n0}$")
+    fig.tight_layout()
+    notes = sorted({p["observables"][n]["note"] for p in gp for n in left + right
+                    if n in p["observables"] and p["observables"][n]["note"]})
+    return FigureResult(k, f"Reduced moments B_0m and B_n0, {kr.group_label(key)}", cap, fig, notes=notes)
+
+
+def fig_collisional(key, gp, tag):
+    k = f"fig08_collisional_averages_{tag}"
+    d = key[3]
+    cap = (f"Fig. 8 ({kr.group_label(key)}). Collisional averages (eq. collav) against alpha, symbols MD. "
+           "Solid lines: molecular chaos with a2 from eq. a2 (eq. averages, general d; <g*^2> with the "
+           "corrected factor 2; <cos psi12> = -0.2334 and <psi12> = 107.13 deg in 2D by quadrature; <b> = "
+           "(d-1)/d and <sqrt(1-b^2)> = pi/4 (2D) from eq. b33; <c1.c2/g> = <c1.c2/|g cos theta|> = 0). "
+           "Dashed lines: the same averages from the measured reduced moments, eq. a24 (a16, a18: b_31/b_11) "
+           "and eqs. a19, a20 (a20 corrected: B_20/B_00).")
+    panels = [
+        ("(a)", [("c1sq_coll", "<c1^2>"), ("c1c2_coll", "<c1.c2>"), ("cos_psi12_coll", "<cos psi12>"),
+                 ("b_coll", "<b>"), ("sqrt1mb2_coll", "<sqrt(1-b^2)>")]),
+        ("(b)", [("g2_coll", "<g^2>"), ("G2_coll", "<G^2>"), ("gstar2_coll", "<g*^2>"),
+                 ("c1starc2star_coll", "<c1*.c2*>")]),
+        ("(c)", [("psi12_deg_coll", "<psi12> (deg)")]),
+        ("(d)", [("c1c2_over_g_coll", "<c1.c2/g>"), ("c1c2_over_gcos_coll", "<c1.c2/|g cos|>")]),
+    ]
+    all_names = [n for _, lst in panels for n, _ in lst]
+    if not kr.has_any(gp, all_names):
+        return FigureResult(k, "Collisional averages", cap, skipped="no collisional averages (*_coll)")
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    a2g = kt.a2_sonine(ALPHA_GRID, d)
+    theory = {
+        "c1sq_coll": kt.coll_c1_squared(a2g, d), "c1c2_coll": kt.coll_c1_dot_c2(a2g, d),
+        "cos_psi12_coll": np.full_like(ALPHA_GRID, kt.COS_PSI12_MC[d]),
+        "b_coll": np.full_like(ALPHA_GRID, kt.coll_impact_parameter(d)),
+        "sqrt1mb2_coll": np.full_like(ALPHA_GRID, kt.coll_abs_cos_theta(d)),
+        "g2_coll": kt.coll_g_squared(a2g, d), "G2_coll": kt.coll_G_squared(a2g, d),
+        "gstar2_coll": kt.coll_gstar_squared(ALPHA_GRID, a2g, d),
+        "c1starc2star_coll": kt.coll_c1star_dot_c2star(ALPHA_GRID, a2g, d),
+        "psi12_deg_coll": np.full_like(ALPHA_GRID, kt.PSI12_DEG_MC[d]),
+        "c1c2_over_g_coll": np.zeros_like(ALPHA_GRID), "c1c2_over_gcos_coll": np.zeros_like(ALPHA_GRID),
+    }
+    fromB = {}
+    sel, v = _match(gp, ["B_1_1", "B_3_1", "T_over_TE"])
+    if sel:
+        al = np.array([p["alpha"] for p in sel])
+        fromB["c1c2_coll"] = (al, kt.coll_c1_dot_c2_from_B(v["B_1_1"][0], v["B_3_1"][0], v["T_over_TE"][0], d))
+        fromB["c1sq_coll"] = (al, kt.coll_c1_squared_from_B(v["B_1_1"][0], v["B_3_1"][0], v["T_over_TE"][0], d))
+    sel, v = _match(gp, ["B_0_1", "B_1_1", "B_2_1", "T_over_TE"])
+    if sel:
+        al = np.array([p["alpha"] for p in sel])
+        fromB["c1c2_over_g_coll"] = (al, kt.coll_c1_dot_c2_over_g_from_B(
+            v["B_0_1"][0], v["B_1_1"][0], v["B_2_1"][0], v["T_over_TE"][0], d))
+    sel, v = _match(gp, ["B_0_0", "B_1_1", "B_2_0", "T_over_TE"])
+    if sel:
+        al = np.array([p["alpha"] for p in sel])
+        fromB["c1c2_over_gcos_coll"] = (al, kt.coll_c1_dot_c2_over_abs_gn_from_B(
+            v["B_0_0"][0], v["B_1_1"][0], v["B_2_0"][0], v["T_over_TE"][0], d))
+    for ax, (title, lst) in zip(axes.ravel(), panels):
+        drawn = False
+        for i, (n, lab) in enumerate(lst):
+            c = COLORS[i % len(COLORS)]
+            a, m, e = vs_alpha(gp, n)
+            if a.size:
+                _errorbar(ax, a, m, e, fmt="o", color=c, label=lab)
+                drawn = True
+            ax.plot(ALPHA_GRID, theory[n], "-", color=c, lw=1)
+            if n in fromB:
+                ax.plot(fromB[n][0], fromB[n][1], "--", color=c, lw=1, label=lab + " from B (eqs. a16-a20)")
+        if not drawn:
+            ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center")
+        ax.set_title(title)
+        _finish(ax)
+    fig.tight_layout()
+    return FigureResult(k, f"Collisional averages, {kr.group_label(key)}", cap, fig)
+
+
+def fig_c1c2_r(key, gp, tag):
+    k = f"fig09_c1c2_r_{tag}"
+    cap = (f"Fig. 9 ({kr.group_label(key)}). Static velocity correlation <c1.c2>(r) (eq. a21) against r/sigma "
+           "for each alpha; left linear, right logarithmic (positive values). Molecular chaos: 0. Error "
+           "bars: standard error of the mean in each bin (from the stored sums of squares) when available.")
+    sel = [p for p in gp if "c1c2_r" in p["profiles"]]
+    if not sel:
+        why = "no c1c2_r profile"
+        if any("c1c2_r" in p["histograms"] for p in gp):
+            why = "c1c2_r has only counts (needs a mean or sum dataset)"
+        return FigureResult(k, "<c1.c2>(r)", cap, skipped=why)
+    colors = _alpha_colors(sel)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for p in sel:
+        pr = p["profiles"]["c1c2_r"]
+        c = colors[p["name"]]
+        r, v, e = _profile_xy(pr)
+        a1.errorbar(r, v, yerr=e, fmt="-", lw=1, color=c, label=f"alpha={p['alpha']:g}")
+        pos = v > 0
+        a2.semilogy(r[pos], v[pos], "-", lw=1, color=c)
+    a1.axhline(0.0, color="k", ls="--", lw=1, label="molecular chaos: 0")
+    _finish(a1, xlabel=r"$r/\sigma$", ylabel=r"$\langle c_1\cdot c_2\rangle(r)$")
+    _finish(a2, xlabel=r"$r/\sigma$", legend=False)
+    fig.tight_layout()
+    return FigureResult(k, f"<c1.c2>(r), {kr.group_label(key)}", cap, fig)
+
+
+def fig_c1c2_contact(key, gp, tag):
+    k = f"fig10_c1c2_contact_{tag}"
+    d = key[3]
+    cap = (f"Fig. 10 ({kr.group_label(key)}). Velocity correlation at contact: the static <c1.c2>(r -> sigma) "
+           "(circles; extrapolated from <c1.c2>(r) when the file has no c1c2_contact), and the dynamic "
+           "<c1.c2>_dyn and its precollision part <c1.c2>(-)_dyn (measured: triangles; from the measured "
+           "B_nm through eqs. a22 and a23: solid and dashed lines). Enskog theory (B = 1, T = T_E): "
+           "<c1.c2>_dyn = (1 - alpha)/4 (thin dotted), <c1.c2>(-)_dyn = 0 = static value.")
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    drawn = False
+    a, m, e = vs_alpha(gp, "c1c2_contact")
+    notes = []
+    if not a.size:
+        rows = []
+        for p in gp:
+            if "c1c2_r" in p["profiles"]:
+                val, err = kr.extrapolate_to_contact(p["profiles"]["c1c2_r"])
+                if np.isfinite(val):
+                    rows.append((p["alpha"], val, err))
+        if rows:
+            a, m, e = (np.array(x) for x in zip(*rows))
+            notes.append("static contact value extrapolated from <c1.c2>(r)")
+    if a.size:
+        _errorbar(ax, a, m, e, fmt="o", color="C0", label="static <c1.c2>(r->sigma)")
+        drawn = True
+    for n, mk, c, lab in (("c1c2_dyn", "^", "C1", "<c1.c2>_dyn"), ("c1c2_dyn_minus", "v", "C2", "<c1.c2>(-)_dyn")):
+        a, m, e = vs_alpha(gp, n)
+        if a.size:
+            _errorbar(ax, a, m, e, fmt=mk, color=c, label=lab + " (measured)")
+            drawn = True
+    sel, v = _match(gp, ["B_0_0", "B_2_0", "B_2_2", "T_over_TE"])
+    if sel:
+        al = np.array([p["alpha"] for p in sel])
+        ax.plot(al, kt.c1_dot_c2_dyn_from_B(v["B_0_0"][0], v["B_2_0"][0], v["B_2_2"][0], v["T_over_TE"][0], al, d),
+                "-", color="C1", label="eq. a22 from B")
+        ax.plot(al, kt.c1_dot_c2_dyn_precollision_from_B(v["B_0_0"][0], v["B_2_0"][0], v["T_over_TE"][0], d),
+                "--", color="C2", label="eq. a23 from B")
+        drawn = True
+    if not drawn:
+        plt.close(fig)
+        return FigureResult(k, "<c1.c2> at contact", cap,
+                            skipped="no c1c2_contact, c1c2_dyn, c1c2_dyn_minus, c1c2_r or B_0_0/B_2_0/B_2_2")
+    ax.plot(ALPHA_GRID, 0.25 * (1 - ALPHA_GRID), ":", color="k", lw=1, label="Enskog <c1.c2>_dyn = (1-alpha)/4")
+    ax.axhline(0.0, color="k", lw=0.5)
+    _finish(ax, ylabel="velocity correlation at contact")
+    fig.tight_layout()
+    return FigureResult(k, f"<c1.c2> at contact, {kr.group_label(key)}", cap, fig, notes=notes)
+
+
+def _distribution_figure(key, gp, tag, k, hist, title, cap, xlabel, theory, logy=False, per_alpha_theory=None):
+    sel = [p for p in gp if _hist(p, hist)]
+    if not sel:
+        return FigureResult(k, title, cap, skipped=f"no {hist} histogram")
+    colors = _alpha_colors(sel)
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for p in sel:
+        h = p["histograms"][hist]
+        _hist_plot(ax, h, colors[p["name"]], f"alpha={p['alpha']:g}")
+        if per_alpha_theory is not None:
+            x = np.linspace(h.edges[0], h.edges[-1], 400)
+            ax.plot(x, per_alpha_theory(x, p), "-", color=colors[p["name"]], lw=0.7, alpha=0.7)
+    if theory is not None:
+        h0 = sel[0]["histograms"][hist]
+        x = np.linspace(h0.edges[0], h0.edges[-1], 600)
+        ax.plot(x, theory(x), "k-", lw=1.3, label="molecular chaos")
+    if logy:
+        ax.set_yscale("log")
+    _finish(ax, xlabel=xlabel, ylabel="probability density")
+    fig.tight_layout()
+    return FigureResult(k, title + f", {kr.group_label(key)}", cap, fig)
+
+
+def fig_P_b(key, gp, tag):
+    d = key[3]
+    cap = (f"Fig. 11 ({kr.group_label(key)}). Distribution of the impact parameter b = sin theta of colliding "
+           "pairs for each alpha; molecular chaos gives P(b) = (d-1) b^{d-2} (eq. b33), uniform in 2D "
+           "(eq. b3), for any f. Densities are counts / (total x bin width); error bars Poisson.")
+    return _distribution_figure(key, gp, tag, f"fig11_P_b_{tag}", "P_b", "P(b)", cap, "b",
+                                lambda x: kt.P_impact_parameter(x, d))
+
+
+def fig_P_cos_psi12(key, gp, tag):
+    d = key[3]
+    cap = (f"Fig. 12 ({kr.group_label(key)}). Distribution of cos psi12 = c1.c2/(c1 c2) at collision for each "
+           "alpha; the black line is molecular chaos with a Maxwellian f (P_psi12 by quadrature, "
+           "docs/theory.md; divergent but integrable at +-1 in 2D).")
+    return _distribution_figure(key, gp, tag, f"fig12_P_cos_psi12_{tag}", "P_cos_psi12", "P(cos psi12)", cap,
+                                r"$\cos\psi_{12}$", lambda x: kt.P_cos_psi12(np.clip(x, -0.999, 0.999), d))
+
+
+def fig_P_c1c2(key, gp, tag):
+    d = key[3]
+    cap = (f"Fig. 13 ({kr.group_label(key)}). Distribution of c1.c2 for colliding pairs; the black line is "
+           "molecular chaos with a Maxwellian f (closed form from the independence of g and G, "
+           "docs/theory.md). Logarithmic axis to show the tails.")
+    return _distribution_figure(key, gp, tag, f"fig13_P_c1c2_{tag}", "P_c1c2", "P(c1.c2)", cap,
+                                r"$c_1\cdot c_2$", lambda y: kt.P_c1_dot_c2(y, d), logy=True)
+
+
+def fig_P_g_G(key, gp, tag):
+    k = f"extra_P_g_P_G_{tag}"
+    d = key[3]
+    cap = (f"Relative speed P_r(g) (left, eq. b1) and centre-of-mass speed P_CM(G) (right, eq. b2) of "
+           f"colliding pairs ({kr.group_label(key)}); thin lines: molecular chaos with the Sonine f, a2 from "
+           "eq. a2 at each alpha (first order; general-d forms of docs/theory.md).")
+    sel = [p for p in gp if _hist(p, "P_g") or _hist(p, "P_G")]
+    if not sel:
+        return FigureResult(k, "P_r(g), P_CM(G)", cap, skipped="no P_g / P_G histograms")
+    colors = _alpha_colors(sel)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, hist, f, xl in ((axes[0], "P_g", kt.P_relative_speed, "g"), (axes[1], "P_G", kt.P_cm_speed, "G")):
+        for p in sel:
+            h = _hist(p, hist)
+            if h is not None:
+                c = colors[p["name"]]
+                _hist_plot(ax, h, c, f"alpha={p['alpha']:g}")
+                x = np.linspace(h.edges[0], h.edges[-1], 300)
+                ax.plot(x, f(x, float(kt.a2_sonine(p["alpha"], d)), d), "-", color=c, lw=0.8)
+        _finish(ax, xlabel=xl, ylabel="probability density")
+    fig.tight_layout()
+    return FigureResult(k, f"P_r(g) and P_CM(G), {kr.group_label(key)}", cap, fig)
+
+
+def fig_speed_distribution(key, gp, tag):
+    k = f"extra_speed_distribution_{tag}"
+    d = key[3]
+    cap = (f"Unconstrained speed distribution of all particles ({kr.group_label(key)}), logarithmic axis out "
+           "to the tail: black, Maxwellian; thin coloured lines, the first Sonine correction "
+           "Omega_d c^{d-1} phi(c)[1 + a2 S2(c^2)] with a2 from eq. a2 (eq. expansion). The paper predicts an "
+           "overpopulated tail exp(-C c^{3/2}).")
+    return _distribution_figure(key, gp, tag, k, "P_c", "Speed distribution", cap, "c",
+                                lambda c: kt.P_speed(c, 0.0, d), logy=True,
+                                per_alpha_theory=lambda x, p: kt.P_speed(x, float(kt.a2_sonine(p["alpha"], d)), d))
+
+
+def fig_P_c_collapse(key, gp, tag):
+    k = f"fig16_P_c_collapse_{tag}"
+    d = key[3]
+    tel = float(kt.coll_c1_squared(0.0, d))
+    cap = (f"Fig. 16 ({kr.group_label(key)}). (a) Speed distribution P(c) of the colliding particles for each "
+           "alpha; black: molecular chaos, eq. Pc_1 (Maxwellian). (b) Collapse: sqrt(T(alpha)) P(c) "
+           "against c/sqrt(T(alpha)), with T(alpha) = <c1^2>_coll the mean energy of a particle at "
+           "collision (observable c1sq_coll, else the second moment of the histogram); the black "
+           f"line is eq. Pc_1 drawn the same way with its own T = <c1^2>_coll = {tel:g} (elastic value).")
+    sel = [p for p in gp if _hist(p, "P_v")]
+    if not sel:
+        return FigureResult(k, "P(c) of colliding particles", cap, skipped="no P_v histogram")
+    colors = _alpha_colors(sel)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    notes = []
+    for p in sel:
+        h = p["histograms"]["P_v"]
+        c = colors[p["name"]]
+        _hist_plot(a1, h, c, f"alpha={p['alpha']:g}")
+        o = kr.observable(p, "c1sq_coll")
+        T = o[0] if o is not None else h.moment(2)
+        if o is None:
+            notes.append(f"alpha={p['alpha']:g}: T(alpha) from the histogram's second moment")
+        s = math.sqrt(T)
+        _hist_plot(a2, h, c, f"alpha={p['alpha']:g}, T={T:.3f}", scale_x=1.0 / s, scale_y=s)
+    x = np.linspace(0.0, sel[0]["histograms"]["P_v"].edges[-1], 400)
+    a1.plot(x, kt.P_colliding_speed(x, d), "k-", lw=1.3, label="eq. Pc_1")
+    st = math.sqrt(tel)
+    a2.plot(x / st, st * kt.P_colliding_speed(x, d), "k-", lw=1.3, label="eq. Pc_1 (elastic)")
+    a1.set_title("(a)")
+    a2.set_title("(b) collapse")
+    _finish(a1, xlabel="c", ylabel="P(c)")
+    _finish(a2, xlabel=r"$c/\sqrt{T(\alpha)}$", ylabel=r"$\sqrt{T(\alpha)}\,P(c)$")
+    fig.tight_layout()
+    return FigureResult(k, f"P(c) of colliding particles and its collapse, {kr.group_label(key)}", cap, fig,
+                        notes=notes)
+
+
+def recollision_rows(gp):
+    rows = []
+    for p in gp:
+        r0, r1 = kr.observable(p, "R0"), kr.observable(p, "R1")
+        if r0 is not None or r1 is not None:
+            rows.append((p["alpha"], r0, r1))
+    return rows
+
+
+def fig_recollisions(key, gp, tag):
+    k = f"tab1_recollisions_{tag}"
+    cap = (f"Table 1 ({kr.group_label(key)}). Recollision fractions against alpha: R0, the pair collided last "
+           "with each other and with nobody in between (noise-induced), and R1, the pair recollides after "
+           "exactly one collision of one of them with a third particle (definitions in "
+           "docs/observables.md). Open symbols: the paper's table (MD, phi = 0.2, N = 5000). No kinetic "
+           "theory exists (molecular chaos has no recollisions); the table itself is in the report and "
+           "in recollisions_<scan>.tsv.")
+    rows = recollision_rows(gp)
+    if not rows:
+        return FigureResult(k, "Recollisions", cap, skipped="no R0 / R1 observables")
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for idx, (lab, c) in enumerate((("R0 (noise-induced)", "C0"), ("R1 (third particle)", "C1"))):
+        pts = [(row[0], row[idx + 1]) for row in rows if row[idx + 1] is not None]
+        if pts:
+            al = np.array([x[0] for x in pts])
+            m = np.array([x[1][0] for x in pts]) * 100.0
+            e = np.nan_to_num(np.array([x[1][1] for x in pts]) * 100.0)
+            _errorbar(ax, al, m, e, fmt="o-", color=c, label=lab + ", MD (this file)")
+        pa = np.array(sorted(kt.PAPER_RECOLLISIONS))
+        ax.plot(pa, [kt.PAPER_RECOLLISIONS[a][idx] for a in pa], "s", mfc="none", color=c,
+                label=lab.split(" ")[0] + ", paper (phi=0.2)")
+    _finish(ax, ylabel="fraction of collisions (%)")
+    fig.tight_layout()
+    return FigureResult(k, f"Recollisions, {kr.group_label(key)}", cap, fig)
+
+
+def write_recollision_table(gp, path):
+    rows = recollision_rows(gp)
+    with open(path, "w") as f:
+        f.write("alpha\tR0_percent\tR0_stderr\tR1_percent\tR1_stderr\n")
+        for a, r0, r1 in rows:
+            cells = [f"{a:g}"]
+            for r in (r0, r1):
+                cells += ([f"{100 * r[0]:.4g}", f"{100 * r[1]:.2g}"] if r is not None else ["", ""])
+            f.write("\t".join(cells) + "\n")
+
+
+# ---- Snapshots ---------------------------------------------------------------------------
+
+def _frames(snap):
+    x, y = np.atleast_2d(snap["x"]), np.atleast_2d(snap["y"])
+    vx = np.atleast_2d(snap["vx"]) if "vx" in snap else None
+    vy = np.atleast_2d(snap["vy"]) if "vy" in snap else None
+    return x, y, vx, vy
+
+
+def _disks(ax, x, y, L, values=None, cmap="coolwarm", vmin=None, vmax=None, color="k"):
+    """Disks of diameter sigma at real scale, positions in units of the box length."""
+    offsets = np.column_stack([np.mod(x, L) / L, np.mod(y, L) / L])
+    w = np.full(offsets.shape[0], 1.0 / L)
+    coll = EllipseCollection(w, w, np.zeros_like(w), units="xy", offsets=offsets,
+                             offset_transform=ax.transData, cmap=cmap if values is not None else None)
+    if values is not None:
+        coll.set_array(values)
+        coll.set_clim(vmin, vmax)
+    else:
+        coll.set_facecolor(color)
+    ax.add_collection(coll)
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1)
+    ax.set_aspect("equal")
+    return coll
+
+
+def _snapshot_points(points):
+    sel = [p for p in points if p.get("snapshot")]
+    return sorted(sel, key=lambda p: (p["alpha"], p["phi"]))[:MAX_SNAPSHOT_POINTS], len(sel)
+
+
+def _point_tag(p):
+    return f"alpha{p['alpha']:g}_phi{p['phi']:g}"
+
+
+def fig_snapshots(res):
+    """Fig. 14: several snapshots of one point: consecutive frames when the file has a time
+    sequence (a snapshot group), else the final states of up to four replicas (kickgas's
+    "snapshot" observable keeps the final production state of each replica)."""
+    sel, total = _snapshot_points(res["points"])
+    multi = [p for p in sel if np.atleast_2d(p["snapshot"]["x"]).shape[0] > 1]
+    cap = ("Fig. 14. Snapshots of the whole box, disks at real scale, lengths in units of the box length. "
+           "The paper shows four consecutive frames 50 collisions per particle apart; a file with a time "
+           "sequence gives consecutive frames, a kickgas result file the final states of up to four "
+           "independent replicas (the panel titles say which).")
+    if not multi:
+        return [FigureResult("fig14_snapshots", "Snapshots", cap,
+                             skipped="no point with several snapshots (a time sequence or several replicas)")]
+    out = []
+    for p in multi:
+        snap = p["snapshot"]
+        x, y, _, _ = _frames(snap)
+        L = float(snap.get("attr_box_length", p.get("box_length", 1.0)))
+        nf = min(4, x.shape[0])
+        fig, axes = plt.subplots(1, nf, figsize=(3.2 * nf, 3.4))
+        axes = np.atleast_1d(axes)
+        times = snap.get("time", snap.get("times"))
+        kind = snap.get("frame_kind", "time")
+        for i, ax in enumerate(axes):
+            _disks(ax, x[i], y[i], L)
+            t = f", t={np.atleast_1d(times)[i]:.4g}" if times is not None and np.size(times) > i else ""
+            ax.set_title(f"{'replica' if kind == 'replica' else 'frame'} {i}{t}", fontsize=9)
+            ax.tick_params(labelsize=7)
+        what = "final states of independent replicas" if kind == "replica" else "consecutive frames"
+        fig.suptitle(f"alpha={p['alpha']:g}, phi={p['phi']:g}, N={p.get('N')}: {what}", fontsize=10)
+        fig.tight_layout()
+        out.append(FigureResult(f"fig14_snapshots_{_point_tag(p)}", f"Snapshots, alpha={p['alpha']:g}, "
+                                f"phi={p['phi']:g}", cap, fig))
+    return out
+
+
+def fig_cold_hot(res):
+    """Fig. 15: particles below / above the median kinetic energy, coloured by kinetic energy."""
+    sel, total = _snapshot_points(res["points"])
+    cap = ("Fig. 15. Snapshot (the last stored frame, or the last replica's final state) split at the "
+           "median kinetic energy E*: left the colder "
+           "half, right the hotter half, disks at real scale coloured by kinetic energy v^2/2 (m = 1; "
+           "colour scale shared), lengths in units of the box length. Cold dense regions show as clusters "
+           "on the left at small alpha.")
+    if not sel:
+        return [FigureResult("fig15_cold_hot", "Cold and hot halves", cap, skipped="no snapshot group")]
+    out = []
+    for p in sel:
+        x, y, vx, vy = _frames(p["snapshot"])
+        if vx is None or vy is None:
+            out.append(FigureResult(f"fig15_cold_hot_{_point_tag(p)}", "Cold and hot halves", cap,
+                                    skipped="snapshot without velocities"))
+            continue
+        L = float(p["snapshot"].get("attr_box_length", p.get("box_length", 1.0)))
+        e = 0.5 * (vx[-1] ** 2 + vy[-1] ** 2)
+        if "vz" in p["snapshot"]:
+            e = e + 0.5 * np.atleast_2d(p["snapshot"]["vz"])[-1] ** 2
+        med = np.median(e)
+        cold = e <= med
+        vmin, vmax = np.percentile(e, 1), np.percentile(e, 99)
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4.6), layout="constrained")
+        coll = None
+        for ax, mask, lab in ((axes[0], cold, "E < E* (cold half)"), (axes[1], ~cold, "E > E* (hot half)")):
+            coll = _disks(ax, x[-1][mask], y[-1][mask], L, values=e[mask], vmin=vmin, vmax=vmax)
+            ax.set_title(f"{lab}: {mask.sum()} particles", fontsize=9)
+        fig.colorbar(coll, ax=list(axes), shrink=0.8, label="kinetic energy")
+        fig.suptitle(f"alpha={p['alpha']:g}, phi={p['phi']:g}, N={p.get('N')}, E*={med:.3g}", fontsize=10)
+        out.append(FigureResult(f"fig15_cold_hot_{_point_tag(p)}",
+                                f"Cold and hot halves, alpha={p['alpha']:g}, phi={p['phi']:g}", cap, fig))
+    if total > len(sel):
+        out[-1].notes.append(f"{total - len(sel)} more points have snapshots; only the {len(sel)} smallest alphas "
+                             "are drawn (figures.MAX_SNAPSHOT_POINTS)")
+    return out
+
+
+# ---- Driver ------------------------------------------------------------------------------
+
+PER_SCAN = [fig_g_r, fig_contact, fig_pressure, fig_B_nn, fig_B_0m_n0, fig_collisional, fig_c1c2_r,
+            fig_c1c2_contact, fig_P_b, fig_P_cos_psi12, fig_P_c1c2, fig_P_c_collapse, fig_recollisions,
+            fig_P_g_G, fig_speed_distribution]
+
+
+def build_figures(res):
+    """Yields FigureResult for every figure, in paper order (drawn or skipped)."""
+    yield fig_temperature_omega(res)
+    yield fig_a2(res)
+    groups = kr.scan_groups(res["points"])
+    keys = list(groups)
+    for f in PER_SCAN:
+        if f is fig_P_c_collapse:
+            yield from fig_snapshots(res)
+            yield from fig_cold_hot(res)
+        for key, gp in groups.items():
+            yield f(key, gp, _tag(key, keys))
+    yield fig_energy_balance(res)
+
+
+def _collapse_skips(records):
+    """One skip line per figure kind rather than one per scan."""
+    out, seen = [], {}
+    for r in records:
+        if r.skipped is None:
+            continue
+        kind = r.key.split("_phi")[0]
+        if kind in seen:
+            continue
+        seen[kind] = r
+        out.append(r)
+    return out
+
+
+def save_figures(res, outdir, dpi=110, only=None):
+    """Draws and saves every figure as PNG in outdir; returns the FigureResult list (figures closed)."""
+    os.makedirs(outdir, exist_ok=True)
+    records = []
+    for r in build_figures(res):
+        if only and not any(r.key.startswith(o) for o in only):
+            if r.fig is not None:
+                plt.close(r.fig)
+            continue
+        if r.fig is not None:
+            r.path = os.path.join(outdir, r.key + ".png")
+            r.fig.savefig(r.path, dpi=dpi)
+            plt.close(r.fig)
+            r.fig = None
+        records.append(r)
+    groups = kr.scan_groups(res["points"])
+    for key, gp in groups.items():
+        if recollision_rows(gp):
+            write_recollision_table(gp, os.path.join(outdir, f"recollisions_{_tag(key, list(groups))}.tsv"))
+    return records
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description="Draw the paper's figures from a kickgas result file.")
+    ap.add_argument("result", help="RESULT.h5 written by kickgas run --output (or kickgas merge)")
+    ap.add_argument("--out", required=True, help="directory for the PNG files (created)")
+    ap.add_argument("--dpi", type=int, default=110)
+    ap.add_argument("--only", default="", help="comma-separated figure-name prefixes, e.g. fig01,fig11")
+    a = ap.parse_args(argv)
+    res = kr.read_result(a.result)
+    only = [s for s in a.only.split(",") if s]
+    records = save_figures(res, a.out, dpi=a.dpi, only=only)
+    drawn = [r for r in records if r.path]
+    for r in drawn:
+        print(f"wrote {r.path}")
+    for r in _collapse_skips(records):
+        print(f"skipped {r.key.split('_phi')[0]}: {r.skipped}")
+    for p in res["points"]:
+        for prob in p["problems"]:
+            print(f"note: {p['name']}: {prob}")
+    print(f"{len(drawn)} figures in {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,552 @@
+#!/usr/bin/python3
+"""Reader for kickgas HDF5 result files (docs/output-format.md; docs/analysis.md summarises it).
+
+    res = read_result("RESULT.h5")
+    res["parameters"]["N"]                       # run options, as strings
+    p = res["points"][0]                         # one dict per (alpha, phi) point
+    p["alpha"], p["phi"], p["N"], p["K"]
+    p["observables"]["T_over_TE"]                # {"mean", "stderr", "samples", "note"}
+    p["series"]["T_over_TE"]                     # [R, B] per-replica batch values (NaN-padded)
+    p["arrays"]["g_r"]                           # [R, W] per-replica non-estimate rows (NaN-padded)
+    p["histograms"]["P_b"]                       # Histogram: edges, counts, density, density_err
+    p["profiles"]["g_r"]                         # Profile: r, value, error (g(r), <c1.c2>(r))
+    p["snapshot"]                                # {"x", "y", "vx", "vy", "frame_kind"} or None
+    p["notes"]                                   # the point's notes group: {name: text}
+
+Names are canonical: the tables OBSERVABLE_ALIASES and HISTOGRAM_ALIASES below map every
+spelling the writer may use onto one name (this is the only place that knows them). Anything the
+file lacks is simply absent from the dicts; nothing here raises for a missing optional group.
+
+Histogram counts become densities by dividing by total * (bin width), with total = sum(counts)
++ underflow + overflow (so the density integrates to the in-range fraction); the error bar of a
+bin is sqrt(counts) / (total * width) (Poisson).
+
+Functions of r (g_r, g_r_minus, g_r_plus, c1c2_r) come, in this order of preference, from
+replicas/arrays/NAME (per-batch rows of already normalised values, as kickgas's "structure"
+observable writes them: the profile is the mean of all rows of all replicas and its error bar
+the standard error of that mean; the r grid is read from the note "rows of B bins, r_k = r0 + dr
+(k + 1/2)"), from a profiles/NAME group (r, value, error), or from a pair-distance histogram
+(pair_profile()). Snapshots come from replicas/arrays/snapshot_{x,y,z,vx,vy,vz} (the final state
+of each replica, one row each) or from a snapshot group {x, y, vx, vy} (frames in time).
+"""
+import math
+import re
+import warnings
+
+import h5py
+import numpy as np
+
+# ---- The mapping table: canonical name -> spellings accepted in the file --------------------
+
+THERMO = ["T", "omega", "T_over_TE", "omega_over_omegaE", "omega_over_omegaE_T", "Z",
+          "energy_balance", "a2", "collisions_per_second", "ns_per_particle_kick"]
+
+COLLISIONAL = ["g2_coll", "G2_coll", "gstar2_coll", "c1sq_coll", "c1c2_coll", "c1starc2star_coll",
+               "cos_psi12_coll", "psi12_deg_coll", "b_coll", "sqrt1mb2_coll", "c1c2_over_g_coll",
+               "c1c2_over_gcos_coll"]
+
+STRUCTURE = ["Y", "Y_minus", "Y_plus", "chi_minus", "c1c2_contact", "c1c2_dyn", "c1c2_dyn_minus",
+             "R0", "R1", "a3", "Gamma"]
+
+B_NAMES = [f"B_{n}_{m}" for n in range(5) for m in range(5)]
+SMALL_B_NAMES = [f"b_{n}_{m}" for n in range(5) for m in range(5)]
+
+OBSERVABLE_ALIASES = {name: [name] for name in THERMO + COLLISIONAL + STRUCTURE}
+OBSERVABLE_ALIASES.update({name: [name, name.replace("_", "", 1).replace("_", "")] for name in B_NAMES})
+OBSERVABLE_ALIASES.update({name: [name, "b" + name[2] + name[4]] for name in SMALL_B_NAMES})
+OBSERVABLE_ALIASES.update({
+    "T_over_TE": ["T_over_TE", "T_over_T_E", "T_TE"],
+    "omega_over_omegaE": ["omega_over_omegaE", "omega_over_omega_E"],
+    "omega_over_omegaE_T": ["omega_over_omegaE_T", "omega_over_omega_E_T", "omega_over_omegaE_of_T"],
+    "Z": ["Z", "pressure_Z", "p_over_nT"],
+    "g2_coll": ["g2_coll", "g_sq_coll", "gsq_coll"],
+    "G2_coll": ["G2_coll", "G_sq_coll", "Gsq_coll"],
+    "gstar2_coll": ["gstar2_coll", "gstar_sq_coll", "gstarsq_coll"],
+    "c1sq_coll": ["c1sq_coll", "c1_sq_coll", "c1_squared_coll", "c2_coll"],
+    "c1c2_coll": ["c1c2_coll", "c1_dot_c2_coll"],
+    "c1starc2star_coll": ["c1starc2star_coll", "c1star_dot_c2star_coll", "c1sc2s_coll"],
+    "cos_psi12_coll": ["cos_psi12_coll", "cospsi12_coll"],
+    "psi12_deg_coll": ["psi12_deg_coll", "psi12_coll", "psi12_degrees_coll"],
+    "sqrt1mb2_coll": ["sqrt1mb2_coll", "sqrt_1mb2_coll", "cos_theta_coll", "abs_cos_theta_coll"],
+    "c1c2_over_g_coll": ["c1c2_over_g_coll", "c1c2_g_coll"],
+    "c1c2_over_gcos_coll": ["c1c2_over_gcos_coll", "c1c2_over_gn_coll", "c1c2_over_abs_gn_coll"],
+    "Y_minus": ["Y_minus", "Ym", "Y_m"],
+    "Y_plus": ["Y_plus", "Yp", "Y_p"],
+    "chi_minus": ["chi_minus", "chim", "chi_m"],
+    "c1c2_contact": ["c1c2_contact", "c1c2_r_contact", "c1c2_sigma"],
+    "c1c2_dyn": ["c1c2_dyn", "c1c2_dynamic"],
+    "c1c2_dyn_minus": ["c1c2_dyn_minus", "c1c2_dynamic_minus", "c1c2_dyn_pre"],
+    "R0": ["R0", "recollision_R0", "R_0"],
+    "R1": ["R1", "recollision_R1", "R_1"],
+})
+
+HISTOGRAM_ALIASES = {
+    "P_g": ["P_g", "P_r", "P_rel", "P_relative_speed", "g_coll"],
+    "P_G": ["P_G", "P_CM", "P_cm", "P_cm_speed", "G_coll"],
+    "P_v": ["P_v", "P_c1", "P_colliding_speed", "P_v_coll", "c1_coll"],
+    "P_b": ["P_b", "P_impact_parameter", "b"],
+    "P_cos_psi12": ["P_cos_psi12", "P_cospsi12", "cos_psi12"],
+    "P_psi12": ["P_psi12", "psi12"],
+    "P_c1c2": ["P_c1c2", "P_c1_dot_c2", "c1c2"],
+    "P_c": ["P_c", "f_c", "P_speed", "speed"],
+    "g_r": ["g_r", "gr", "g_of_r", "pair_distance"],
+    "g_r_minus": ["g_r_minus", "g_minus_r", "gr_minus", "g_r_approaching", "g_r_pre"],
+    "g_r_plus": ["g_r_plus", "g_plus_r", "gr_plus", "g_r_receding", "g_r_post"],
+    "c1c2_r": ["c1c2_r", "c1c2_of_r", "c1_dot_c2_r"],
+}
+
+PAIR_HISTOGRAMS = ("g_r", "g_r_minus", "g_r_plus")   # normalised as g(r), not as densities
+PROFILE_HISTOGRAMS = PAIR_HISTOGRAMS + ("c1c2_r",)
+
+POINT_ATTRS = {"alpha": float, "phi": float, "N": int, "dim": int, "kicks_per_collision": float,
+               "driven": int, "chi_E": float, "omega_E": float, "xi0_squared": float,
+               "box_length": float, "number_density": float, "injected_power": float,
+               "collisions": int, "replicas": int}
+
+
+def _key(name):
+    return re.sub(r"[^0-9A-Za-z]", "", name)
+
+
+def _build_lookup(table):
+    lookup = {}
+    for canonical, spellings in table.items():
+        for s in spellings:
+            lookup.setdefault(_key(s), canonical)
+    return lookup
+
+
+_OBS_LOOKUP = _build_lookup(OBSERVABLE_ALIASES)
+_HIST_LOOKUP = _build_lookup(HISTOGRAM_ALIASES)
+
+
+def canonical_observable(name):
+    """Canonical name for an observable spelled `name` in the file (unknown names pass through)."""
+    return _OBS_LOOKUP.get(_key(name), name)
+
+
+def canonical_histogram(name):
+    return _HIST_LOOKUP.get(_key(name), name)
+
+
+def _text(value):
+    if isinstance(value, bytes):
+        return value.decode("utf-8", "replace")
+    if isinstance(value, np.ndarray) and value.shape == ():
+        return _text(value[()])
+    if isinstance(value, np.ndarray):
+        return ",".join(_text(v) for v in value.tolist())
+    return str(value)
+
+
+def _scalar(value):
+    arr = np.asarray(value)
+    if arr.size == 1:
+        return arr.reshape(()).item()
+    return arr
+
+
+# ---- Histograms and profiles -------------------------------------------------------------
+
+class Histogram:
+    """One merged integer histogram with uniform bins; see the module docstring for densities."""
+
+    def __init__(self, name, counts, edges=None, lo=None, hi=None, underflow=0, overflow=0, attrs=None):
+        self.name = name
+        self.counts = np.asarray(counts, dtype=float)
+        self.attrs = dict(attrs or {})
+        if edges is None:
+            if lo is None or hi is None:
+                raise ValueError(f"histogram {name}: neither edges nor lo/hi")
+            edges = np.linspace(float(lo), float(hi), self.counts.shape[0] + 1)
+        self.edges = np.asarray(edges, dtype=float)
+        if self.edges.shape[0] != self.counts.shape[0] + 1:
+            raise ValueError(f"histogram {name}: {self.counts.shape[0]} bins but {self.edges.shape[0]} edges")
+        self.underflow = float(underflow)
+        self.overflow = float(overflow)
+
+    @property
+    def centers(self):
+        return 0.5 * (self.edges[:-1] + self.edges[1:])
+
+    @property
+    def widths(self):
+        return np.diff(self.edges)
+
+    @property
+    def total(self):
+        return float(self.counts.sum() + self.underflow + self.overflow)
+
+    @property
+    def density(self):
+        t = self.total
+        if t <= 0:
+            return np.full(self.counts.shape, np.nan)
+        return self.counts / (t * self.widths)
+
+    @property
+    def density_err(self):
+        t = self.total
+        if t <= 0:
+            return np.full(self.counts.shape, np.nan)
+        return np.sqrt(self.counts) / (t * self.widths)
+
+    def moment(self, k):
+        """k-th moment of the in-range part, from bin centres (an estimate for plotting)."""
+        w = self.counts
+        s = w.sum()
+        return float((w * self.centers ** k).sum() / s) if s > 0 else math.nan
+
+
+class Profile:
+    """A function of r with error bars: g(r), g(-)(r), g(+)(r), <c1.c2>(r). `method` says how it
+    was obtained from the file (shown in the report)."""
+
+    def __init__(self, name, r, value, error=None, method="", edges=None):
+        self.name = name
+        self.r = np.asarray(r, float)
+        self.value = np.asarray(value, float)
+        self.error = None if error is None else np.asarray(error, float)
+        self.method = method
+        self.edges = None if edges is None else np.asarray(edges, float)
+
+
+def _read_histogram(name, grp):
+    attrs = {k: _scalar(v) for k, v in grp.attrs.items()}
+    datasets = {k: grp[k][()] for k in grp.keys() if isinstance(grp[k], h5py.Dataset)}
+    counts = datasets.get("counts")
+    if counts is None:
+        for alt in ("values", "mean", "sum"):
+            if alt in datasets:
+                counts = np.zeros(np.asarray(datasets[alt]).shape[0])
+                break
+    if counts is None:
+        raise ValueError(f"histogram {name}: no counts dataset")
+    h = Histogram(name, counts, edges=datasets.get("edges"), lo=attrs.get("lo"), hi=attrs.get("hi"),
+                  underflow=attrs.get("underflow", 0), overflow=attrs.get("overflow", 0), attrs=attrs)
+    h.extra = {k: np.asarray(v, float) for k, v in datasets.items() if k not in ("counts", "edges")}
+    return h
+
+
+def pair_profile(h, point):
+    """g(r) (or g(-)(r), g(+)(r)) from a pair-distance histogram, first rule that applies:
+
+    1. a dataset `values` (already g(r)), optional `errors`;
+    2. attribute `norm`: g = counts * norm;
+    3. attribute `samples` (number of configurations histogrammed) with unordered pairs counted
+       once: g = counts / (samples (N/2) n V_shell), V_shell the shell area (2D) or volume (3D);
+       for the approaching / receding halves (g_r_minus, g_r_plus) times 2, so that
+       g = (g(-) + g(+))/2 as in eq. sumY;
+    4. otherwise counts / V_shell scaled so that the outer 20 % of the range averages 1 (an
+       approximation, flagged in `method`).
+    Error bars: the Poisson error of the counts, propagated with the same factor."""
+    r = h.centers
+    d = int(point.get("dim", 2))
+    if d == 2:
+        shell = np.pi * (h.edges[1:] ** 2 - h.edges[:-1] ** 2)
+    else:
+        shell = 4.0 / 3.0 * np.pi * (h.edges[1:] ** 3 - h.edges[:-1] ** 3)
+    half = 2.0 if h.name in ("g_r_minus", "g_r_plus") else 1.0
+    if "values" in h.extra:
+        err = h.extra.get("errors", h.extra.get("stderr"))
+        return Profile(h.name, r, h.extra["values"], err, "values stored in the file", h.edges)
+    norm = h.attrs.get("norm", h.attrs.get("normalization"))
+    if norm is not None and np.isfinite(float(norm)):
+        f = float(norm)
+        return Profile(h.name, r, h.counts * f, np.sqrt(h.counts) * f, "counts x stored norm", h.edges)
+    samples = h.attrs.get("samples", h.attrs.get("configurations"))
+    N = point.get("N")
+    n = point.get("number_density")
+    if samples and N and n:
+        ideal = float(samples) * 0.5 * float(N) * float(n) * shell / half
+        return Profile(h.name, r, h.counts / ideal, np.sqrt(h.counts) / ideal,
+                       "counts / ideal-gas pair count (samples attribute)", h.edges)
+    raw = h.counts / shell
+    tail = raw[int(0.8 * raw.shape[0]):]
+    scale = tail.mean() if tail.size and tail.mean() > 0 else 1.0
+    return Profile(h.name, r, raw / scale, np.sqrt(h.counts) / shell / scale,
+                   "APPROXIMATE: normalised so that the outer 20% of the range averages 1", h.edges)
+
+
+def value_profile(h):
+    """<c1.c2>(r) from a histogram group: `mean` (+ `stderr`), or `sum` / counts
+    (+ `sum_sq` for the error), or `values`. None when the group holds only counts."""
+    r = h.centers
+    if "mean" in h.extra:
+        return Profile(h.name, r, h.extra["mean"], h.extra.get("stderr"), "mean stored in the file", h.edges)
+    if "values" in h.extra:
+        return Profile(h.name, r, h.extra["values"], h.extra.get("errors"), "values stored in the file", h.edges)
+    if "sum" in h.extra:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = h.extra["sum"] / h.counts
+            err = None
+            if "sum_sq" in h.extra:
+                var = h.extra["sum_sq"] / h.counts - mean ** 2
+                err = np.sqrt(np.maximum(var, 0.0) / h.counts)
+        return Profile(h.name, r, mean, err, "sum / counts", h.edges)
+    return None
+
+
+def extrapolate_to_contact(profile, contact=1.0, nbins=4, fit_range=0.15):
+    """Value at r = contact (sigma) by a weighted straight-line fit to the bins with centres in
+    [contact, contact + fit_range] (at least 2, at most nbins bins). Returns (value, error) or
+    (nan, nan). The error is the fit's standard error at r = contact."""
+    r, y, e = profile.r, profile.value, profile.error
+    sel = np.where((r >= contact) & (r <= contact + fit_range) & np.isfinite(y))[0][:nbins]
+    if sel.size < 2:
+        sel = np.where((r >= contact) & np.isfinite(y))[0][:2]
+    if sel.size < 2:
+        return math.nan, math.nan
+    x = r[sel] - contact
+    yy = y[sel]
+    if e is not None and np.all(np.isfinite(e[sel])) and np.all(e[sel] > 0):
+        w = 1.0 / e[sel] ** 2
+    else:
+        w = np.ones_like(yy)
+    A = np.vstack([np.ones_like(x), x]).T
+    cov = np.linalg.inv(A.T @ (A * w[:, None]))
+    coef = cov @ (A.T @ (w * yy))
+    return float(coef[0]), float(math.sqrt(max(cov[0, 0], 0.0)))
+
+
+_ROWS_NOTE = re.compile(r"rows of (\d+) bins, r_k = ([-+0-9.eE]+) \+ ([-+0-9.eE]+) \(k \+ 1/2\)")
+
+
+def _rows(p, key):
+    """All rows of a per-replica array, NaN padding and absent replicas (length -1) dropped."""
+    arr = p["arrays"][key]
+    lengths = p["array_lengths"].get(key)
+    out = []
+    for r in range(arr.shape[0]):
+        n = int(lengths[r]) if lengths is not None else int(np.count_nonzero(~np.isnan(arr[r])))
+        if n > 0:
+            out.append(arr[r, :n])
+    return out
+
+
+def array_profile(canon, p, key):
+    """Profile from per-batch rows of bins (replicas/arrays/NAME, see the module docstring)."""
+    note = p["notes"].get(key, "")
+    m = _ROWS_NOTE.search(note)
+    method = "mean of the per-batch rows of all replicas"
+    if m:
+        bins, r0, dr = int(m.group(1)), float(m.group(2)), float(m.group(3))
+    else:
+        batches = None
+        for s in ("T", "omega", "Z"):
+            if s in p["series"]:
+                batches = p["series"][s]
+                break
+        rows = _rows(p, key)
+        if batches is None or not rows:
+            return None
+        nb = int(np.count_nonzero(np.isfinite(batches[0])))
+        if nb == 0 or rows[0].size % nb:
+            return None
+        bins, r0 = rows[0].size // nb, 1.0
+        dr = 3.0 / bins
+        method += "; ASSUMED r in [1, 4) (no bin note)"
+    rows = [x for x in _rows(p, key) if x.size % bins == 0]
+    if not rows:
+        return None
+    data = np.concatenate([x.reshape(-1, bins) for x in rows])
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)   # all-NaN bins (empty at every sample)
+        value = np.nanmean(data, axis=0)
+        count = np.count_nonzero(np.isfinite(data), axis=0)
+        err = np.nanstd(data, axis=0, ddof=1) / np.sqrt(np.maximum(count, 1))
+    err[count < 2] = np.nan
+    edges = r0 + dr * np.arange(bins + 1)
+    return Profile(canon, 0.5 * (edges[:-1] + edges[1:]), value, err, f"{method} ({data.shape[0]} rows)", edges)
+
+
+def snapshot_from_arrays(p):
+    """{x, y[, z], vx, vy[, vz], time, frame_kind="replica"}: one frame per replica, or None."""
+    names = {"x": "snapshot_x", "y": "snapshot_y", "z": "snapshot_z",
+             "vx": "snapshot_vx", "vy": "snapshot_vy", "vz": "snapshot_vz"}
+    if not all(names[k] in p["arrays"] for k in ("x", "y")):
+        return None
+    rows = {k: _rows(p, v) for k, v in names.items() if v in p["arrays"]}
+    n = min(len(r) for r in rows.values())
+    if n == 0:
+        return None
+    snap = {k: np.array(r[:n]) for k, r in rows.items()}
+    if "snapshot_time" in p["arrays"]:
+        snap["time"] = np.array([t[0] for t in _rows(p, "snapshot_time")[:n]])
+    snap["frame_kind"] = "replica"
+    snap["attr_box_length"] = p.get("box_length", 1.0)
+    return snap
+
+
+# ---- Points and files ------------------------------------------------------------------
+
+def _read_snapshot(grp):
+    snap = {}
+    for key in ("x", "y", "z", "vx", "vy", "vz", "time", "times"):
+        if key in grp and isinstance(grp[key], h5py.Dataset):
+            snap[key] = np.asarray(grp[key][()], float)
+    for key in ("positions", "velocities"):
+        if key in grp and isinstance(grp[key], h5py.Dataset):
+            arr = np.asarray(grp[key][()], float)   # [..., N, d]
+            names = ("x", "y", "z") if key == "positions" else ("vx", "vy", "vz")
+            for k in range(arr.shape[-1]):
+                snap.setdefault(names[k], arr[..., k])
+    for key, value in grp.attrs.items():
+        snap.setdefault("attr_" + key, _scalar(value))
+    if not all(k in snap for k in ("x", "y")):
+        return None
+    snap["frame_kind"] = "time"
+    return snap
+
+
+def read_point(grp, name=None):
+    """One (alpha, phi) point group as a dict (see the module docstring)."""
+    p = {"name": name or grp.name.split("/")[-1], "attrs": {}}
+    for key, value in grp.attrs.items():
+        p["attrs"][key] = _scalar(value)
+    for key, conv in POINT_ATTRS.items():
+        if key in p["attrs"]:
+            try:
+                p[key] = conv(p["attrs"][key])
+            except (TypeError, ValueError):
+                p[key] = p["attrs"][key]
+    p["K"] = p.get("kicks_per_collision")
+    p["replica_table"] = {}
+    p["series"] = {}
+    p["arrays"] = {}
+    p["array_lengths"] = {}
+    p["notes"] = {}
+    if "replicas" in grp and isinstance(grp["replicas"], h5py.Group):
+        rg = grp["replicas"]
+        for key in rg.keys():
+            if isinstance(rg[key], h5py.Dataset):
+                p["replica_table"][key] = np.asarray(rg[key][()])
+        if "series" in rg:
+            for key in rg["series"].keys():
+                p["series"][canonical_observable(key)] = np.atleast_2d(np.asarray(rg["series"][key][()], float))
+        if "arrays" in rg:
+            for key in rg["arrays"].keys():
+                arr = np.asarray(rg["arrays"][key][()], float)
+                p["arrays"][key] = arr.reshape(arr.shape[0], -1) if arr.ndim >= 1 and arr.size else arr
+                if "array_lengths" in rg and key in rg["array_lengths"]:
+                    p["array_lengths"][key] = np.asarray(rg["array_lengths"][key][()], np.int64)
+    if "notes" in grp and isinstance(grp["notes"], h5py.Group):
+        p["notes"] = {k: _text(v) for k, v in grp["notes"].attrs.items()}
+    p["observables"] = {}
+    if "observables" in grp:
+        for key in grp["observables"].keys():
+            ds = grp["observables"][key]
+            v = np.asarray(ds[()], float).ravel()
+            entry = {"mean": float(v[0]) if v.size > 0 else math.nan,
+                     "stderr": float(v[1]) if v.size > 1 else math.nan,
+                     "samples": float(v[2]) if v.size > 2 else math.nan,
+                     "note": _text(ds.attrs["note"]) if "note" in ds.attrs else ""}
+            p["observables"][canonical_observable(key)] = entry
+    # Observables present only as series get their mean and standard error from the series.
+    for key, s in p["series"].items():
+        if key not in p["observables"]:
+            vals = s[np.isfinite(s)]
+            if vals.size:
+                p["observables"][key] = {
+                    "mean": float(vals.mean()),
+                    "stderr": float(vals.std(ddof=1) / math.sqrt(vals.size)) if vals.size > 1 else math.nan,
+                    "samples": float(vals.size), "note": "computed from the series"}
+    p["histograms"] = {}
+    p["profiles"] = {}
+    p["problems"] = []
+    if "histograms" in grp:
+        for key in grp["histograms"].keys():
+            canon = canonical_histogram(key)
+            try:
+                p["histograms"][canon] = _read_histogram(canon, grp["histograms"][key])
+            except (ValueError, KeyError) as exc:
+                p["problems"].append(f"histogram {key}: {exc}")
+    for key in p["arrays"]:
+        canon = canonical_histogram(key)
+        if canon in PROFILE_HISTOGRAMS:
+            prof = array_profile(canon, p, key)
+            if prof is not None:
+                p["profiles"][canon] = prof
+            else:
+                p["problems"].append(f"arrays/{key}: cannot split the rows into bins")
+    for canon in PAIR_HISTOGRAMS:
+        if canon in p["histograms"] and canon not in p["profiles"]:
+            p["profiles"][canon] = pair_profile(p["histograms"][canon], p)
+    if "c1c2_r" in p["histograms"] and "c1c2_r" not in p["profiles"]:
+        prof = value_profile(p["histograms"]["c1c2_r"])
+        if prof is not None:
+            p["profiles"]["c1c2_r"] = prof
+        else:
+            p["problems"].append("c1c2_r holds only counts: <c1.c2>(r) needs a mean or sum dataset")
+    if "profiles" in grp:
+        for key in grp["profiles"].keys():
+            g = grp["profiles"][key]
+            canon = canonical_histogram(key)
+            r = g["r"][()] if "r" in g else None
+            val = g["value"][()] if "value" in g else (g["mean"][()] if "mean" in g else None)
+            if r is not None and val is not None:
+                err = g["error"][()] if "error" in g else (g["stderr"][()] if "stderr" in g else None)
+                p["profiles"][canon] = Profile(canon, r, val, err, "profile stored in the file")
+    p["snapshot"] = snapshot_from_arrays(p)
+    for key in ("snapshot", "snapshots"):
+        if p["snapshot"] is None and key in grp and isinstance(grp[key], h5py.Group):
+            p["snapshot"] = _read_snapshot(grp[key])
+            break
+    return p
+
+
+def read_result(path):
+    """The whole file: {"path", "h5md": {...}, "parameters": {...}, "points": [dict, ...]}."""
+    out = {"path": str(path), "h5md": {}, "parameters": {}, "points": []}
+    with h5py.File(path, "r") as f:
+        if "h5md" in f:
+            g = f["h5md"]
+            out["h5md"]["version"] = [int(v) for v in np.atleast_1d(g.attrs.get("version", []))]
+            for sub in ("author", "creator"):
+                if sub in g:
+                    out["h5md"][sub] = {k: _text(v) for k, v in g[sub].attrs.items()}
+        if "parameters" in f:
+            out["parameters"] = {k: _text(v) for k, v in f["parameters"].attrs.items()}
+            for k in f["parameters"].keys():
+                if isinstance(f["parameters"][k], h5py.Dataset):
+                    out["parameters"].setdefault(k, _text(f["parameters"][k][()]))
+        if "points" in f:
+            names = sorted(f["points"].keys())
+            for name in names:
+                if isinstance(f["points"][name], h5py.Group):
+                    out["points"].append(read_point(f["points"][name], name))
+    out["points"].sort(key=lambda p: (p.get("phi", 0.0), p.get("alpha", 0.0), p["name"]))
+    return out
+
+
+def observable(point, name):
+    """(mean, stderr) of a canonical observable, or None."""
+    o = point["observables"].get(name)
+    if o is None or not np.isfinite(o["mean"]):
+        return None
+    return o["mean"], o["stderr"]
+
+
+def has_any(points, names):
+    return any(observable(p, n) is not None for p in points for n in names)
+
+
+def scan_groups(points):
+    """Points grouped into alpha scans: {(phi, N, K, dim): [points sorted by alpha]}."""
+    groups = {}
+    for p in points:
+        key = (p.get("phi"), p.get("N"), p.get("K"), p.get("dim", 2))
+        groups.setdefault(key, []).append(p)
+    for key in groups:
+        groups[key].sort(key=lambda p: p.get("alpha", 0.0))
+    return dict(sorted(groups.items(), key=lambda kv: tuple(-1 if v is None else v for v in kv[0])))
+
+
+def group_label(key, show_N=True, show_K=True):
+    phi, N, K, d = key
+    parts = [f"phi={phi:g}"]
+    if show_N and N is not None:
+        parts.append(f"N={N}")
+    if show_K and K is not None:
+        parts.append(f"K={K:g}")
+    return ", ".join(parts)

@@ -1,0 +1,101 @@
+#!/usr/bin/python3
+"""Expected cost of a scan table in core-hours.
+
+    jobs/cost.py TABLE [TABLE ...] [--config INI] [--rate-K10 COLLISIONS_PER_S] [--ntasks N]
+
+Model (docs/jobs.md, "Cost"): a replica simulates (equilibration + production) x N pair
+collisions ("collisions per particle" is pair collisions / N, as kickgas counts them). One core
+runs r(K) = r10 x 10/K pair collisions per second at N = 5041, with r10 = 0.5e6 /s: 0.5 M/s at
+K = 10 and 0.05 M/s at K = 100, because the kicks dominate the work (K kicks of all N particles
+per Enskog mean free time against N omega_E/2 collisions). So
+
+    core-hours = sum over rows of  points x replicas x (equilibration + production) x N / r(K) / 3600
+
+with points = (number of alphas) x (number of phis) of the row. Options come from the row's extra
+columns, else the config (--config, the table's "#config:" line, or TABLE.ini), else kickgas's
+defaults. Calibrate r10 on your machine from the collisions_per_second of a short run (kickgas
+run ... --production 20 prints it as coll/s); at small alpha omega/omega_E > 1 so there are fewer
+kicks per collision and the estimate errs on the safe side, but the collapse guards and
+recollision-dominated dynamics can slow a run down.
+"""
+import argparse
+import os
+import shlex
+import sys
+
+DEFAULTS = {"N": 1000.0, "kicks-per-collision": 10.0, "equilibration": 50.0, "production": 200.0}
+
+
+def read_ini(path):
+    out = {}
+    with open(path) as f:
+        for line in f:
+            line = line.split("#", 1)[0].strip()
+            if "=" in line:
+                k, v = (x.strip() for x in line.split("=", 1))
+                out[k] = v
+    return out
+
+
+def table_config(table):
+    with open(table) as f:
+        for line in f:
+            s = line.strip()
+            if s.startswith("#") and s[1:].strip().startswith("config:"):
+                return os.path.join(os.path.dirname(os.path.abspath(table)), s[1:].strip()[7:].strip().split()[0])
+    ini = table[:-4] + ".ini" if table.endswith(".tsv") else None
+    return ini if ini and os.path.exists(ini) else None
+
+
+def rows(table):
+    with open(table) as f:
+        for line in f:
+            s = line.strip()
+            if s and not s.startswith("#"):
+                yield s.split()
+
+
+def row_cost(fields, common, rate10):
+    alphas, phis, replicas = fields[0].split(","), fields[1].split(","), int(fields[2])
+    opts = dict(DEFAULTS)
+    opts.update({k: float(v) for k, v in common.items() if k in DEFAULTS})
+    extra = shlex.split(" ".join(fields[5:]))
+    for i, tok in enumerate(extra):
+        if tok.startswith("--") and tok[2:] in DEFAULTS and i + 1 < len(extra):
+            opts[tok[2:]] = float(extra[i + 1])
+    points = len(alphas) * len(phis)
+    collisions = points * replicas * (opts["equilibration"] + opts["production"]) * opts["N"]
+    rate = rate10 * 10.0 / opts["kicks-per-collision"]
+    return collisions, rate, collisions / rate / 3600.0, opts
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description="Expected cost of scan tables in core-hours.")
+    ap.add_argument("tables", nargs="+")
+    ap.add_argument("--config", help="INI with the common options (default: from the table)")
+    ap.add_argument("--rate-K10", type=float, default=0.5e6, help="pair collisions per second per core at K = 10")
+    ap.add_argument("--ntasks", type=int, default=1, help="ranks per array task, for the wall time")
+    a = ap.parse_args(argv)
+    grand = 0.0
+    for table in a.tables:
+        cfg = a.config or table_config(table)
+        common = read_ini(cfg) if cfg else {}
+        print(f"{table} (options: {cfg or 'kickgas defaults'})")
+        print(f"  {'alphas':<12}{'phis':<10}{'R':>4}{'N':>7}{'K':>6}{'coll/replica':>14}{'core-h':>9}{'wall-h':>8}")
+        total = 0.0
+        for fields in rows(table):
+            coll, rate, ch, o = row_cost(fields, common, a.rate_K10)
+            reps = int(fields[2]) * len(fields[0].split(",")) * len(fields[1].split(","))
+            wall = ch / min(a.ntasks, reps)
+            total += ch
+            print(f"  {fields[0]:<12}{fields[1]:<10}{fields[2]:>4}{o['N']:>7.0f}{o['kicks-per-collision']:>6g}"
+                  f"{coll / reps:>14.3g}{ch:>9.3f}{wall:>8.3f}")
+        print(f"  total {total:.2f} core-hours")
+        grand += total
+    if len(a.tables) > 1:
+        print(f"all tables: {grand:.2f} core-hours")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,471 @@
+#!/usr/bin/python3
+"""Tests of analysis/: kinetic_theory.py, kickgas_results.py, figures.py, report.py.
+
+    /usr/bin/python3 tests/analysis/test_analysis.py [-v]
+
+Runs on synthetic result files written by make_fake_result.py (the full set of observables and
+a thermo-only file) and, when the environment variable KICKGAS_BINARY names a kickgas binary
+whose `run --output` writes a result file, on a real tiny run too (skipped otherwise, with the
+reason). Registered with ctest as `analysis` (label unit).
+"""
+import base64
+import math
+import os
+import re
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import unittest
+import zlib
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
+ANALYSIS = os.path.join(ROOT, "analysis")
+sys.path.insert(0, ANALYSIS)
+sys.path.insert(0, HERE)
+
+import h5py  # noqa: E402
+import numpy as np  # noqa: E402
+
+import kickgas_results as kr  # noqa: E402
+import kinetic_theory as kt  # noqa: E402
+import make_fake_result  # noqa: E402
+
+PYTHON = "/usr/bin/python3"
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def check_png(testcase, data, where):
+    """A PNG: signature, an IHDR chunk with a sane size, and a correct IHDR CRC."""
+    testcase.assertGreater(len(data), 1000, f"{where}: suspiciously small PNG ({len(data)} bytes)")
+    testcase.assertEqual(data[:8], PNG_SIGNATURE, f"{where}: not a PNG")
+    length, kind = struct.unpack(">I4s", data[8:16])
+    testcase.assertEqual(kind, b"IHDR", where)
+    width, height = struct.unpack(">II", data[16:24])
+    testcase.assertTrue(100 <= width <= 5000 and 100 <= height <= 5000, f"{where}: {width}x{height}")
+    crc = struct.unpack(">I", data[16 + length:20 + length])[0]
+    testcase.assertEqual(crc, zlib.crc32(data[12:16 + length]) & 0xFFFFFFFF, f"{where}: IHDR CRC")
+
+
+def run_script(script, *args, timeout=300):
+    return run_scripts((script, *args), timeout=timeout)[0]
+
+
+def run_scripts(*calls, timeout=300):
+    """Runs analysis scripts [(script, arg, ...), ...] concurrently; returns their stdouts."""
+    procs = [(c, subprocess.Popen([PYTHON, os.path.join(ANALYSIS, c[0]), *c[1:]], stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True)) for c in calls]
+    outs = []
+    for c, proc in procs:
+        stdout, stderr = proc.communicate(timeout=timeout)
+        if proc.returncode != 0:
+            raise AssertionError(f"{' '.join(c)} failed ({proc.returncode}):\n{stdout}\n{stderr}")
+        outs.append(stdout)
+    return outs
+
+
+class KineticTheory(unittest.TestCase):
+    """The Python formulas reproduce the values docs/theory.md quotes (and the C++ library tests)."""
+
+    def test_enskog_reference_state(self):
+        self.assertAlmostEqual(float(kt.chi_E(0.05, 2)), 1.0837950138504155, places=13)  # paper: 1.084
+        for phi in (0.05, 0.2, 0.5):
+            for d in (2, 3):
+                self.assertAlmostEqual(float(kt.Z_E(1.0, phi, d)), float(kt.Z_elastic_reference(phi, d)), places=12)
+        # T_E inverts xi0^2 = Gamma_E(T_E)
+        for alpha in (0.0, 0.5, 0.9):
+            xi = float(kt.Gamma_E(1.7, alpha, 0.2, 2))
+            self.assertAlmostEqual(float(kt.T_E(xi, alpha, 0.2, 2)), 1.7, places=12)
+        # 2D textbook collision rate 2 n sigma sqrt(pi T/m)
+        n = float(kt.number_density(0.1, 2))
+        self.assertAlmostEqual(float(kt.omega0(1.3, 0.1, 2)), 2 * n * math.sqrt(math.pi * 1.3), places=12)
+
+    def test_a2(self):
+        self.assertAlmostEqual(float(kt.a2_sonine(0.0, 2)), 16 / 185, places=14)
+        self.assertAlmostEqual(float(kt.a2_sonine(0.0, 3)), 16 / 241, places=14)
+        self.assertEqual(float(kt.a2_sonine(1.0, 2)), 0.0)
+        self.assertAlmostEqual(float(kt.a2_sonine(1 / math.sqrt(2), 2)), 0.0, places=14)
+
+    def test_molecular_chaos_averages(self):
+        self.assertAlmostEqual(float(kt.coll_c1_squared(0.1, 2)), 1.25 * (1 + 0.35 * 0.1), places=14)
+        self.assertAlmostEqual(float(kt.coll_G_squared(0.1, 2)), 0.5 * (1 + 0.05), places=14)
+        self.assertAlmostEqual(float(kt.coll_gstar_squared(0.6, 0.0, 2)), 3 - 2 * (1 - 0.36), places=14)
+        self.assertAlmostEqual(kt.coll_abs_cos_theta(2), math.pi / 4, places=14)
+        for d in (2, 3):
+            self.assertAlmostEqual(kt.coll_cos_psi12(d), kt.COS_PSI12_MC[d], places=8)
+            self.assertAlmostEqual(kt.coll_psi12_degrees(d), kt.PSI12_DEG_MC[d], places=6)
+            self.assertAlmostEqual(kt.coll_avg_E_gn_cosm(0, 1, d), 2.0 ** 0 * math.gamma((d + 1) / 2)
+                                   * math.gamma(1.5) / math.gamma((d + 2) / 2), places=14)
+
+    def test_distributions_are_normalised(self):
+        x = np.linspace(0.0, 14.0, 140001)
+        for d in (2, 3):
+            for f, second in ((lambda v: kt.P_colliding_speed(v, d), (2 * d + 1) / 4),
+                              (lambda g: kt.P_relative_speed(g, 0.05, d), (d + 1) * (1 + 0.05 / 4)),
+                              (lambda G: kt.P_cm_speed(G, 0.05, d), d / 4 + (d + 2) * 0.05 / 16),
+                              (lambda c: kt.P_speed(c, 0.05, d), d / 2)):
+                p = f(x)
+                self.assertAlmostEqual(np.trapz(p, x), 1.0, places=6)
+                self.assertAlmostEqual(np.trapz(p * x * x, x), second, places=6)
+            y = np.linspace(-30.0, 30.0, 600001)
+            p = kt.P_c1_dot_c2(y, d)
+            self.assertAlmostEqual(np.trapz(p, y), 1.0, places=7)
+            self.assertAlmostEqual(np.trapz(p * y, y), -0.25, places=7)
+            xs, w = kt._tanh_sinh(-1.0, 1.0)
+            self.assertAlmostEqual(float((kt.P_cos_psi12(xs, d) * w).sum()), 1.0, places=6)
+            self.assertAlmostEqual(float(np.trapz(kt.P_impact_parameter(x[x <= 1], d), x[x <= 1])), 1.0, places=6)
+
+    def test_B_relations_at_enskog(self):
+        # All B = 1 and T = T_E: the appendix formulas return the molecular-chaos values.
+        self.assertAlmostEqual(float(kt.coll_c1_dot_c2_from_B(1, 1, 1, 2)), -0.25, places=14)
+        self.assertAlmostEqual(float(kt.coll_c1_squared_from_B(1, 1, 1, 2)), 1.25, places=14)
+        self.assertAlmostEqual(float(kt.c1_dot_c2_dyn_precollision_from_B(1, 1, 1, 2)), 0.0, places=14)
+        self.assertAlmostEqual(float(kt.c1_dot_c2_dyn_from_B(1, 1, 1, 1, 0.4, 2)), 0.15, places=14)
+        self.assertAlmostEqual(float(kt.Z_from_B22(1.0, 1.0, 0.3, 0.2, 2)), float(kt.Z_E(0.3, 0.2, 2)), places=14)
+
+
+class FakeResultFile(unittest.TestCase):
+    """Reader, figures and report on a synthetic file with every observable."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="kickgas-analysis-")
+        cls.path = os.path.join(cls.tmp, "fake.h5")
+        make_fake_result.make_fake_result(cls.path, alphas=(0.0, 0.3, 0.6, 0.9, 1.0), phis=(0.05, 0.2), N=800,
+                                          replicas=2, batches=6, seed=3)
+        cls.res = kr.read_result(cls.path)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def test_metadata_and_points(self):
+        r = self.res
+        self.assertEqual(r["h5md"]["version"], [1, 1])
+        self.assertEqual(r["h5md"]["creator"]["name"], "kickgas")
+        self.assertEqual(r["parameters"]["N"], "800")
+        self.assertEqual(len(r["points"]), 10)
+        p = r["points"][0]
+        self.assertEqual((p["alpha"], p["phi"], p["N"], p["dim"], p["K"]), (0.0, 0.05, 800, 2, 10.0))
+        self.assertEqual(sorted(kr.scan_groups(r["points"])), [(0.05, 800, 10.0, 2), (0.2, 800, 10.0, 2)])
+
+    def test_observables_equal_the_datasets_and_the_series(self):
+        with h5py.File(self.path, "r") as f:
+            for p in self.res["points"]:
+                g = f["points"][p["name"]]
+                for name in ("T_over_TE", "omega_over_omegaE", "Z", "a2", "B_0_0", "c1c2_coll", "Y_minus"):
+                    if name not in g["observables"]:
+                        continue
+                    ds = g["observables"][name][()]
+                    o = p["observables"][name]
+                    self.assertEqual((o["mean"], o["stderr"], o["samples"]), tuple(float(v) for v in ds))
+                    s = g["replicas"]["series"][name][()]
+                    self.assertTrue(np.isnan(s).any(), "the fake series are NaN-padded")
+                    vals = s[np.isfinite(s)]
+                    self.assertAlmostEqual(o["mean"], vals.mean(), places=12)
+                    self.assertAlmostEqual(o["stderr"], vals.std(ddof=1) / math.sqrt(vals.size), places=12)
+                    np.testing.assert_array_equal(p["series"][name], s)
+        undriven = [p for p in self.res["points"] if p["alpha"] == 1.0]
+        self.assertTrue(undriven and all("T_over_TE" not in p["observables"] for p in undriven))
+        self.assertIn("heavy tail", self.res["points"][0]["observables"]["B_0_0"]["note"])
+
+    def test_histogram_densities(self):
+        for p in self.res["points"]:
+            for name in ("P_b", "P_g", "P_v", "P_c1c2", "P_cos_psi12"):
+                h = p["histograms"][name]
+                inside = h.counts.sum() / h.total
+                self.assertAlmostEqual(float((h.density * h.widths).sum()), inside, places=12)
+                self.assertLessEqual(inside, 1.0)
+            # Molecular chaos at alpha = 1: P(b) uniform, within 5 Poisson standard errors per bin
+            if p["alpha"] == 1.0:
+                h = p["histograms"]["P_b"]
+                self.assertLess(np.max(np.abs(h.density - 1.0) / h.density_err), 5.0)
+
+    def test_profiles_from_arrays(self):
+        """g(r) & co. from replicas/arrays: the mean of all per-batch rows, on the note's r grid."""
+        with h5py.File(self.path, "r") as f:
+            for p in self.res["points"]:
+                g, gm, gp, cc = (p["profiles"][k] for k in ("g_r", "g_r_minus", "g_r_plus", "c1c2_r"))
+                self.assertIn("mean of the per-batch rows", g.method)
+                np.testing.assert_allclose(g.r, 1.0 + 0.02 * (np.arange(150) + 0.5), rtol=1e-13)
+                arr = f["points"][p["name"]]["replicas"]["arrays"]["g_r"][()]
+                lengths = f["points"][p["name"]]["replicas"]["array_lengths"]["g_r"][()]
+                rows = np.concatenate([arr[r, :lengths[r]].reshape(-1, 150) for r in range(arr.shape[0])])
+                self.assertEqual(rows.shape[0], 6 + 5)          # the last replica has a batch less
+                np.testing.assert_allclose(g.value, rows.mean(axis=0), rtol=1e-12)
+                np.testing.assert_allclose(g.error, rows.std(axis=0, ddof=1) / math.sqrt(rows.shape[0]), rtol=1e-10)
+                self.assertLess(abs(float(np.mean(g.value[g.r > 3.0])) - 1.0), 0.03)
+                np.testing.assert_allclose(g.value, 0.5 * (gm.value + gp.value), rtol=1e-12)   # eq. sumY
+                y, e = kr.extrapolate_to_contact(gm)
+                self.assertTrue(np.isfinite(y) and e > 0)
+                if p["phi"] == 0.2:
+                    snap = p["snapshot"]
+                    self.assertEqual(snap["frame_kind"], "replica")
+                    self.assertEqual(snap["x"].shape, (2, 800))
+                else:
+                    self.assertIsNone(p["snapshot"])
+
+    def test_histogram_layout(self):
+        """The alternative forms: pair-distance histograms with a samples attribute, a snapshot
+        group with frames in time."""
+        path = os.path.join(self.tmp, "hist.h5")
+        make_fake_result.make_fake_result(path, alphas=(0.2, 1.0), phis=(0.2,), N=500, replicas=1, batches=3,
+                                          layout="histograms")
+        res = kr.read_result(path)
+        import figures
+        for p in res["points"]:
+            g, gm, gp = (p["profiles"][k] for k in ("g_r", "g_r_minus", "g_r_plus"))
+            self.assertIn("ideal-gas", g.method)
+            self.assertLess(abs(float(np.mean(g.value[g.r > 3.0])) - 1.0), 0.03)
+            np.testing.assert_allclose(g.value, 0.5 * (gm.value + gp.value), rtol=1e-12)
+            self.assertEqual(p["snapshot"]["frame_kind"], "time")
+        self.assertEqual(res["points"][0]["snapshot"]["x"].shape, (4, 500))
+        figs = figures.fig_snapshots(res)
+        self.assertEqual([f.key for f in figs], ["fig14_snapshots_alpha0.2_phi0.2"])
+        figures.plt.close(figs[0].fig)
+
+    def test_aliases(self):
+        path = os.path.join(self.tmp, "aliases.h5")
+        with h5py.File(path, "w") as f:
+            g = f.create_group("points/point_000")
+            g.attrs["alpha"], g.attrs["phi"], g.attrs["N"], g.attrs["dim"] = 0.5, 0.2, 100, 2
+            g.create_dataset("observables/B00", data=[2.0, 0.1, 10])
+            g.create_dataset("observables/omega_over_omega_E", data=[1.5, 0.01, 10])
+            g.create_dataset("replicas/series/c1_dot_c2_coll", data=[[0.1, 0.2], [0.3, np.nan]])
+            h = g.create_group("histograms/P_r")
+            h.create_dataset("counts", data=np.array([1, 2, 3], np.uint64))
+            h.attrs["lo"], h.attrs["hi"], h.attrs["underflow"], h.attrs["overflow"] = 0.0, 3.0, 0, 4
+        p = kr.read_result(path)["points"][0]
+        self.assertEqual(p["observables"]["B_0_0"]["mean"], 2.0)
+        self.assertEqual(p["observables"]["omega_over_omegaE"]["mean"], 1.5)
+        self.assertAlmostEqual(p["observables"]["c1c2_coll"]["mean"], 0.2, places=14)   # from the series
+        h = p["histograms"]["P_g"]
+        np.testing.assert_allclose(h.edges, [0, 1, 2, 3])
+        np.testing.assert_allclose(h.density, np.array([1, 2, 3]) / 10.0)
+        self.assertIsNone(p["snapshot"])
+
+    def test_figures_and_report(self):
+        out = os.path.join(self.tmp, "figs")
+        report = os.path.join(self.tmp, "report.html")
+        stdout, _ = run_scripts(("figures.py", self.path, "--out", out, "--dpi", "50"),
+                                ("report.py", self.path, "--out", report, "--dpi", "40"))
+        pngs = sorted(f for f in os.listdir(out) if f.endswith(".png"))
+        for f in pngs:
+            with open(os.path.join(out, f), "rb") as fh:
+                check_png(self, fh.read(), f)
+        expected = ["fig01_T_omega", "fig02_a2"] + [
+            f"{k}_phi{phi}" for phi in ("0.05", "0.2") for k in (
+                "fig03_g_r", "fig04_contact", "fig05_pressure", "fig06_B_nn", "fig07_B_0m_B_n0",
+                "fig08_collisional_averages", "fig09_c1c2_r", "fig10_c1c2_contact", "fig11_P_b",
+                "fig12_P_cos_psi12", "fig13_P_c1c2", "fig16_P_c_collapse", "tab1_recollisions",
+                "extra_P_g_P_G", "extra_speed_distribution")] + [
+            "fig14_snapshots_alpha0_phi0.2", "fig15_cold_hot_alpha0_phi0.2", "extra_energy_balance"]
+        for key in expected:
+            self.assertIn(key + ".png", pngs)
+        self.assertNotIn("skipped", stdout)
+        with open(os.path.join(out, "recollisions_phi0.2.tsv")) as fh:
+            lines = fh.read().splitlines()
+        self.assertEqual(lines[0].split("\t")[:2], ["alpha", "R0_percent"])
+        self.assertEqual(len(lines), 1 + 5)
+        with open(report, encoding="utf-8") as fh:
+            text = fh.read()
+        self.check_report(text, len(pngs))
+        self.assertIn("<th>K</th>", text)
+        self.assertIn("alpha = 0.3, phi = 0.2, N = 800", text)
+        t = self.res["points"][0]["observables"]["T_over_TE"]
+        self.assertIn(f"{t['mean']:.6g}", text)      # the per-point table prints the dataset's mean
+
+    def check_report(self, text, nfigures):
+        self.assertTrue(text.startswith("<!DOCTYPE html>") and text.rstrip().endswith("</html>"))
+        images = re.findall(r"src='data:image/png;base64,([A-Za-z0-9+/=]+)'", text)
+        self.assertEqual(len(images), nfigures)
+        for i, b64 in enumerate(images):
+            check_png(self, base64.b64decode(b64), f"embedded image {i}")
+        self.assertNotRegex(text, r"(?i)(https?:|ftp:|//[a-z0-9.-]+\.[a-z]{2,}/)")
+        self.assertNotRegex(text, r"(?i)<(script|link|iframe)\b")
+        self.assertEqual(len(re.findall(r"(?i)\bsrc=", text)), nfigures)   # nothing else is loaded
+        self.assertIn("<table>", text)
+        self.assertIn("Measured values and kinetic theory", text)
+        self.assertIn("&plusmn;", text)
+
+
+class ThermoOnlyFile(unittest.TestCase):
+    """A file with only the thermo series: the figures it can, and notes for the rest."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="kickgas-analysis-thermo-")
+        cls.path = os.path.join(cls.tmp, "thermo.h5")
+        make_fake_result.make_fake_result(cls.path, alphas=(0.2, 0.8, 1.0), phis=(0.2,), N=500, replicas=1,
+                                          batches=4, thermo_only=True)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def test_figures_and_report(self):
+        out = os.path.join(self.tmp, "figs")
+        report = os.path.join(self.tmp, "report.html")
+        stdout, _ = run_scripts(("figures.py", self.path, "--out", out, "--dpi", "50"),
+                                ("report.py", self.path, "--out", report, "--dpi", "40"))
+        pngs = sorted(os.listdir(out))
+        self.assertEqual(pngs, ["extra_energy_balance.png", "fig01_T_omega.png", "fig02_a2.png",
+                                "fig05_pressure_phi0.2.png"])
+        self.assertIn("skipped fig11_P_b: no P_b histogram", stdout)
+        with open(report, encoding="utf-8") as fh:
+            text = fh.read()
+        FakeResultFile.check_report(self, text, 4)
+        self.assertIn("Not drawn", text)
+        self.assertIn("no B_n_n observables", text)
+
+
+class RealRun(unittest.TestCase):
+    """A tiny real run (skipped unless KICKGAS_BINARY is set and its run --output works)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.binary = os.environ.get("KICKGAS_BINARY", "")
+        cls.tmp = tempfile.mkdtemp(prefix="kickgas-analysis-real-")
+        cls.path = os.path.join(cls.tmp, "x.h5")
+        cls.skip = None
+        if not cls.binary or not os.access(cls.binary, os.X_OK):
+            cls.skip = "KICKGAS_BINARY not set or not executable"
+            return
+        probe = subprocess.run([cls.binary, "run", "--observables", "no-such-observable"], capture_output=True,
+                               text=True, timeout=60)
+        m = re.search(r"allowed: ([^\n]*)", probe.stderr)
+        names = [n.strip() for n in m.group(1).split(",")] if m else ["thermo"]
+        cmd = [cls.binary, "run", "--alpha", "0.5,0.9", "--phi", "0.2", "--N", "200", "--production", "20",
+               "--equilibration", "5", "--replicas", "2", "--quiet", "--output", cls.path,
+               "--observables", ",".join(names)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=cls.tmp)
+        if proc.returncode != 0 or not os.path.exists(cls.path):
+            cls.skip = f"kickgas run --output did not write a result file (exit {proc.returncode}): " \
+                       f"{proc.stderr.strip()[-300:]}"
+            return
+        with h5py.File(cls.path, "r") as f:
+            if "points" not in f:
+                cls.skip = "the result file has no /points group yet"
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def setUp(self):
+        if self.skip:
+            self.skipTest(self.skip)
+
+    def test_reader_numbers(self):
+        res = kr.read_result(self.path)
+        self.assertEqual(len(res["points"]), 2)
+        self.assertEqual(sorted(p["alpha"] for p in res["points"]), [0.5, 0.9])
+        with h5py.File(self.path, "r") as f:
+            for p in res["points"]:
+                self.assertEqual((p["phi"], p["N"], p["replicas"]), (0.2, 200, 2))
+                obs = f["points"][p["name"]]["observables"]
+                for name in ("T_over_TE", "omega_over_omegaE", "Z", "a2"):
+                    ds = obs[name][()]
+                    self.assertEqual(p["observables"][name]["mean"], float(ds[0]))
+                    s = p["series"][name]
+                    self.assertEqual(s.shape[0], 2)
+                    vals = s[np.isfinite(s)]
+                    self.assertAlmostEqual(float(ds[0]), float(vals.mean()), delta=1e-12 * max(1.0, abs(ds[0])))
+                    self.assertEqual(int(ds[2]), vals.size)
+                self.assertGreater(p["observables"]["T_over_TE"]["mean"], 0.9)
+                eb = p["observables"]["energy_balance"]          # exactly 1 in the steady state
+                self.assertLess(abs(eb["mean"] - 1.0), 5.0 * eb["stderr"] + 0.01)
+
+    def test_figures_and_report(self):
+        out = os.path.join(self.tmp, "figs")
+        report = os.path.join(self.tmp, "report.html")
+        run_scripts(("figures.py", self.path, "--out", out, "--dpi", "50"),
+                    ("report.py", self.path, "--out", report, "--dpi", "40"))
+        pngs = sorted(os.listdir(out))
+        self.assertIn("fig01_T_omega.png", pngs)
+        for f in pngs:
+            if f.endswith(".png"):
+                with open(os.path.join(out, f), "rb") as fh:
+                    check_png(self, fh.read(), f)
+        with open(report, encoding="utf-8") as fh:
+            FakeResultFile.check_report(self, fh.read(), len([f for f in pngs if f.endswith(".png")]))
+
+    def test_run_table_on_two_ranks(self):
+        """jobs/run_table.sh with the real binary: two rows (disjoint replicas of the same points)
+        on 2 MPI ranks, kickgas merge, analysis."""
+        out = os.path.join(self.tmp, "table")
+        env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+                   OMPI_MCA_rmaps_base_oversubscribe="1")
+        proc = subprocess.run([os.path.join(ROOT, "jobs", "run_table.sh"),
+                               os.path.join(ROOT, "jobs", "scans", "smoke.tsv"), "--out", out, "--np", "2",
+                               "--bin", self.binary], capture_output=True, text=True, env=env, timeout=600)
+        if proc.returncode != 0 and "unknown command 'merge'" in proc.stdout + proc.stderr:
+            self.skipTest("kickgas merge is not available yet")
+        self.assertEqual(proc.returncode, 0, proc.stdout[-2000:] + proc.stderr[-2000:])
+        res = kr.read_result(os.path.join(out, "merged.h5"))
+        self.assertEqual([(p["alpha"], p["phi"]) for p in res["points"]], [(0.5, 0.2), (0.9, 0.2)])
+        for p in res["points"]:
+            self.assertEqual(sorted(p["replica_table"]["replica"].tolist()), [0, 1])
+            s = p["series"]["T_over_TE"]
+            self.assertAlmostEqual(p["observables"]["T_over_TE"]["mean"], float(s[np.isfinite(s)].mean()),
+                                   delta=1e-12)
+        self.assertTrue(os.path.exists(os.path.join(out, "report.html")))
+
+
+class JobScripts(unittest.TestCase):
+    """jobs/ without Slurm: syntax, the cost model, and run_table.sh end to end with the stand-in
+    binary (tests/slurm/fake_kickgas.py); tests/slurm/run_slurm_test.sh covers Slurm itself."""
+
+    def test_shell_syntax(self):
+        jobs = os.path.join(ROOT, "jobs")
+        for f in ("scan_array.sbatch", "merge.sbatch", "submit_scan.sh", "run_table.sh"):
+            path = os.path.join(jobs, f)
+            self.assertTrue(os.access(path, os.X_OK), f)
+            subprocess.run(["bash", "-n", path], check=True)
+        subprocess.run(["bash", "-n", os.path.join(ROOT, "tests", "slurm", "run_slurm_test.sh")], check=True)
+
+    def test_cost_model(self):
+        out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"),
+                              os.path.join(ROOT, "jobs", "scans", "paper-phi0.2.tsv")],
+                             capture_output=True, text=True, check=True).stdout
+        # 12 points x 8 replicas x (200 + 2000) x 5041 collisions at 0.5e6 / s
+        expected = 12 * 8 * 2200 * 5041 / 0.5e6 / 3600
+        self.assertIn(f"total {expected:.2f} core-hours", out)
+        out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"),
+                              os.path.join(ROOT, "jobs", "scans", "paper-small-alpha-K100.tsv")],
+                             capture_output=True, text=True, check=True).stdout
+        self.assertIn(f"total {10 * 8 * 2200 * 5041 / 0.05e6 / 3600:.2f} core-hours", out)
+
+    def test_run_table_with_standin(self):
+        tmp = tempfile.mkdtemp(prefix="kickgas-run-table-")
+        try:
+            out = os.path.join(tmp, "out")
+            env = dict(os.environ, FAKE_KICKGAS_SECONDS="0")
+            proc = subprocess.run([os.path.join(ROOT, "jobs", "run_table.sh"),
+                                   os.path.join(ROOT, "jobs", "scans", "smoke.tsv"), "--out", out, "--np", "1",
+                                   "--bin", os.path.join(ROOT, "tests", "slurm", "fake_kickgas.py")],
+                                  capture_output=True, text=True, env=env, timeout=300)
+            self.assertEqual(proc.returncode, 0, proc.stdout + proc.stderr)
+            res = kr.read_result(os.path.join(out, "merged.h5"))
+            self.assertEqual([(p["alpha"], p["phi"]) for p in res["points"]], [(0.5, 0.2), (0.9, 0.2)])
+            for p in res["points"]:
+                self.assertEqual(sorted(p["replica_table"]["replica"].tolist()), [0, 1])
+                s = p["series"]["T_over_TE"]
+                self.assertAlmostEqual(p["observables"]["T_over_TE"]["mean"], float(s[np.isfinite(s)].mean()),
+                                       places=12)
+            self.assertTrue(os.path.exists(os.path.join(out, "report.html")))
+            self.assertTrue(os.path.exists(os.path.join(out, "figures", "fig01_T_omega.png")))
+            # a second run finds every row done and only merges again
+            proc = subprocess.run([os.path.join(ROOT, "jobs", "run_table.sh"),
+                                   os.path.join(ROOT, "jobs", "scans", "smoke.tsv"), "--out", out, "--np", "1",
+                                   "--no-analysis", "--bin", os.path.join(ROOT, "tests", "slurm", "fake_kickgas.py")],
+                                  capture_output=True, text=True, env=env, timeout=300)
+            self.assertEqual(proc.returncode, 0, proc.stderr)
+            self.assertEqual(proc.stdout.count("done ("), 2)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    unittest.main()
