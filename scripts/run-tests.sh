@@ -3,12 +3,12 @@
 # subsets. `scripts/run-tests.sh --all` also runs the long validation suites.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-./scripts/install-deps.sh
+KICKGAS_WITH_SLURM=1 ./scripts/install-deps.sh
 ./scripts/build.sh
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
 cd build
 if [ "${1:-}" = "--all" ]; then
   ctest --output-on-failure -j2
 else
-  ctest --output-on-failure -j2 -L 'unit|fast'
+  ctest --output-on-failure -j2 -L 'unit|fast|slurm'
 fi

@@ -35,7 +35,7 @@ set_tests_properties(analysis PROPERTIES LABELS unit TIMEOUT 600
 # and KICKGAS_WITH_SLURM=1 scripts/install-deps.sh; exit 77 = skipped). Run it with ctest -L slurm;
 # keep it out of the default set with ctest -L unit or ctest -LE slurm.
 add_test(NAME slurm COMMAND ${CMAKE_SOURCE_DIR}/tests/slurm/run_slurm_test.sh)
-set_tests_properties(slurm PROPERTIES LABELS slurm TIMEOUT 900 SKIP_RETURN_CODE 77
+set_tests_properties(slurm PROPERTIES LABELS slurm TIMEOUT 900 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
                      ENVIRONMENT "KICKGAS_BINARY=$<TARGET_FILE:kickgas>")
 
 # The extremes suite (lead's): FastExtremes.* also run in CI (label "fast").
@@ -43,3 +43,11 @@ add_executable(test_extremes test_extremes.cpp)
 target_link_libraries(test_extremes PRIVATE kickgas_core kickgas_warnings GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_extremes TEST_FILTER "FastExtremes.*" TEST_PREFIX "" PROPERTIES LABELS "extremes;fast" DISCOVERY_TIMEOUT 60)
 gtest_discover_tests(test_extremes TEST_FILTER "Extremes.*" TEST_PREFIX "slow." PROPERTIES LABELS "extremes" DISCOVERY_TIMEOUT 60)
+
+# The result file written collectively by 2 ranks: test_result_file's Parallel.* tests under
+# mpiexec (result-file helper's test; the binary has its own main with MPI_Init).
+add_test(NAME result_file_2ranks
+         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe
+                 $<TARGET_FILE:test_result_file> --gtest_filter=Parallel.*)
+set_tests_properties(result_file_2ranks PROPERTIES LABELS unit TIMEOUT 120
+                     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")

@@ -57,7 +57,8 @@ else
   if ! (cd "$work/probe" && "$bin" run --config "$repo/jobs/scans/smoke.ini" --alpha 0.9 --quiet \
         --output probe.h5 >probe.log 2>&1 && [ -e probe.h5 ] &&
         "$bin" merge -o merged.h5 probe.h5 >>probe.log 2>&1 && [ -e merged.h5 ]); then
-    mode=standin
+    cat "$work/probe/probe.log"
+    fail "$bin cannot run and merge the smoke scan (a stand-in is used only with KICKGAS_TEST_STANDIN=1)"
   fi
 fi
 if [ "$mode" = standin ]; then
