@@ -2,9 +2,10 @@
 // Observers read the engine's records and own their accumulators.
 //
 // Each observer turns its accumulators into one value per batch of the production run
-// ("series"), and keeps integer histograms (and, rarely, non-estimate arrays). merge() appends another instance's series and adds
-// its histograms, so merging the halves of a run equals the whole; the ensemble reduction relies
-// on it. An observer that is not switched on is never constructed, so it costs nothing.
+// ("series"), and keeps integer histograms and, for vectors that are not estimates, arrays.
+// merge() appends another instance's series and arrays and adds its histograms, so merging the
+// halves of a run equals the whole; the ensemble reduction relies on it. An observer that is
+// not switched on is never constructed, so it costs nothing.
 #include <cstdint>
 #include <map>
 #include <memory>
