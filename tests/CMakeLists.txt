@@ -12,9 +12,9 @@ endfunction()
 kickgas_test(test_theory SOURCES test_theory.cpp LABELS unit)
 kickgas_test(test_engine SOURCES test_engine.cpp LABELS unit)
 kickgas_test(test_rng SOURCES test_rng.cpp LABELS unit)
-kickgas_test(test_physics SOURCES test_physics.cpp LABELS physics)
+kickgas_test(test_physics SOURCES test_physics.cpp LABELS physics fast)
 kickgas_test(test_observables SOURCES test_observables.cpp LABELS unit)
-kickgas_test(test_physics_observables SOURCES test_physics_observables.cpp LABELS physics)
+kickgas_test(test_physics_observables SOURCES test_physics_observables.cpp LABELS physics fast)
 kickgas_test(test_result_file SOURCES test_result_file.cpp LABELS unit)
 
 # Checkpoint/restart: bit-identical results after SIGTERM and SIGKILL (lead's test).
