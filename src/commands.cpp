@@ -1,1 +1,316 @@
-// (being written)
+#include "kickgas/commands.hpp"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <charconv>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <set>
+#include <tuple>
+#include <utility>
+
+#include "kickgas/config.hpp"
+#include "kickgas/result_file.hpp"
+#include "kickgas/results.hpp"
+
+namespace kickgas {
+
+namespace {
+
+// Shortest text that reads back as the same double.
+std::string shortest(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string describe_point(const PointResult& pt) {
+  return "alpha=" + shortest(pt.model.alpha) + " phi=" + shortest(pt.model.phi);
+}
+
+struct Input {
+  std::string path;
+  RunConfigParams params;
+  std::vector<PointResult> points;
+  std::vector<PointStreams> streams;
+};
+
+void check_compatible(const Input& first, const Input& other) {
+  const auto& ignored = merge_ignored_options();
+  std::set<std::string> keys;
+  for (const auto& [k, v] : first.params.options) keys.insert(k);
+  for (const auto& [k, v] : other.params.options) keys.insert(k);
+  auto value = [](const Input& in, const std::string& key) {
+    auto it = in.params.options.find(key);
+    return it == in.params.options.end() ? std::string("(not set)") : it->second;
+  };
+  auto refuse = [&](const std::string& name, const std::string& a, const std::string& b) {
+    std::string allowed;
+    for (const auto& k : ignored) allowed += (allowed.empty() ? "" : ", ") + k;
+    throw UsageError(other.path + " and " + first.path + " come from incompatible configurations: " + name +
+                     " is " + a + " in " + first.path + " but " + b + " in " + other.path +
+                     " (only " + allowed + " may differ)");
+  };
+  for (const auto& key : keys) {
+    if (std::find(ignored.begin(), ignored.end(), key) != ignored.end()) continue;
+    if (key == "seed") continue;  // a property of each point: checked where points meet
+    const std::string a = value(first, key), b = value(other, key);
+    if (a != b) refuse(key, a, b);
+  }
+  if (first.params.code_version != other.params.code_version)
+    refuse("code_version", first.params.code_version, other.params.code_version);
+}
+
+struct MergedRow {
+  ReplicaRow row;
+  std::int64_t stream_point;
+  std::size_t input;
+};
+
+struct MergedPoint {
+  PointResult point;  // model and units from the first input that has it
+  std::uint64_t seed = 0;
+  std::size_t first_input = 0;
+  std::vector<MergedRow> rows;
+  Report histograms_and_notes;
+  std::vector<std::size_t> inputs;
+};
+
+// The distinct values in order of first appearance, as text; the common text when every input
+// wrote the same one.
+std::string list_option(const std::vector<Input>& inputs, const std::string& key, const std::vector<double>& values) {
+  bool same = true;
+  const auto& first = inputs.front().params.options;
+  auto f = first.find(key);
+  for (const auto& in : inputs) {
+    auto it = in.params.options.find(key);
+    same = same && f != first.end() && it != in.params.options.end() && it->second == f->second;
+  }
+  if (same) return f->second;
+  std::string out;
+  for (double v : values) out += (out.empty() ? "" : ",") + shortest(v);
+  return out;
+}
+
+// Different points whose replicas used the same random streams (seed, stream point, replica):
+// allowed, but their fluctuations are correlated, which the user should know.
+std::vector<std::string> shared_stream_warnings(const std::vector<PointResult>& points,
+                                                const std::vector<PointStreams>& streams) {
+  std::map<std::tuple<std::uint64_t, std::int64_t, int>, std::size_t> owner;
+  std::map<std::pair<std::size_t, std::size_t>, int> shared;
+  for (std::size_t p = 0; p < points.size(); ++p)
+    for (std::size_t k = 0; k < points[p].replicas.size(); ++k) {
+      const auto key = std::make_tuple(streams[p].seed, streams[p].stream_point[k], points[p].replicas[k].replica);
+      auto [it, fresh] = owner.emplace(key, p);
+      if (!fresh) ++shared[{it->second, p}];
+    }
+  std::vector<std::string> out;
+  for (const auto& [pair, n] : shared)
+    out.push_back("points " + describe_point(points[pair.first]) + " and " + describe_point(points[pair.second]) +
+                  " share the random streams of " + std::to_string(n) + " replica(s) (seed " +
+                  std::to_string(streams[pair.second].seed) +
+                  "): their fluctuations are correlated; runs of different points should use different seeds");
+  return out;
+}
+
+}  // namespace
+
+const std::vector<std::string>& merge_ignored_options() {
+  static const std::vector<std::string> names{"alpha",       "phi",   "replicas",  "first-replica",
+                                              "output",      "summary-json", "checkpoint-interval",
+                                              "resume",      "progress-interval", "quiet", "config"};
+  return names;
+}
+
+std::vector<std::string> merge_result_files(const std::vector<std::string>& paths, const std::string& output) {
+  if (paths.empty()) throw UsageError("no input files");
+  {
+    const std::filesystem::path p(output);
+    const auto dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
+    std::error_code ec;
+    if (!std::filesystem::is_directory(dir, ec))
+      throw UsageError("-o " + output + ": directory '" + dir.string() + "' does not exist");
+  }
+  std::vector<Input> inputs;
+  for (const auto& path : paths) {
+    Input in;
+    in.path = path;
+    try {
+      in.points = read_result_file(path, in.params, &in.streams);
+    } catch (const std::exception& e) {
+      throw UsageError(std::string("cannot read ") + e.what());
+    }
+    if (!inputs.empty()) check_compatible(inputs.front(), in);
+    inputs.push_back(std::move(in));
+  }
+
+  std::vector<MergedPoint> merged;
+  std::map<std::pair<double, double>, std::size_t> where;
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    auto& in = inputs[i];
+    for (std::size_t p = 0; p < in.points.size(); ++p) {
+      PointResult& pt = in.points[p];
+      const auto key = std::make_pair(pt.model.alpha, pt.model.phi);
+      auto [it, fresh] = where.emplace(key, merged.size());
+      if (fresh) {
+        merged.emplace_back();
+        merged.back().point.model = pt.model;
+        merged.back().point.units = pt.units;
+        merged.back().seed = in.streams[p].seed;
+        merged.back().first_input = i;
+      }
+      MergedPoint& mp = merged[it->second];
+      if (in.streams[p].seed != mp.seed)
+        throw UsageError("point " + describe_point(pt) + " has seed " + std::to_string(mp.seed) + " in " +
+                         inputs[mp.first_input].path + " but " + std::to_string(in.streams[p].seed) + " in " +
+                         in.path + ": the replicas of one point must come from one seed (disjoint replica "
+                         "ranges, --first-replica); only different points may have different seeds");
+      mp.inputs.push_back(i);
+      for (std::size_t k = 0; k < pt.replicas.size(); ++k)
+        mp.rows.push_back({std::move(pt.replicas[k]), in.streams[p].stream_point[k], i});
+      for (const auto& [name, h] : pt.merged.histograms) {
+        auto [hit, added] = mp.histograms_and_notes.histograms.emplace(name, h);
+        if (added) continue;
+        const Histogram& mine = hit->second;
+        if (mine.lo != h.lo || mine.hi != h.hi || mine.counts.size() != h.counts.size())
+          throw UsageError("histogram " + name + " of point " + describe_point(pt) + " has " +
+                           std::to_string(h.counts.size()) + " bins on [" + shortest(h.lo) + ", " + shortest(h.hi) +
+                           ") in " + in.path + " but " + std::to_string(mine.counts.size()) + " bins on [" +
+                           shortest(mine.lo) + ", " + shortest(mine.hi) + ") in an earlier input");
+        hit->second.merge(h);
+      }
+      for (const auto& [k, v] : pt.merged.notes) mp.histograms_and_notes.notes[k] = v;
+    }
+  }
+
+  std::vector<PointResult> points;
+  std::vector<PointStreams> streams;
+  std::vector<double> alphas, phis;
+  std::int64_t first_replica = std::numeric_limits<std::int64_t>::max();
+  std::set<std::size_t> counts;
+  for (std::size_t p = 0; p < merged.size(); ++p) {
+    MergedPoint& mp = merged[p];
+    std::stable_sort(mp.rows.begin(), mp.rows.end(),
+                     [](const MergedRow& a, const MergedRow& b) { return a.row.replica < b.row.replica; });
+    for (std::size_t k = 1; k < mp.rows.size(); ++k)
+      if (mp.rows[k].row.replica == mp.rows[k - 1].row.replica)
+        throw UsageError("replica " + std::to_string(mp.rows[k].row.replica) + " of point " +
+                         describe_point(mp.point) + " (seed " + std::to_string(mp.seed) + ") is in both " + inputs[mp.rows[k - 1].input].path + " and " + inputs[mp.rows[k].input].path);
+    PointResult pt = std::move(mp.point);
+    pt.index = static_cast<int>(p);
+    streams.push_back({mp.seed, {}});
+    for (auto& r : mp.rows) {
+      streams.back().stream_point.push_back(r.stream_point);
+      pt.replicas.push_back(std::move(r.row));
+    }
+    merge_replicas(pt);  // the rows' series in replica order (rows read from files carry no histograms)
+    pt.merged.histograms = std::move(mp.histograms_and_notes.histograms);
+    for (auto& [k, v] : mp.histograms_and_notes.notes) pt.merged.notes[k] = v;
+    if (std::find(alphas.begin(), alphas.end(), pt.model.alpha) == alphas.end()) alphas.push_back(pt.model.alpha);
+    if (std::find(phis.begin(), phis.end(), pt.model.phi) == phis.end()) phis.push_back(pt.model.phi);
+    if (!pt.replicas.empty()) first_replica = std::min<std::int64_t>(first_replica, pt.replicas.front().replica);
+    counts.insert(pt.replicas.size());
+    points.push_back(std::move(pt));
+  }
+
+  const std::vector<std::string> warnings = shared_stream_warnings(points, streams);
+
+  RunConfigParams params = inputs.front().params;
+  params.seed = streams.empty() ? params.seed : streams.front().seed;
+  params.options["seed"] = std::to_string(params.seed);
+  params.points = static_cast<std::int64_t>(points.size());
+  params.replicas_per_point = counts.size() == 1 ? static_cast<std::int64_t>(*counts.begin()) : 0;
+  params.first_replica = first_replica == std::numeric_limits<std::int64_t>::max() ? 0 : first_replica;
+  params.options["alpha"] = list_option(inputs, "alpha", alphas);
+  params.options["phi"] = list_option(inputs, "phi", phis);
+  params.options["replicas"] = std::to_string(params.replicas_per_point);
+  params.options["first-replica"] = std::to_string(params.first_replica);
+  params.options["output"] = output;
+  params.merged_from.clear();
+  for (const auto& in : inputs) {
+    if (in.params.merged_from.empty()) params.merged_from.push_back(in.path);
+    else params.merged_from.insert(params.merged_from.end(), in.params.merged_from.begin(), in.params.merged_from.end());
+  }
+  write_result_file(MPI_COMM_SELF, output, params, points, &streams);
+  return warnings;
+}
+
+int summary_command(int argc, const char* const* argv) {
+  bool json = false;
+  std::vector<std::string> files;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    if (a == "--help" || a == "-h") {
+      std::cout << "usage: kickgas summary RESULT.h5 [--json]\n"
+                   "  prints the summary table of a result file (with --json, the summary JSON)\n";
+      return 0;
+    }
+    if (a == "--json") json = true;
+    else if (!a.empty() && a[0] == '-') {
+      std::cerr << "kickgas summary: error: unknown option '" << a << "' (usage: kickgas summary RESULT.h5 [--json])\n";
+      return 2;
+    } else files.push_back(a);
+  }
+  if (files.size() != 1) {
+    std::cerr << "kickgas summary: error: expected one result file, got " << files.size()
+              << " (usage: kickgas summary RESULT.h5 [--json])\n";
+    return 2;
+  }
+  std::vector<PointResult> points;
+  try {
+    RunConfigParams params;
+    points = read_result_file(files[0], params);
+  } catch (const std::exception& e) {
+    std::cerr << "kickgas summary: error: cannot read " << e.what() << "\n";
+    return 2;
+  }
+  std::cout << (json ? summary_json(points) : summary_table(points));
+  return 0;
+}
+
+int merge_command(int argc, const char* const* argv) {
+  const char* usage = "usage: kickgas merge -o OUT.h5 IN.h5 [IN.h5 ...]";
+  std::string output;
+  std::vector<std::string> inputs;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    if (a == "--help" || a == "-h") {
+      std::cout << usage << "\n  merges result files of separate jobs (disjoint replicas of the same configuration)\n";
+      return 0;
+    }
+    if (a == "-o" || a == "--output") {
+      if (k + 1 >= argc) {
+        std::cerr << "kickgas merge: error: " << a << " needs a file name (" << usage << ")\n";
+        return 2;
+      }
+      output = argv[++k];
+    } else if (a.rfind("--output=", 0) == 0) {
+      output = a.substr(9);
+    } else if (!a.empty() && a[0] == '-') {
+      std::cerr << "kickgas merge: error: unknown option '" << a << "' (" << usage << ")\n";
+      return 2;
+    } else {
+      inputs.push_back(a);
+    }
+  }
+  if (output.empty() || inputs.empty()) {
+    std::cerr << "kickgas merge: error: " << (output.empty() ? "-o OUT.h5 is required" : "no input files")
+              << " (" << usage << ")\n";
+    return 2;
+  }
+  try {
+    for (const auto& w : merge_result_files(inputs, output)) std::cerr << "kickgas merge: warning: " << w << "\n";
+  } catch (const UsageError& e) {
+    std::cerr << "kickgas merge: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "kickgas merge: error: " << e.what() << "\n";
+    return 4;
+  }
+  return 0;
+}
+
+}  // namespace kickgas
