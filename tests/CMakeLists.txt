@@ -1,21 +1,28 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# kickgas_test(NAME SOURCES... [LABELS l1 l2]): one GoogleTest binary, registered with ctest.
+# kickgas_test(NAME SOURCES... LABEL l [FAST_FILTER pattern]): one GoogleTest binary, registered
+# with ctest under label l; the tests matching FAST_FILTER are registered a second time, prefixed
+# "fast.", under label "fast" (the subset CI runs). gtest_discover_tests cannot pass a list of
+# labels through, hence the second registration.
 function(kickgas_test name)
-  cmake_parse_arguments(KT "" "" "SOURCES;LABELS" ${ARGN})
+  cmake_parse_arguments(KT "" "LABEL;FAST_FILTER" "SOURCES" ${ARGN})
   add_executable(${name} ${KT_SOURCES})
   target_link_libraries(${name} PRIVATE kickgas_core kickgas_warnings GTest::gtest GTest::gtest_main)
-  gtest_discover_tests(${name} PROPERTIES LABELS "${KT_LABELS}" DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${KT_LABEL} DISCOVERY_TIMEOUT 60)
+  if(KT_FAST_FILTER)
+    gtest_discover_tests(${name} TEST_FILTER "${KT_FAST_FILTER}" TEST_PREFIX "fast."
+                         PROPERTIES LABELS fast DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
-kickgas_test(test_theory SOURCES test_theory.cpp LABELS unit)
-kickgas_test(test_engine SOURCES test_engine.cpp LABELS unit)
-kickgas_test(test_rng SOURCES test_rng.cpp LABELS unit)
-kickgas_test(test_physics SOURCES test_physics.cpp LABELS physics fast)
-kickgas_test(test_observables SOURCES test_observables.cpp LABELS unit)
-kickgas_test(test_physics_observables SOURCES test_physics_observables.cpp LABELS physics fast)
-kickgas_test(test_result_file SOURCES test_result_file.cpp LABELS unit)
+kickgas_test(test_theory SOURCES test_theory.cpp LABEL unit)
+kickgas_test(test_engine SOURCES test_engine.cpp LABEL unit)
+kickgas_test(test_rng SOURCES test_rng.cpp LABEL unit)
+kickgas_test(test_physics SOURCES test_physics.cpp LABEL physics FAST_FILTER "*")
+kickgas_test(test_observables SOURCES test_observables.cpp LABEL unit)
+kickgas_test(test_physics_observables SOURCES test_physics_observables.cpp LABEL physics FAST_FILTER "*")
+kickgas_test(test_result_file SOURCES test_result_file.cpp LABEL unit)
 
 # Checkpoint/restart: bit-identical results after SIGTERM and SIGKILL (lead's test).
 add_test(NAME checkpoint_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:kickgas>)
@@ -39,10 +46,7 @@ set_tests_properties(slurm PROPERTIES LABELS slurm TIMEOUT 900 RUN_SERIAL TRUE S
                      ENVIRONMENT "KICKGAS_BINARY=$<TARGET_FILE:kickgas>")
 
 # The extremes suite (lead's): FastExtremes.* also run in CI (label "fast").
-add_executable(test_extremes test_extremes.cpp)
-target_link_libraries(test_extremes PRIVATE kickgas_core kickgas_warnings GTest::gtest GTest::gtest_main)
-gtest_discover_tests(test_extremes TEST_FILTER "FastExtremes.*" TEST_PREFIX "" PROPERTIES LABELS "extremes;fast" DISCOVERY_TIMEOUT 60)
-gtest_discover_tests(test_extremes TEST_FILTER "Extremes.*" TEST_PREFIX "slow." PROPERTIES LABELS "extremes" DISCOVERY_TIMEOUT 60)
+kickgas_test(test_extremes SOURCES test_extremes.cpp LABEL extremes FAST_FILTER "FastExtremes.*")
 
 # The result file written collectively by 2 ranks: test_result_file's Parallel.* tests under
 # mpiexec (result-file helper's test; the binary has its own main with MPI_Init).

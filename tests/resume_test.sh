@@ -8,16 +8,26 @@ here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-common=(run --alpha 0.6 --phi 0.2 --N 600 --replicas 3 --equilibration 20 --production 900
+common=(run --alpha 0.6 --phi 0.2 --N 600 --replicas 3 --equilibration 20 --production 1500
         --batches 8 --quiet --progress-interval 0.05)
 args=("${common[@]}" --seed 17)
 
 "$kickgas" "${args[@]}" --output "$work/ref.h5" > /dev/null
 
+# Waits until the run in the background ($1 = pid) has written a checkpoint into $2, so that
+# the signal really comes in the middle of the run whatever the machine's load.
+wait_for_checkpoint() {
+  for _ in $(seq 400); do
+    if ls "$2"/task_* > /dev/null 2>&1; then sleep 0.3; break; fi
+    sleep 0.05
+  done
+  kill -0 "$1" 2> /dev/null || { echo "FAIL: the run ended before it could be interrupted"; exit 1; }
+}
+
 # 1. SIGTERM in the middle: exit status 5, checkpoints left, no result file.
 "$kickgas" "${args[@]}" --output "$work/term.h5" --checkpoint-interval 0.1 > /dev/null &
 pid=$!
-sleep 0.8
+wait_for_checkpoint "$pid" "$work/term.h5.ckpt"
 kill -TERM "$pid"
 status=0; wait "$pid" || status=$?
 [ "$status" -eq 5 ] || { echo "FAIL: SIGTERM exit status $status, expected 5"; exit 1; }
@@ -30,7 +40,7 @@ ls "$work/term.h5.ckpt"/task_* > /dev/null
 # 2. SIGKILL (no chance to clean up): resume from the last periodic checkpoint.
 "$kickgas" "${args[@]}" --output "$work/kill.h5" --checkpoint-interval 0.1 > /dev/null &
 pid=$!
-sleep 1.0
+wait_for_checkpoint "$pid" "$work/kill.h5.ckpt"
 kill -KILL "$pid"
 wait "$pid" || true
 [ ! -e "$work/kill.h5" ] || { echo "FAIL: a result file exists after SIGKILL"; exit 1; }
@@ -40,7 +50,7 @@ wait "$pid" || true
 # 3. A checkpoint of another configuration is refused (exit 2).
 "$kickgas" "${args[@]}" --output "$work/other.h5" --checkpoint-interval 0.1 > /dev/null &
 pid=$!
-sleep 0.6
+wait_for_checkpoint "$pid" "$work/other.h5.ckpt"
 kill -TERM "$pid"; wait "$pid" || true
 status=0
 "$kickgas" "${common[@]}" --seed 18 --output "$work/other.h5" --resume > /dev/null 2> "$work/err" || status=$?
