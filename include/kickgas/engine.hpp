@@ -12,6 +12,7 @@
 // precision however long the run.
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -379,6 +380,8 @@ class Engine {
     drift(j, t);
     const Vec<D> dr = minimum_image<D>(pos_[i] - pos_[j], box_, inv_box_);
     const double distance = dr.norm();
+    // Costly invariant checks live in debug builds (and in the tests, which check every record).
+    assert(distance > 1.0 - 1e-10 && "overlap beyond 1e-10 sigma at a collision");
     const Vec<D> normal = dr / distance;
     CollisionRecord<D> rec;
     rec.index = collisions_;
