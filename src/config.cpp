@@ -74,7 +74,7 @@ ModelParams RunConfig::point_model(int p) const {
 
 bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
   std::string alphas = "0.9", phis = "0.2", observables, drive = "auto", kick_scheme = "synchronous",
-              lattice = "hexagonal", config_file, guard = "none";
+              lattice = "hexagonal", config_file, guard = "none", snapshot_times;
   bool keep_mean_kick = false;
   po::options_description opts("kickgas run options (units: sigma = m = T_E = 1)");
   // clang-format off
@@ -97,7 +97,8 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
     ("production", po::value(&cfg.control.production)->default_value(200.0), "collisions per particle measured; > 0")
     ("batches", po::value(&cfg.control.batches)->default_value(16), "batches per replica for the error bars; 2 <= B <= 100000")
     ("sample-interval", po::value(&cfg.control.sample_interval)->default_value(1.0), "static samples every this many Enskog mean free times; > 0")
-    ("observables", po::value(&observables)->default_value(""), "optional observables, comma-separated (see docs/observables.md)")
+    ("observables", po::value(&observables)->default_value(""), "optional observables, comma-separated: velocity, rates, moments, collisional, structure, recollisions, snapshot (docs/observables.md)")
+    ("snapshot-times", po::value(&snapshot_times)->default_value(""), "snapshot observable: also take snapshots at these times, Enskog mean free times after the production start, comma-separated, increasing, >= 0")
     ("cell-side", po::value(&cfg.control.min_cell_side)->default_value(1.0), "engine tuning: smallest cell side, sigma; 1 <= x <= 10")
     ("max-cells-per-particle", po::value(&cfg.control.max_cells_per_particle)->default_value(4.0), "engine tuning: cap on cells / N at low density; 0.1 <= x <= 100")
     ("collapse-guard", po::value(&guard)->default_value(guard), "none | rotation | rotation-no-recollision | velocity-cutoff | tc | viscoelastic (docs/collapse-guards.md)")
@@ -202,6 +203,13 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
             "> 0 with --collapse-guard " + guard);
   if (c.guard.kind == GuardKind::TC)
     require("tc-time", c.guard.tc_time, c.guard.tc_time > 0.0 && std::isfinite(c.guard.tc_time), "> 0 with --collapse-guard tc");
+  if (!snapshot_times.empty()) {
+    c.snapshot_times = parse_list("snapshot-times", snapshot_times);
+    for (std::size_t k = 0; k < c.snapshot_times.size(); ++k)
+      require("snapshot-times", snapshot_times,
+              c.snapshot_times[k] >= 0.0 && (k == 0 || c.snapshot_times[k] > c.snapshot_times[k - 1]),
+              "increasing times >= 0");
+  }
   c.observables = parse_names(observables);
   const auto known = optional_observable_names();
   for (const auto& name : c.observables) {

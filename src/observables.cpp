@@ -26,7 +26,7 @@ std::unique_ptr<Observer<D>> make_optional(const std::string& name, const Observ
   if (name == "collisional") return std::make_unique<CollisionalObserver<D>>(ctx);
   if (name == "structure") return std::make_unique<StructureObserver<D>>(ctx);
   if (name == "recollisions") return std::make_unique<RecollisionObserver<D>>(ctx.model.N);
-  if (name == "snapshot") return std::make_unique<SnapshotObserver<D>>();
+  if (name == "snapshot") return std::make_unique<SnapshotObserver<D>>(ctx.snapshot_times);
   throw std::invalid_argument("unknown observable '" + name + "'");
 }
 

@@ -75,7 +75,9 @@ class ReplicaImpl final : public Replica::Impl {
       : model_(model), control_(control), units_(derive_units(model)),
         guard_(make_collapse_guard<D>(control.guard, model.alpha, model.N, key)),
         engine_(make_engine(model, control, key, units_, guard_.get())) {
-    observers_ = make_observers<D>(control.observables, ObserverContext{model, units_});
+    ObserverContext ctx{model, units_, {}};
+    for (double t : control.snapshot_times) ctx.snapshot_times.push_back(t / units_.omega_E);
+    observers_ = make_observers<D>(control.observables, ctx);
     eq_target_ = static_cast<std::uint64_t>(control.equilibration * model.N);
     per_batch_ = control.production * model.N / control.batches;
     target = eq_target_ + static_cast<std::uint64_t>(per_batch_ * control.batches);

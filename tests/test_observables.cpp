@@ -31,7 +31,7 @@ ObserverContext context(int N, double phi, double alpha) {
   m.N = N;
   m.phi = phi;
   m.alpha = alpha;
-  return {m, derive_units(m)};
+  return {m, derive_units(m), {}};
 }
 
 // A toy system that produces a self-consistent stream of records: random pairs collide with the
@@ -810,7 +810,7 @@ TEST(ThreeDimensions, CellListFindsEveryClosePair) {
   m.dim = 3;
   m.N = N;
   m.phi = 0.1;
-  StructureObserver<3> obs(ObserverContext{m, derive_units(m)});
+  StructureObserver<3> obs(ObserverContext{m, derive_units(m), {}});
   const StateView<3> s{0.0, L, pos, vel};
   obs.begin_batch(s);
   obs.on_sample(s);

@@ -24,6 +24,7 @@ struct RunControl {
   double min_cell_side = 1.0;            // engine tuning (docs/performance.md)
   double max_cells_per_particle = 4.0;
   GuardParams guard;                     // collapse guard (none by default)
+  std::vector<double> snapshot_times;    // snapshot observer: Enskog mean free times after production start
   int collapse_burst_limit = 20000;      // watchdog (see EngineConfig)
 };
 

@@ -1,4 +1,5 @@
 #pragma once
+#include <vector>
 // Pieces shared by the optional observers (docs/observables.md): what an observer knows about the
 // run, the exact instantaneous temperature that reduces velocities, and the regularised inverse
 // of the normal relative speed used for the heavy-tailed averages.
@@ -13,6 +14,7 @@ namespace kickgas {
 struct ObserverContext {
   ModelParams model;
   DerivedUnits units;
+  std::vector<double> snapshot_times;  // snapshot: times after the production start (time units)
 };
 
 namespace obs {
