@@ -12,9 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "kickgas/engine.hpp"
-#include "kickgas/lattice.hpp"
-#include "kickgas/params.hpp"
+#include "kickgas/setup.hpp"
 
 using namespace kickgas;
 
@@ -37,21 +35,10 @@ void run_case(const Case& c, int N, double cpp, double cell_side, double max_cel
   m.phi = c.phi;
   m.alpha = c.alpha;
   m.kicks_per_collision = c.K;
-  const DerivedUnits u = derive_units(m);
-  EngineConfig cfg;
-  cfg.box_length = u.box_length;
-  cfg.alpha = c.alpha;
-  if (u.driven) {
-    cfg.drive = DriveMode::Synchronous;
-    cfg.kick_interval = u.kick_interval;
-    cfg.noise_strength_sq = u.xi0_squared;
-  }
-  cfg.min_cell_side = cell_side;
-  cfg.max_cells_per_particle = max_cells;
-  StreamKey key{1, 0, 0};
-  RandomStream vs(key, StreamPurpose::InitialVelocities);
-  Engine<2> e(cfg, lattice_positions<2>(N, u.box_length, Lattice::Hexagonal),
-              maxwellian_velocities<2>(N, 1.0, vs), key);
+  RunControl control;  // as a run: static samples every mean free time
+  control.min_cell_side = cell_side;
+  control.max_cells_per_particle = max_cells;
+  Engine<2> e = initial_engine<2>(m, control, StreamKey{1, 0, 0});
   while (e.collisions() < static_cast<std::uint64_t>(20.0 * N)) e.advance_window();  // equilibrate
   const auto c0 = e.collisions();
   const auto k0 = e.kicks();

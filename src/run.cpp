@@ -4,8 +4,7 @@
 #include <memory>
 #include <stdexcept>
 
-#include "kickgas/engine.hpp"
-#include "kickgas/lattice.hpp"
+#include "kickgas/setup.hpp"
 #include "kickgas/observables/registry.hpp"
 #include "kickgas/serialize.hpp"
 
@@ -55,6 +54,26 @@ typename Engine<D>::Snapshot get_snapshot(ByteReader& r) {
 
 }  // namespace
 
+EngineConfig engine_config(const ModelParams& model, const RunControl& control, const StreamKey& key) {
+  const DerivedUnits units = derive_units(model);
+  EngineConfig cfg;
+  cfg.box_length = units.box_length;
+  cfg.alpha = model.alpha;
+  if (units.driven) {
+    cfg.drive = model.kick_scheme == KickScheme::Synchronous ? DriveMode::Synchronous : DriveMode::Poisson;
+    cfg.kick_interval = units.kick_interval;
+    cfg.poisson_rate = units.poisson_rate;
+    cfg.noise_strength_sq = units.xi0_squared;
+    cfg.subtract_mean_kick = model.subtract_mean_kick;
+  }
+  cfg.sample_interval = control.sample_interval / units.omega_E;
+  cfg.min_cell_side = control.min_cell_side;
+  cfg.max_cells_per_particle = control.max_cells_per_particle;
+  cfg.collapse_burst_limit = control.collapse_burst_limit;
+  cfg.label = describe(model) + " replica " + std::to_string(key.replica);
+  return cfg;
+}
+
 struct Replica::Impl {
   virtual ~Impl() = default;
   virtual bool advance(const std::function<bool()>& should_pause) = 0;
@@ -74,7 +93,7 @@ class ReplicaImpl final : public Replica::Impl {
   ReplicaImpl(const ModelParams& model, const RunControl& control, const StreamKey& key)
       : model_(model), control_(control), units_(derive_units(model)),
         guard_(make_collapse_guard<D>(control.guard, model.alpha, model.N, key)),
-        engine_(make_engine(model, control, key, units_, guard_.get())) {
+        engine_(initial_engine<D>(model, control, key, guard_.get())) {
     ObserverContext ctx{model, units_, {}};
     for (double t : control.snapshot_times) ctx.snapshot_times.push_back(t / units_.omega_E);
     observers_ = make_observers<D>(control.observables, ctx);
@@ -152,28 +171,6 @@ class ReplicaImpl final : public Replica::Impl {
   }
 
  private:
-  static Engine<D> make_engine(const ModelParams& model, const RunControl& control, const StreamKey& key,
-                               const DerivedUnits& units, CollisionPolicy<D>* guard) {
-    RandomStream init_stream(key, StreamPurpose::InitialVelocities);
-    EngineConfig cfg;
-    cfg.box_length = units.box_length;
-    cfg.alpha = model.alpha;
-    if (units.driven) {
-      cfg.drive = model.kick_scheme == KickScheme::Synchronous ? DriveMode::Synchronous : DriveMode::Poisson;
-      cfg.kick_interval = units.kick_interval;
-      cfg.poisson_rate = units.poisson_rate;
-      cfg.noise_strength_sq = units.xi0_squared;
-      cfg.subtract_mean_kick = model.subtract_mean_kick;
-    }
-    cfg.sample_interval = control.sample_interval / units.omega_E;
-    cfg.min_cell_side = control.min_cell_side;
-    cfg.max_cells_per_particle = control.max_cells_per_particle;
-    cfg.collapse_burst_limit = control.collapse_burst_limit;
-    cfg.label = describe(model) + " replica " + std::to_string(key.replica);
-    return Engine<D>(cfg, lattice_positions<D>(model.N, units.box_length, model.lattice),
-                     maxwellian_velocities<D>(model.N, 1.0, init_stream), key, guard);
-  }
-
   void step() {
     if (phase == Phase::Equilibration) {
       if (engine_.collisions() >= eq_target_) {

@@ -4,8 +4,7 @@
 #include <cmath>
 #include <vector>
 
-#include "kickgas/engine.hpp"
-#include "kickgas/lattice.hpp"
+#include "kickgas/setup.hpp"
 #include "kickgas/params.hpp"
 
 using namespace kickgas;
@@ -48,37 +47,19 @@ Vec<2> momentum(std::span<const Vec<2>> v) {
   return p;
 }
 
-// A driven system at (alpha, phi) with the model's units.
-Engine<2> driven_engine(int N, double phi, double alpha, double K, std::uint64_t seed) {
+// A driven (or, at alpha = 1, elastic) system at (alpha, phi) with the model's units.
+Engine<2> model_engine(int N, double phi, double alpha, double K, std::uint64_t seed) {
   ModelParams m;
   m.N = N;
   m.phi = phi;
   m.alpha = alpha;
   m.kicks_per_collision = K;
-  const DerivedUnits u = derive_units(m);
-  EngineConfig c;
-  c.box_length = u.box_length;
-  c.alpha = alpha;
-  c.drive = DriveMode::Synchronous;
-  c.kick_interval = u.kick_interval;
-  c.noise_strength_sq = u.xi0_squared;
-  StreamKey key{seed, 0, 0};
-  RandomStream vs(key, StreamPurpose::InitialVelocities);
-  return Engine<2>(c, lattice_positions<2>(N, u.box_length, Lattice::Hexagonal),
-                   maxwellian_velocities<2>(N, 1.0, vs), key);
+  return initial_engine<2>(m, RunControl{}, StreamKey{seed, 0, 0});
 }
-
-Engine<2> elastic_engine(int N, double phi, std::uint64_t seed) {
-  ModelParams m;
-  m.N = N;
-  m.phi = phi;
-  m.alpha = 1.0;
-  const DerivedUnits u = derive_units(m);
-  StreamKey key{seed, 0, 0};
-  RandomStream vs(key, StreamPurpose::InitialVelocities);
-  return Engine<2>(undriven(u.box_length, 1.0), lattice_positions<2>(N, u.box_length, Lattice::Hexagonal),
-                   maxwellian_velocities<2>(N, 1.0, vs), key);
+Engine<2> driven_engine(int N, double phi, double alpha, double K, std::uint64_t seed) {
+  return model_engine(N, phi, alpha, K, seed);
 }
+Engine<2> elastic_engine(int N, double phi, std::uint64_t seed) { return model_engine(N, phi, 1.0, 0.0, seed); }
 
 void run_collisions(Engine<2>& e, std::uint64_t n) {
   while (e.collisions() < n) e.advance_window();
@@ -230,18 +211,7 @@ TEST(Extremes, InelasticCollapseIsAClearError) {
   m.phi = 0.05;
   m.alpha = 0.0;
   m.kicks_per_collision = 100.0;
-  const DerivedUnits u = derive_units(m);
-  EngineConfig c;
-  c.box_length = u.box_length;
-  c.alpha = 0.0;
-  c.drive = DriveMode::Synchronous;
-  c.kick_interval = u.kick_interval;
-  c.noise_strength_sq = u.xi0_squared;
-  c.label = describe(m);
-  StreamKey key{4, 0, 0};
-  RandomStream vs(key, StreamPurpose::InitialVelocities);
-  Engine<2> e(c, lattice_positions<2>(m.N, u.box_length, Lattice::Hexagonal),
-              maxwellian_velocities<2>(m.N, 1.0, vs), key);
+  Engine<2> e = initial_engine<2>(m, RunControl{}, StreamKey{4, 0, 0});
   try {
     run_collisions(e, 2000000);
     FAIL() << "no collapse detected";

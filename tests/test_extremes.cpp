@@ -8,8 +8,7 @@
 #include <unordered_map>
 
 #include "kickgas/collapse_guards.hpp"
-#include "kickgas/engine.hpp"
-#include "kickgas/lattice.hpp"
+#include "kickgas/setup.hpp"
 #include "kickgas/params.hpp"
 #include "kickgas/results.hpp"
 #include "kickgas/run.hpp"
@@ -81,23 +80,11 @@ Outcome run_case(const Case& c, double collisions_per_particle, std::uint64_t se
   m.phi = c.phi;
   m.alpha = c.alpha;
   m.kicks_per_collision = c.K;
-  const DerivedUnits u = derive_units(m);
-  EngineConfig cfg;
-  cfg.box_length = u.box_length;
-  cfg.alpha = c.alpha;
-  if (u.driven) {
-    cfg.drive = DriveMode::Synchronous;
-    cfg.kick_interval = u.kick_interval;
-    cfg.noise_strength_sq = u.xi0_squared;
-  }
-  cfg.label = describe(m);
   const StreamKey key{seed, 0, 0};
-  RandomStream vs(key, StreamPurpose::InitialVelocities);
-  GuardParams gp;
-  gp.kind = c.guard;
-  auto guard = make_collapse_guard<2>(gp, c.alpha, c.N, key);
-  Engine<2> e(cfg, lattice_positions<2>(c.N, u.box_length, Lattice::Hexagonal),
-              maxwellian_velocities<2>(c.N, 1.0, vs), key, guard.get());
+  RunControl control;
+  control.guard.kind = c.guard;
+  auto guard = make_collapse_guard<2>(control.guard, c.alpha, c.N, key);
+  Engine<2> e = initial_engine<2>(m, control, key, guard.get());
   InvariantObserver inv;
   e.add_observer(&inv);
   Outcome out;
