@@ -459,12 +459,15 @@ PAPER_RECOLLISIONS = {  # alpha: (R0 %, R1 %)
 
 # ---- The kinetic-theory reference of each observable in the result file ----------------------
 
-def reference_value(name, alpha, phi, d, xi0_squared=None, T_over_TE=None):
+def reference_value(name, alpha, phi, d, xi0_squared=None, T_over_TE=None, injection_factor=1.0):
     """(value, basis) of the kinetic-theory reference for the result-file observable `name` at
     (alpha, phi), or None when there is none. `basis` names the approximation and equation.
     Enskog means molecular chaos with chi = chi_E at T = T_E (T_E = 1 in kickgas units); the
     collisional averages use a2 from eq. a2 to first order. B_nm and b_nm are 1 under Enskog
-    (B_33 = 1 and B_11 = omega/omega_E hold exactly in the driven steady state)."""
+    (B_33 = 1 and B_11 = omega/omega_E hold exactly in the driven steady state).
+    `injection_factor` is the injected power over N (d/2) m xi0^2: 1 - 1/N when the mean kick is
+    removed (kickgas's default, which removes 1/N of the noise variance), else 1; the exact
+    steady-state identities for B_33, Gamma and Gamma/Gamma_E carry it."""
     d = _dim(d)
     a2 = float(a2_sonine(alpha, d))
     chi = float(chi_E(phi, d))
@@ -496,29 +499,30 @@ def reference_value(name, alpha, phi, d, xi0_squared=None, T_over_TE=None):
         "c1c2_dyn_minus": (0.0, "Enskog (eq. a23 with B = 1, T = T_E)"),
         "c1c2_dyn": (0.25 * (1.0 - alpha), "Enskog (eq. a22 with B = 1, T = T_E): (1 - alpha)/4"),
         "gn2_coll": (float(coll_gn_squared(a2, d)), "molecular chaos: <(g.n)^2> = 2(1 + a2/4)"),
-        "Gamma_over_GammaE": (1.0, "exact steady state: Gamma(T) = Gamma_E(T_E) (eq. B33)"),
+        "Gamma_over_GammaE": (float(injection_factor), "exact steady state: Gamma(T) = Gamma_E(T_E) (eq. B33), times the injection factor"),
         "p_over_pE": (1.0, "Enskog: p = p_E(T_E) (eqs. pressmc, T-Ensk)"),
         "pex_over_pexE": (1.0, "Enskog: B_22 = 1 (eq. B22, corrected)"),
         "frac_gn_below_cut": (1.0 - math.exp(-0.005),
                               "Enskog: P(|v12.n| < 0.1 v_E) = 1 - exp(-0.1^2/2) (flux-weighted normal component)"),
     }
     if driven and T_over_TE is not None and T_over_TE > 0:
-        refs["Gamma_over_GammaE_T"] = (float(T_over_TE) ** -1.5,
+        refs["Gamma_over_GammaE_T"] = (float(injection_factor) * float(T_over_TE) ** -1.5,
                                        "exact steady state: (T_E/T)^{3/2} at the measured T (eq. ratio-gamma)")
     if not driven:
         for key in ("T_over_TE", "omega_over_omegaE", "energy_balance", "Gamma_over_GammaE", "p_over_pE",
                     "pex_over_pexE", "frac_gn_below_cut"):
             refs.pop(key)
     if name.endswith("_raw"):
-        ref = reference_value(name[:-4], alpha, phi, d, xi0_squared, T_over_TE)
+        ref = reference_value(name[:-4], alpha, phi, d, xi0_squared, T_over_TE, injection_factor)
         return None if ref is None else (ref[0], ref[1] + "; raw estimator")
     if driven and xi0_squared is not None:
-        refs["Gamma"] = (float(xi0_squared), "exact steady state: Gamma = m xi0^2 (eq. gammadef)")
+        refs["Gamma"] = (float(injection_factor) * float(xi0_squared),
+                         "exact steady state: Gamma = m xi0^2 (eq. gammadef), times the injection factor")
     if name in refs:
         return refs[name]
     if len(name) == 5 and name[0] in "Bb" and name[1] == "_" and name[3] == "_" and \
             name[2].isdigit() and name[4].isdigit():
         if name[0] == "B" and name[2:] == "3_3" and driven:
-            return 1.0, "exact: B_33 = Gamma(T)/Gamma_E(T_E) = 1 (eq. B33)"
+            return float(injection_factor), "exact: B_33 = Gamma(T)/Gamma_E(T_E) = 1 (eq. B33), times the injection factor (1 - 1/N with the mean kick removed)"
         return 1.0, "Enskog: M_nm = M^E_nm (eqs. a4, a25)"
     return None

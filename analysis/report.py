@@ -46,6 +46,14 @@ figcaption { font-size: 0.85em; color: #444; max-width: 1000px; }
 """
 
 
+
+def injection_factor(p, d):
+    """Injected power over N (d/2) xi0^2: 1 - 1/N with the mean kick removed, else 1."""
+    try:
+        return float(p["injected_power"]) / (float(p["N"]) * 0.5 * d * float(p["xi0_squared"]))
+    except (KeyError, TypeError, ValueError, ZeroDivisionError):
+        return 1.0
+
 def _fmt(x, digits=5):
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "&ndash;"
@@ -75,7 +83,7 @@ def comparison_rows(p):
         o = p["observables"][n]
         t = kr.observable(p, "T_over_TE")
         ref = None if n in PERFORMANCE else kt.reference_value(n, p["alpha"], p["phi"], d, p.get("xi0_squared"),
-                                                               t[0] if t else None)
+                                                               t[0] if t else None, injection_factor(p, d))
         rv, basis = (ref if ref is not None else (None, ""))
         if n in ("R0", "R1"):
             paper = kt.PAPER_RECOLLISIONS.get(round(p["alpha"], 2))
