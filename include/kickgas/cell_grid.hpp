@@ -47,8 +47,9 @@ class CellGrid {
   }
 
   // Builds membership from positions in [0, L). Afterwards it is kept up to date by move().
-  void build(const std::vector<Vec<D>>& positions) {
-    const int n = static_cast<int>(positions.size());
+  // position(i) returns particle i's position.
+  template <class Position>
+  void build(int n, Position&& position) {
     std::fill(head_.begin(), head_.end(), -1);
     next_.assign(n, -1);
     prev_.assign(n, -1);
@@ -57,7 +58,7 @@ class CellGrid {
     wcell_.resize(n);
     for (int i = n - 1; i >= 0; --i) {
       for (int k = 0; k < D; ++k)
-        ucell_[i][k] = std::clamp(static_cast<int>(positions[i][k] * inv_side_), 0, per_side_ - 1);
+        ucell_[i][k] = std::clamp(static_cast<int>(position(i)[k] * inv_side_), 0, per_side_ - 1);
       wcell_[i] = ucell_[i];
       cell_[i] = index(wcell_[i]);
       link(i);
@@ -110,9 +111,9 @@ class CellGrid {
   // f(i, ri, vi, j, rj, vj) once for every pair in the same or adjacent cells (half stencil).
   // The particles are first copied in cell order (a counting sort), so the sweep reads memory
   // sequentially instead of chasing the linked lists.
-  template <class F>
-  void for_each_pair(const std::vector<Vec<D>>& pos, const std::vector<Vec<D>>& vel, F&& f) {
-    sort_by_cell(pos, vel);
+  template <class Position, class Velocity, class F>
+  void for_each_pair(Position&& position, Velocity&& velocity, F&& f) {
+    sort_by_cell(position, velocity);
     const int cells = static_cast<int>(head_.size());
     if (single_cell()) {
       for (int a = 0; a < size(); ++a)
@@ -164,7 +165,8 @@ class CellGrid {
   void call(F& f, int a, int b) const {
     f(order_[a], sorted_pos_[a], sorted_vel_[a], order_[b], sorted_pos_[b], sorted_vel_[b]);
   }
-  void sort_by_cell(const std::vector<Vec<D>>& pos, const std::vector<Vec<D>>& vel) {
+  template <class Position, class Velocity>
+  void sort_by_cell(Position& position, Velocity& velocity) {
     const int n = size();
     start_.assign(head_.size() + 1, 0);
     for (int i = 0; i < n; ++i) ++start_[cell_[i] + 1];
@@ -176,8 +178,8 @@ class CellGrid {
     for (int i = 0; i < n; ++i) {
       const int s = fill_[cell_[i]]++;
       order_[s] = i;
-      sorted_pos_[s] = pos[i];
-      sorted_vel_[s] = vel[i];
+      sorted_pos_[s] = position(i);
+      sorted_vel_[s] = velocity(i);
     }
   }
 

@@ -64,8 +64,7 @@ class Engine {
          const StreamKey& key, CollisionPolicy<D>* policy = nullptr)
       : cfg_(config),
         policy_(policy),
-        pos_(std::move(positions)),
-        vel_(std::move(velocities)),
+        particles_(to_particles(positions, velocities)),
         box_(config.box_length),
         inv_box_(1.0 / config.box_length),
         kick_stream_(key, StreamPurpose::SynchronousKicks),
@@ -77,7 +76,6 @@ class Engine {
     if (box_ <= 2.02)
       throw std::invalid_argument("box side L = " + std::to_string(box_) +
                                   " sigma is too small (need L > 2.02 sigma): raise N or lower phi");
-    clock_.assign(n, 0.0);
     count_.assign(n, 0);
     coll_time_.assign(n, kNever);
     coll_partner_.assign(n, -1);
@@ -87,7 +85,7 @@ class Engine {
     heap_.reset(n);
     grid_.configure(box_, std::max(cfg_.min_cell_side, 1.0) * (1.0 + 1e-12),
                     std::max(27.0, cfg_.max_cells_per_particle * n));
-    grid_.build(pos_);
+    grid_.build(size(), [&](int i) -> const Vec<D>& { return particles_[i].x; });
     // With fewer than 5 cells per side, a pair can stay in each other's stencil while the
     // nearest periodic image changes: then several images are tested (see contact_over_images).
     small_box_ = grid_.cells_per_side() < 5;
@@ -121,19 +119,30 @@ class Engine {
     end_window(window);
   }
 
-  int size() const { return static_cast<int>(pos_.size()); }
+  int size() const { return static_cast<int>(particles_.size()); }
   double time() const { return elapsed_; }
   std::uint64_t collisions() const { return collisions_; }
   std::uint64_t kicks() const { return kicks_; }
   std::uint64_t windows() const { return windows_; }
   std::uint64_t cell_crossings() const { return crossings_; }
   double box_length() const { return box_; }
-  StateView<D> state() const { return {elapsed_, box_, pos_, vel_}; }
-  std::span<const Vec<D>> positions() const { return pos_; }
-  std::span<const Vec<D>> velocities() const { return vel_; }
+  // Between windows (every clock is 0): the positions and velocities as contiguous arrays.
+  StateView<D> state() const {
+    refresh_views();
+    return {elapsed_, box_, pos_view_, vel_view_};
+  }
+  std::span<const Vec<D>> positions() const {
+    refresh_views();
+    return pos_view_;
+  }
+  std::span<const Vec<D>> velocities() const {
+    refresh_views();
+    return vel_view_;
+  }
   std::size_t memory_bytes() const {
-    const std::size_t n = pos_.capacity();
-    return n * (2 * sizeof(Vec<D>) + 4 * sizeof(double) + 3 * sizeof(int) + 2 * sizeof(std::uint32_t)) +
+    const std::size_t n = particles_.capacity();
+    return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + 3 * sizeof(double) + 3 * sizeof(int) +
+                2 * sizeof(std::uint32_t)) +
            kick_buffer_.capacity() * sizeof(Vec<D>) + heap_.memory_bytes() + grid_.memory_bytes();
   }
 
@@ -148,14 +157,15 @@ class Engine {
     RandomStream::State kick_stream, poisson_time_stream, poisson_value_stream;
   };
   Snapshot snapshot() const {
-    return {pos_, vel_, next_kick_, elapsed_, clock_error_, time_to_kick_, time_to_sample_,
+    refresh_views();
+    return {pos_view_, vel_view_, next_kick_, elapsed_, clock_error_, time_to_kick_, time_to_sample_,
             burst_start_time_, collisions_, kicks_, poisson_kicks_, windows_, crossings_,
             burst_count_, burst_particles_, kick_stream_.state(), poisson_time_stream_.state(),
             poisson_value_stream_.state()};
   }
   void restore(const Snapshot& s) {
-    pos_ = s.positions;
-    vel_ = s.velocities;
+    particles_ = to_particles(s.positions, s.velocities);
+    views_stale_ = true;
     next_kick_ = s.next_kick;
     elapsed_ = s.elapsed;
     clock_error_ = s.clock_error;
@@ -172,8 +182,7 @@ class Engine {
     kick_stream_.restore(s.kick_stream);
     poisson_time_stream_.restore(s.poisson_time_stream);
     poisson_value_stream_.restore(s.poisson_value_stream);
-    std::fill(clock_.begin(), clock_.end(), 0.0);
-    grid_.build(pos_);
+    grid_.build(size(), [&](int i) -> const Vec<D>& { return particles_[i].x; });
   }
 
  private:
@@ -184,7 +193,7 @@ class Engine {
       // create kinetic energy. Capping the window so relative displacements stay below L/2 makes
       // the 3^D nearest images the only ones within reach.
       double kinetic = 0.0;
-      for (const auto& v : vel_) kinetic += 0.5 * v.squaredNorm();
+      for (const auto& p : particles_) kinetic += 0.5 * p.v.squaredNorm();
       const double vmax = std::sqrt(2.0 * kinetic) + 1e-300;
       window = std::min(window, box_ / (4.0 * vmax));
     }
@@ -193,7 +202,8 @@ class Engine {
     std::fill(coll_partner_.begin(), coll_partner_.end(), -1);
     // Every pair once (half stencil); each partner keeps the earlier of its candidates.
     const double half = 0.5 * box_;
-    grid_.for_each_pair(pos_, vel_, [&](int i, const Vec<D>& ri, const Vec<D>& vi, int j,
+    grid_.for_each_pair([&](int i) -> const Vec<D>& { return particles_[i].x; },
+                        [&](int i) -> const Vec<D>& { return particles_[i].v; }, [&](int i, const Vec<D>& ri, const Vec<D>& vi, int j,
                                         const Vec<D>& rj, const Vec<D>& vj) {
       // All positions are in [0, L) here, so one branch-free image shift suffices.
       Vec<D> dr = ri - rj;
@@ -271,10 +281,12 @@ class Engine {
   // the two particles' states only, never of when or why the prediction is made, so cell
   // bookkeeping (and checkpoint restarts) cannot change a trajectory by a single bit.
   double predicted_contact(int i, int j) const {
-    const double tref = std::max(clock_[i], clock_[j]);
-    const Vec<D> ri = pos_[i] + vel_[i] * (tref - clock_[i]);
-    const Vec<D> rj = pos_[j] + vel_[j] * (tref - clock_[j]);
-    return tref + pair_contact_time(ri, rj, vel_[i] - vel_[j], window_ - tref);
+    const Particle& a = particles_[i];
+    const Particle& b = particles_[j];
+    const double tref = std::max(a.clock, b.clock);
+    const Vec<D> ri = a.x + a.v * (tref - a.clock);
+    const Vec<D> rj = b.x + b.v * (tref - b.clock);
+    return tref + pair_contact_time(ri, rj, a.v - b.v, window_ - tref);
   }
 
   // Re-predicts i's next collision with every neighbour but `skip` (see collide) and its next
@@ -295,13 +307,14 @@ class Engine {
   void find_crossing(int i) {
     const auto& cell = grid_.unwrapped_cell(i);
     const double side = grid_.side();
-    double best = window_ - clock_[i];
+    const Particle& p = particles_[i];
+    double best = window_ - p.clock;
     int code = -1;
     for (int k = 0; k < D; ++k) {
-      const double v = vel_[i][k];
+      const double v = p.v[k];
       // The wall ahead, without a branch on the sign of v (it would mispredict half the time).
       const double wall = (cell[k] + static_cast<double>(v > 0.0)) * side;
-      const double ahead = wall - pos_[i][k];  // same sign as v, up to round-off
+      const double ahead = wall - p.x[k];  // same sign as v, up to round-off
       // Most particles cannot reach the wall before the window ends: (ahead / v) < best
       // tested without a division.
       if (ahead * v < v * v * best) {
@@ -309,7 +322,7 @@ class Engine {
         code = 2 * k + static_cast<int>(v > 0.0);
       }
     }
-    cross_time_[i] = code < 0 ? kNever : clock_[i] + best;
+    cross_time_[i] = code < 0 ? kNever : p.clock + best;
     cross_code_[i] = code;
   }
 
@@ -335,10 +348,11 @@ class Engine {
 
   void end_window(double end) {
     for (int i = 0; i < size(); ++i) {
-      pos_[i] += vel_[i] * (end - clock_[i]);
-      clock_[i] = 0.0;
+      Particle& p = particles_[i];
+      p.x += p.v * (end - p.clock);
+      p.clock = 0.0;
       for (int k = 0; k < D; ++k) {
-        double& x = pos_[i][k];
+        double& x = p.x[k];
         if (x >= 0.0 && x < box_) continue;
         const double images = std::floor(x * inv_box_);
         x -= images * box_;
@@ -346,6 +360,7 @@ class Engine {
         grid_.rebase(i, k, -static_cast<int>(images));
       }
     }
+    views_stale_ = true;
     if (cfg_.drive == DriveMode::Poisson)
       for (auto& t : next_kick_) t -= end;
     advance_clock(end);
@@ -371,14 +386,17 @@ class Engine {
   }
 
   void drift(int i, double t) {
-    pos_[i] += vel_[i] * (t - clock_[i]);
-    clock_[i] = t;
+    Particle& p = particles_[i];
+    p.x += p.v * (t - p.clock);
+    p.clock = t;
   }
 
   void collide(int i, int j, double t) {
     drift(i, t);
     drift(j, t);
-    const Vec<D> dr = minimum_image<D>(pos_[i] - pos_[j], box_, inv_box_);
+    Vec<D>& vi = particles_[i].v;
+    Vec<D>& vj = particles_[j].v;
+    const Vec<D> dr = minimum_image<D>(particles_[i].x - particles_[j].x, box_, inv_box_);
     const double distance = dr.norm();
     // Costly invariant checks live in debug builds (and in the tests, which check every record).
     assert(distance > 1.0 - 1e-10 && "overlap beyond 1e-10 sigma at a collision");
@@ -390,13 +408,13 @@ class Engine {
     rec.j = j;
     rec.distance = distance;
     rec.normal = normal;
-    rec.vi_before = vel_[i];
-    rec.vj_before = vel_[j];
+    rec.vi_before = vi;
+    rec.vj_before = vj;
     rec.restitution = policy_ ? policy_->restitution(rec) : cfg_.alpha;
-    rec.impulse = apply_restitution<D>(vel_[i], vel_[j], normal, rec.restitution);
-    if (policy_) policy_->after_collision(rec, vel_[i], vel_[j]);
-    rec.vi_after = vel_[i];
-    rec.vj_after = vel_[j];
+    rec.impulse = apply_restitution<D>(vi, vj, normal, rec.restitution);
+    if (policy_) policy_->after_collision(rec, vi, vj);
+    rec.vi_after = vi;
+    rec.vj_after = vj;
     ++count_[i];
     ++count_[j];
     ++collisions_;
@@ -406,7 +424,7 @@ class Engine {
     // them changes velocity: skipping it avoids a spurious zero-time re-collision from round-off.
     // A guard's rotation can turn the pair back into contact: then it must be tested.
     // (Round-off leaves g.n ~ -1e-16 |g| at alpha = 0: that counts as sliding, not approaching.)
-    const Vec<D> g = vel_[i] - vel_[j];
+    const Vec<D> g = vi - vj;
     const bool separating = g.dot(normal) >= -1e-10 * g.norm();
     predict(i, separating ? j : -1);
     predict(j, separating ? i : -1);
@@ -424,11 +442,13 @@ class Engine {
     for (int i = 0; i < size(); ++i) {
       Vec<D> dv = kick_buffer_[i];
       if (cfg_.subtract_mean_kick) dv -= mean;
-      rec.energy_change += vel_[i].dot(dv) + 0.5 * dv.squaredNorm();
+      Vec<D>& v = particles_[i].v;
+      rec.energy_change += v.dot(dv) + 0.5 * dv.squaredNorm();
       rec.momentum_change += dv;
-      vel_[i] += dv;
+      v += dv;
     }
     ++kicks_;
+    views_stale_ = true;
     for (auto* o : observers_) o->on_kick(rec);
   }
 
@@ -437,8 +457,9 @@ class Engine {
     const double amplitude = std::sqrt(cfg_.noise_strength_sq / cfg_.poisson_rate);
     Vec<D> dv;
     for (int k = 0; k < D; ++k) dv[k] = amplitude * poisson_value_stream_.normal();
-    KickRecord<D> rec{elapsed_ + t, vel_[i].dot(dv) + 0.5 * dv.squaredNorm(), dv};
-    vel_[i] += dv;
+    Vec<D>& v = particles_[i].v;
+    KickRecord<D> rec{elapsed_ + t, v.dot(dv) + 0.5 * dv.squaredNorm(), dv};
+    v += dv;
     ++count_[i];
     ++poisson_kicks_;
     if (poisson_kicks_ % static_cast<std::uint64_t>(size()) == 0) ++kicks_;
@@ -476,8 +497,31 @@ class Engine {
 
   EngineConfig cfg_;
   CollisionPolicy<D>* policy_;
-  std::vector<Vec<D>> pos_, vel_;
-  std::vector<double> clock_;  // each particle's local time, relative to the window start
+  // What the neighbour loops read, together on one or two cache lines per particle.
+  struct Particle {
+    Vec<D> x;      // position at the particle's clock
+    Vec<D> v;      // velocity
+    double clock;  // the particle's local time, relative to the window start
+  };
+  static std::vector<Particle> to_particles(const std::vector<Vec<D>>& x, const std::vector<Vec<D>>& v) {
+    std::vector<Particle> out(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) out[i] = {x[i], v[i], 0.0};
+    return out;
+  }
+  // Contiguous copies for StateView, rebuilt when asked for after a change.
+  void refresh_views() const {
+    if (!views_stale_) return;
+    pos_view_.resize(particles_.size());
+    vel_view_.resize(particles_.size());
+    for (std::size_t i = 0; i < particles_.size(); ++i) {
+      pos_view_[i] = particles_[i].x;
+      vel_view_[i] = particles_[i].v;
+    }
+    views_stale_ = false;
+  }
+  std::vector<Particle> particles_;
+  mutable std::vector<Vec<D>> pos_view_, vel_view_;
+  mutable bool views_stale_ = true;
   std::vector<std::uint32_t> count_;  // collisions and kicks of each particle (invalidation)
   // Each particle's next events, relative to the window start (kNever: none in this window).
   std::vector<double> coll_time_, cross_time_, next_kick_;
