@@ -21,6 +21,8 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/.." && pwd)
+# shellcheck source=table.sh
+. "$here/table.sh"
 usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 [ $# -ge 1 ] || usage
 table=$1
@@ -28,14 +30,8 @@ shift
 [ -r "$table" ] || { echo "run_table: cannot read table $table" >&2; exit 2; }
 name=$(basename "$table" .tsv)
 out="results/$name-local"
-# Common options: --config, else the table's "#config: FILE" line (relative to the table), else
-# TABLE with .ini instead of .tsv when it exists.
-config=$(sed -n 's/^#[[:space:]]*config:[[:space:]]*\([^[:space:]]*\).*/\1/p' "$table" | head -n 1)
-if [ -n "$config" ]; then
-  config="$(dirname "$table")/$config"
-elif [ -e "${table%.tsv}.ini" ]; then
-  config="${table%.tsv}.ini"
-fi
+# Common options: --config, else the table's default (jobs/table.sh).
+config=$(scan_table_config "$table")
 np=$(nproc 2>/dev/null || echo 1)
 bin=""
 resume=0
@@ -84,7 +80,7 @@ while read -r alphas phis replicas first seed extra; do
     failed=$((failed + 1))
   fi
   row=$((row + 1))
-done < <(awk '!/^[[:space:]]*(#|$)/' "$table")
+done < <(scan_table_rows "$table")
 
 shopt -s nullglob
 inputs=("$out"/task_local_*.h5)

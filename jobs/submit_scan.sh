@@ -17,6 +17,8 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/.." && pwd)
+# shellcheck source=table.sh
+. "$here/table.sh"
 usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 [ $# -ge 1 ] || usage
 table=$1
@@ -25,14 +27,8 @@ shift
 table=$(cd "$(dirname "$table")" && pwd)/$(basename "$table")
 name=$(basename "$table" .tsv)
 out="results/$name"
-# Common options: --config, else the table's "#config: FILE" line (relative to the table), else
-# TABLE with .ini instead of .tsv when it exists.
-config=$(sed -n 's/^#[[:space:]]*config:[[:space:]]*\([^[:space:]]*\).*/\1/p' "$table" | head -n 1)
-if [ -n "$config" ]; then
-  config="$(dirname "$table")/$config"
-elif [ -e "${table%.tsv}.ini" ]; then
-  config="${table%.tsv}.ini"
-fi
+# Common options: --config, else the table's default (jobs/table.sh).
+config=$(scan_table_config "$table")
 ntasks=1
 time=04:00:00
 bin=""
@@ -54,7 +50,7 @@ fi
 [ -n "$bin" ] || { echo "submit_scan: no kickgas binary (build it, or pass --bin)" >&2; exit 2; }
 case $bin in /*) ;; *) bin="$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")" ;; esac
 [ -z "$config" ] || config=$(cd "$(dirname "$config")" && pwd)/$(basename "$config")
-rows=$(awk '!/^[[:space:]]*(#|$)/' "$table" | wc -l)
+rows=$(scan_table_rows "$table" | wc -l)
 [ "$rows" -gt 0 ] || { echo "submit_scan: $table has no rows" >&2; exit 2; }
 mkdir -p "$out/logs"
 out=$(cd "$out" && pwd)
