@@ -20,6 +20,18 @@ expected=${3:-0}
 bin=${KICKGAS_BIN:-kickgas}
 analysis=${KICKGAS_ANALYSIS_DIR:-}
 cd "$outdir" || exit 1
+# afterany can be satisfied by a task that was requeued (checkpointed before its time limit) and
+# has not run again yet: wait until no task of the array is pending or running any more.
+wait_limit=${KICKGAS_MERGE_WAIT:-86400}
+waited=0
+while command -v squeue > /dev/null && [ -n "$(squeue -h -j "$array" -o %i 2> /dev/null)" ]; do
+  if [ "$waited" -ge "$wait_limit" ]; then
+    echo "merge: tasks of array $array still queued after ${waited} s; merging what is there" >&2
+    break
+  fi
+  sleep 5
+  waited=$((waited + 5))
+done
 shopt -s nullglob
 inputs=(task_"${array}"_*.h5)
 echo "merge: $(date '+%F %T') ${#inputs[@]} of $expected task results in $outdir"

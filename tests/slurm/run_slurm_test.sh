@@ -164,6 +164,9 @@ released=0
 while :; do
   # A requeued job waits (BeginTime) before it is eligible again; release task 0 at once.
   if [ "$released" = 0 ] && scontrol -o show job "${array}_0" 2>/dev/null | grep -q "JobState=PENDING.*Reason=BeginTime"; then
+    # slurmd refuses to relaunch a job within the second its old credential was revoked
+    # ("Job credential revoked" kills the job for good): let that second pass first.
+    sleep 3
     scontrol update JobId="${array}_0" StartTime=now && released=1 && say "released the requeued ${array}_0 (StartTime=now)"
   fi
   s=$(job_state "$merge")
