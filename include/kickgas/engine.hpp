@@ -198,8 +198,8 @@ class Engine {
       window = std::min(window, box_ / (4.0 * vmax));
     }
     window_ = window;
+    // (coll_partner_ needs no reset: it is only read where coll_time_ is finite.)
     std::fill(coll_time_.begin(), coll_time_.end(), kNever);
-    std::fill(coll_partner_.begin(), coll_partner_.end(), -1);
     // Every pair once (half stencil); each partner keeps the earlier of its candidates.
     const double half = 0.5 * box_;
     grid_.for_each_pair([&](int i) -> const Vec<D>& { return particles_[i].x; },
