@@ -1,7 +1,8 @@
 // Engine benchmark: collisions per second, ns per particle-kick and peak memory, one core.
 //
 //   bench_engine [--N 5041] [--collisions-per-particle 200] [--cell-side 1.0] [--max-cells-per-particle 4]
-//                [--case NAME]
+//                [--case NAME] [--sample-interval 1 (mean free times; 0: none)]
+//                [--pair-list-skin S (sigma; 0: off)] [--K K (overrides the driven cases' K)]
 // Cases (issue 2): elastic phi = 0.05, 0.2, 0.5; driven alpha = 0.9, phi = 0.2 at K = 10, 100.
 #include <sys/resource.h>
 
@@ -29,15 +30,17 @@ double peak_rss_mib() {
   return static_cast<double>(u.ru_maxrss) / 1024.0;
 }
 
-void run_case(const Case& c, int N, double cpp, double cell_side, double max_cells) {
+void run_case(const Case& c, int N, double cpp, double cell_side, double max_cells, double sample, double skin, double K) {
   ModelParams m;
   m.N = N;
   m.phi = c.phi;
   m.alpha = c.alpha;
-  m.kicks_per_collision = c.K;
+  m.kicks_per_collision = (K > 0.0 && c.K > 0.0) ? K : c.K;
   RunControl control;  // as a run: static samples every mean free time
   control.min_cell_side = cell_side;
   control.max_cells_per_particle = max_cells;
+  control.sample_interval = sample;
+  control.pair_list_skin = skin;
   Engine<2> e = initial_engine<2>(m, control, StreamKey{1, 0, 0});
   while (e.collisions() < static_cast<std::uint64_t>(20.0 * N)) e.advance_window();  // equilibrate
   const auto c0 = e.collisions();
@@ -60,7 +63,7 @@ void run_case(const Case& c, int N, double cpp, double cell_side, double max_cel
 
 int main(int argc, char** argv) {
   int N = 5041;
-  double cpp = 200.0, cell_side = 1.0, max_cells = 4.0;
+  double cpp = 200.0, cell_side = 1.0, max_cells = 4.0, sample = 1.0, skin = RunControl{}.pair_list_skin, K = 0.0;
   std::string only;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
@@ -69,6 +72,9 @@ int main(int argc, char** argv) {
     else if (k == "--cell-side") cell_side = std::atof(argv[a + 1]);
     else if (k == "--max-cells-per-particle") max_cells = std::atof(argv[a + 1]);
     else if (k == "--case") only = argv[a + 1];
+    else if (k == "--sample-interval") sample = std::atof(argv[a + 1]);
+    else if (k == "--pair-list-skin") skin = std::atof(argv[a + 1]);
+    else if (k == "--K") K = std::atof(argv[a + 1]);
     else { std::fprintf(stderr, "bench_engine: unknown option %s\n", k.c_str()); return 2; }
   }
   const std::vector<Case> cases = {
@@ -76,6 +82,6 @@ int main(int argc, char** argv) {
       {"elastic_phi0.5", 1.0, 0.5, 0.0},   {"driven_a0.9_phi0.2_K10", 0.9, 0.2, 10.0},
       {"driven_a0.9_phi0.2_K100", 0.9, 0.2, 100.0}};
   for (const auto& c : cases)
-    if (only.empty() || only == c.name) run_case(c, N, cpp, cell_side, max_cells);
+    if (only.empty() || only == c.name) run_case(c, N, cpp, cell_side, max_cells, sample, skin, K);
   return 0;
 }

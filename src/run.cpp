@@ -31,6 +31,7 @@ void put_snapshot(ByteWriter& w, const typename Engine<D>::Snapshot& s) {
   w.put(s.burst_count);
   w.put_vector(s.burst_particles);
   w.put(s.kick_stream); w.put(s.poisson_time_stream); w.put(s.poisson_value_stream);
+  w.put_vector(s.pair_list_origins);
 }
 
 template <int D>
@@ -49,6 +50,7 @@ typename Engine<D>::Snapshot get_snapshot(ByteReader& r) {
   s.kick_stream = r.get<RandomStream::State>();
   s.poisson_time_stream = r.get<RandomStream::State>();
   s.poisson_value_stream = r.get<RandomStream::State>();
+  s.pair_list_origins = r.get_vector<Vec<D>>();
   return s;
 }
 
@@ -69,6 +71,7 @@ EngineConfig engine_config(const ModelParams& model, const RunControl& control, 
   cfg.sample_interval = control.sample_interval / units.omega_E;
   cfg.min_cell_side = control.min_cell_side;
   cfg.max_cells_per_particle = control.max_cells_per_particle;
+  cfg.pair_list_skin = control.pair_list_skin;
   cfg.collapse_burst_limit = control.collapse_burst_limit;
   cfg.label = describe(model) + " replica " + std::to_string(key.replica);
   return cfg;

@@ -48,13 +48,14 @@ Vec<2> momentum(std::span<const Vec<2>> v) {
 }
 
 // A driven (or, at alpha = 1, elastic) system at (alpha, phi) with the model's units.
-Engine<2> model_engine(int N, double phi, double alpha, double K, std::uint64_t seed) {
+Engine<2> model_engine(int N, double phi, double alpha, double K, std::uint64_t seed,
+                       const RunControl& control = RunControl{}) {
   ModelParams m;
   m.N = N;
   m.phi = phi;
   m.alpha = alpha;
   m.kicks_per_collision = K;
-  return initial_engine<2>(m, RunControl{}, StreamKey{seed, 0, 0});
+  return initial_engine<2>(m, control, StreamKey{seed, 0, 0});
 }
 Engine<2> driven_engine(int N, double phi, double alpha, double K, std::uint64_t seed) {
   return model_engine(N, phi, alpha, K, seed);
@@ -220,4 +221,51 @@ TEST(Extremes, InelasticCollapseIsAClearError) {
     EXPECT_NE(msg.find("inelastic collapse (alpha=0 phi=0.05"), std::string::npos) << msg;
     EXPECT_NE(msg.find("among particles"), std::string::npos) << msg;
   }
+}
+
+// The Verlet pair list (frequent kicks) must find the collisions the plain cell sweep finds:
+// the same pairs in the same order, at the same times up to round-off (a pair the list offers
+// before the cells make it adjacent is predicted from another reference time).
+TEST(PairList, FindsTheCollisionsOfTheCellSweep) {
+  RunControl cells_only;
+  cells_only.pair_list_skin = 0.0;
+  Engine<2> with_list = model_engine(400, 0.2, 0.9, 100.0, 11);
+  Engine<2> cells = model_engine(400, 0.2, 0.9, 100.0, 11, cells_only);
+  ASSERT_TRUE(with_list.uses_pair_list());
+  ASSERT_FALSE(cells.uses_pair_list());
+  Recorder<2> a, b;
+  with_list.add_observer(&a);
+  cells.add_observer(&b);
+  run_collisions(with_list, 800);
+  run_collisions(cells, 800);
+  EXPECT_GE(with_list.pair_list_builds(), 3u);  // rebuilt along the way, not only at the start
+  for (std::size_t k = 0; k < 800; ++k) {
+    ASSERT_EQ(a.records[k].i, b.records[k].i) << "collision " << k;
+    ASSERT_EQ(a.records[k].j, b.records[k].j) << "collision " << k;
+    ASSERT_NEAR(a.records[k].time, b.records[k].time, 1e-9) << "collision " << k;
+  }
+}
+
+// A snapshot carries the pair list's origins, so a restored engine tests the same candidate
+// pairs and continues bit for bit. (A list rebuilt at the restart would differ only where a
+// listed pair outside adjacent cells is offered early, by round-off: rare, so this test
+// mostly guards the rest of the snapshot on the pair-list path.)
+TEST(PairList, RestoredEngineContinuesBitForBit) {
+  Engine<2> a = model_engine(400, 0.2, 0.9, 100.0, 12);
+  for (int w = 0; w < 333; ++w) a.advance_window();
+  const auto snap = a.snapshot();
+  ASSERT_FALSE(snap.pair_list_origins.empty());
+  Engine<2> b = model_engine(400, 0.2, 0.9, 100.0, 12);  // fresh: the state must come from the snapshot
+  b.restore(snap);
+  for (int w = 0; w < 700; ++w) {
+    a.advance_window();
+    b.advance_window();
+  }
+  ASSERT_GT(a.collisions(), snap.collisions + 100);
+  ASSERT_EQ(a.collisions(), b.collisions());
+  for (int i = 0; i < a.size(); ++i)
+    for (int k = 0; k < 2; ++k) {
+      ASSERT_EQ(a.positions()[i][k], b.positions()[i][k]);
+      ASSERT_EQ(a.velocities()[i][k], b.velocities()[i][k]);
+    }
 }

@@ -1,6 +1,7 @@
 // Random streams: distinct per (seed, point, replica, purpose), statistically sound, restorable.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <vector>
@@ -24,6 +25,22 @@ TEST(RandomStream, KeysGiveDistinctStreams) {
 TEST(RandomStream, SameKeySameNumbers) {
   RandomStream a({5, 1, 2}, StreamPurpose::SynchronousKicks), b({5, 1, 2}, StreamPurpose::SynchronousKicks);
   for (int i = 0; i < 1000; ++i) ASSERT_EQ(a.normal(), b.normal());
+}
+
+// The bulk path must give exactly the numbers of one-at-a-time calls, across block reseeds
+// (every 4096 words) and the ziggurat's rare paths (about 1% of deviates, so ~600 here).
+TEST(RandomStream, FillNormalEqualsRepeatedCalls) {
+  RandomStream a({9, 2, 1}, StreamPurpose::SynchronousKicks), b({9, 2, 1}, StreamPurpose::SynchronousKicks);
+  std::vector<double> bulk(60000);
+  std::size_t done = 0, chunk = 1;
+  while (done < bulk.size()) {  // chunks of 1, 2, 3, ... deviates
+    const std::size_t n = std::min(chunk++, bulk.size() - done);
+    a.fill_normal(bulk.data() + done, n, 0.5);
+    done += n;
+  }
+  for (std::size_t k = 0; k < bulk.size(); ++k) ASSERT_EQ(bulk[k], 0.5 * b.normal()) << "deviate " << k;
+  EXPECT_EQ(a.state().counter, b.state().counter);
+  EXPECT_EQ(a.state().word_index, b.state().word_index);
 }
 
 TEST(RandomStream, RestoredStateContinuesTheSequence) {

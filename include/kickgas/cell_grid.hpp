@@ -108,35 +108,53 @@ class CellGrid {
     } while (next_offset(off, k));
   }
 
-  // f(i, ri, vi, j, rj, vj) once for every pair in the same or adjacent cells (half stencil).
-  // The particles are first copied in cell order (a counting sort), so the sweep reads memory
-  // sequentially instead of chasing the linked lists.
+  // f(i, j, dr, dv) once for every pair in the same or adjacent cells (half stencil), with
+  // dr = r_i - r_j for the images in those cells and dv = v_i - v_j. Positions must be in
+  // [0, L). With at least 5 cells per side dr is the minimum image. The particles are first
+  // copied in cell order (a counting sort), so the sweep reads memory sequentially instead of
+  // chasing the linked lists, and only occupied cells are visited.
   template <class Position, class Velocity, class F>
-  void for_each_pair(Position&& position, Velocity&& velocity, F&& f) {
+  void for_each_pair(Position&& position, Velocity&& velocity, double box, F&& f) {
     sort_by_cell(position, velocity);
-    const int cells = static_cast<int>(head_.size());
     if (single_cell()) {
       for (int a = 0; a < size(); ++a)
-        for (int b = a + 1; b < size(); ++b) call(f, a, b);
+        for (int b = a + 1; b < size(); ++b)
+          f(order_[a], order_[b], sorted_pos_[a] - sorted_pos_[b], sorted_vel_[a] - sorted_vel_[b]);
       return;
     }
-    for (int c = 0; c < cells; ++c) {
+    static constexpr auto forward = forward_offsets();
+    for (const int c : occupied_) {
       const int begin = start_[c], end = start_[c + 1];
-      if (begin == end) continue;
-      for (int a = begin; a < end; ++a)
-        for (int b = a + 1; b < end; ++b) call(f, a, b);
-      const int* forward = &neighbours_[static_cast<std::size_t>(c) * kStencil + 1];
+      Coords home;
+      for (int k = 0, rest = c; k < D; ++k, rest /= per_side_) home[k] = rest % per_side_;
+      for (int a = begin; a < end; ++a) {
+        const Vec<D> ra = sorted_pos_[a], va = sorted_vel_[a];
+        for (int b = a + 1; b < end; ++b) f(order_[a], order_[b], ra - sorted_pos_[b], va - sorted_vel_[b]);
+      }
+      const int* neighbour = &neighbours_[static_cast<std::size_t>(c) * kStencil + 1];
       for (int o = 0; o < kForward; ++o) {
-        const int other = forward[o];
-        for (int a = begin; a < end; ++a)
-          for (int b = start_[other]; b < start_[other + 1]; ++b) call(f, a, b);
+        const int other = neighbour[o];
+        const int obegin = start_[other], oend = start_[other + 1];
+        if (obegin == oend) continue;
+        // The neighbour's particles are seen through the periodic boundary if the offset
+        // leaves the box: shift them by one box length along those axes.
+        Vec<D> shift;
+        for (int k = 0; k < D; ++k) {
+          const int to = home[k] + forward[o][k];
+          shift[k] = box * (static_cast<double>(to >= per_side_) - static_cast<double>(to < 0));
+        }
+        for (int a = begin; a < end; ++a) {
+          const Vec<D> ra = sorted_pos_[a] - shift, va = sorted_vel_[a];
+          for (int b = obegin; b < oend; ++b) f(order_[a], order_[b], ra - sorted_pos_[b], va - sorted_vel_[b]);
+        }
       }
     }
   }
 
   std::size_t memory_bytes() const {
     return (head_.capacity() + next_.capacity() + prev_.capacity() + cell_.capacity() +
-            start_.capacity() + order_.capacity() + fill_.capacity() + neighbours_.capacity()) * sizeof(int) +
+            start_.capacity() + order_.capacity() + fill_.capacity() + occupied_.capacity() +
+            neighbours_.capacity()) * sizeof(int) +
            (ucell_.capacity() + wcell_.capacity()) * sizeof(Coords) +
            (sorted_pos_.capacity() + sorted_vel_.capacity()) * sizeof(Vec<D>);
   }
@@ -161,10 +179,6 @@ class CellGrid {
     return out;
   }
   int size() const { return static_cast<int>(cell_.size()); }
-  template <class F>
-  void call(F& f, int a, int b) const {
-    f(order_[a], sorted_pos_[a], sorted_vel_[a], order_[b], sorted_pos_[b], sorted_vel_[b]);
-  }
   template <class Position, class Velocity>
   void sort_by_cell(Position& position, Velocity& velocity) {
     const int n = size();
@@ -175,6 +189,9 @@ class CellGrid {
     sorted_pos_.resize(n);
     sorted_vel_.resize(n);
     fill_.assign(start_.begin(), start_.end() - 1);
+    occupied_.clear();
+    for (std::size_t c = 0; c + 1 < start_.size(); ++c)
+      if (start_[c + 1] > start_[c]) occupied_.push_back(static_cast<int>(c));
     for (int i = 0; i < n; ++i) {
       const int s = fill_[cell_[i]]++;
       order_[s] = i;
@@ -229,7 +246,7 @@ class CellGrid {
   std::vector<Coords> ucell_;  // unwrapped cell coordinates (follow the unwrapped position)
   std::vector<Coords> wcell_;  // the same, wrapped into [0, per_side)
   // The counting-sort copy used by for_each_pair.
-  std::vector<int> start_, fill_, order_;
+  std::vector<int> start_, fill_, order_, occupied_;
   std::vector<Vec<D>> sorted_pos_, sorted_vel_;
 };
 

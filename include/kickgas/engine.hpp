@@ -28,6 +28,7 @@
 #include "kickgas/event_heap.hpp"
 #include "kickgas/kinematics.hpp"
 #include "kickgas/observer.hpp"
+#include "kickgas/pair_list.hpp"
 #include "kickgas/rng.hpp"
 #include "kickgas/vec.hpp"
 
@@ -47,6 +48,9 @@ struct EngineConfig {
   double min_cell_side = 1.0;      // cells are at least this wide (>= sigma); see docs/performance.md
   double max_cells_per_particle = 4.0;  // caps the cell count at low density
   double max_window = 100.0;       // longest window (clock rebasing) when nothing else ends one
+  // Synchronous kicks: the window-start sweep tests the pairs of a Verlet list with this skin
+  // (pair_list.hpp) instead of every pair in adjacent cells. 0: cells only.
+  double pair_list_skin = 0.0;
   int collapse_burst_limit = 20000;    // watchdog: collisions within collapse_time_span...
   double collapse_time_span = 1e-9;    // ...of simulated time means inelastic collapse
   std::string label;               // names the run in error messages (alpha, phi, replica)
@@ -89,6 +93,11 @@ class Engine {
     // With fewer than 5 cells per side, a pair can stay in each other's stencil while the
     // nearest periodic image changes: then several images are tested (see contact_over_images).
     small_box_ = grid_.cells_per_side() < 5;
+    // The pair list pays when a window's typical free flight, sqrt(2 T_E) dt (T_E = 1), is
+    // well inside the skin (measured crossover: K ~ 40 kicks per mean free time at phi = 0.2).
+    if (cfg_.drive == DriveMode::Synchronous && cfg_.pair_list_skin > 0.0 && !small_box_ &&
+        std::sqrt(2.0) * cfg_.kick_interval <= cfg_.pair_list_skin / 20.0 && 1.0 + cfg_.pair_list_skin < 0.25 * box_)
+      pair_list_.set_skin(cfg_.pair_list_skin);
     time_to_kick_ = cfg_.drive == DriveMode::Synchronous ? cfg_.kick_interval : kNever;
     time_to_sample_ = cfg_.sample_interval > 0.0 ? cfg_.sample_interval : kNever;
     kick_buffer_.resize(cfg_.drive == DriveMode::Synchronous ? n : 0);
@@ -125,6 +134,8 @@ class Engine {
   std::uint64_t kicks() const { return kicks_; }
   std::uint64_t windows() const { return windows_; }
   std::uint64_t cell_crossings() const { return crossings_; }
+  bool uses_pair_list() const { return pair_list_.skin() > 0.0; }
+  std::uint64_t pair_list_builds() const { return pair_list_.builds(); }
   double box_length() const { return box_; }
   // Between windows (every clock is 0): the positions and velocities as contiguous arrays.
   StateView<D> state() const {
@@ -143,7 +154,8 @@ class Engine {
     const std::size_t n = particles_.capacity();
     return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + 3 * sizeof(double) + 3 * sizeof(int) +
                 2 * sizeof(std::uint32_t)) +
-           kick_buffer_.capacity() * sizeof(Vec<D>) + heap_.memory_bytes() + grid_.memory_bytes();
+           kick_buffer_.capacity() * sizeof(Vec<D>) + heap_.memory_bytes() + grid_.memory_bytes() +
+           pair_list_.memory_bytes() + outliers_.capacity() * sizeof(int);
   }
 
   // Everything needed to continue the run exactly, taken between windows (all clocks are 0).
@@ -155,13 +167,14 @@ class Engine {
     int burst_count;
     std::vector<int> burst_particles;
     RandomStream::State kick_stream, poisson_time_stream, poisson_value_stream;
+    std::vector<Vec<D>> pair_list_origins;  // empty: no pair list built
   };
   Snapshot snapshot() const {
     refresh_views();
     return {pos_view_, vel_view_, next_kick_, elapsed_, clock_error_, time_to_kick_, time_to_sample_,
             burst_start_time_, collisions_, kicks_, poisson_kicks_, windows_, crossings_,
             burst_count_, burst_particles_, kick_stream_.state(), poisson_time_stream_.state(),
-            poisson_value_stream_.state()};
+            poisson_value_stream_.state(), pair_list_.origins()};
   }
   void restore(const Snapshot& s) {
     particles_ = to_particles(s.positions, s.velocities);
@@ -182,6 +195,8 @@ class Engine {
     kick_stream_.restore(s.kick_stream);
     poisson_time_stream_.restore(s.poisson_time_stream);
     poisson_value_stream_.restore(s.poisson_value_stream);
+    if (s.pair_list_origins.empty() || pair_list_.skin() <= 0.0) pair_list_.clear();
+    else pair_list_.build(s.pair_list_origins, box_);
     grid_.build(size(), [&](int i) -> const Vec<D>& { return particles_[i].x; });
   }
 
@@ -200,21 +215,7 @@ class Engine {
     window_ = window;
     // (coll_partner_ needs no reset: it is only read where coll_time_ is finite.)
     std::fill(coll_time_.begin(), coll_time_.end(), kNever);
-    // Every pair once (half stencil); each partner keeps the earlier of its candidates.
-    const double half = 0.5 * box_;
-    grid_.for_each_pair([&](int i) -> const Vec<D>& { return particles_[i].x; },
-                        [&](int i) -> const Vec<D>& { return particles_[i].v; }, [&](int i, const Vec<D>& ri, const Vec<D>& vi, int j,
-                                        const Vec<D>& rj, const Vec<D>& vj) {
-      // All positions are in [0, L) here, so one branch-free image shift suffices.
-      Vec<D> dr = ri - rj;
-      for (int k = 0; k < D; ++k)
-        dr[k] -= box_ * (static_cast<double>(dr[k] > half) - static_cast<double>(dr[k] < -half));
-      const double t = small_box_ ? contact_over_images(dr, vi - vj, window) : approaching_contact(dr, vi - vj, window);
-      if (t < window) {
-        offer_collision(i, j, t);
-        offer_collision(j, i, t);
-      }
-    });
+    if (pair_list_.skin() > 0.0) sweep_pair_list(window); else sweep_cells(window);
     key_buffer_.resize(size());
     for (int i = 0; i < size(); ++i) {
       cross_time_[i] = kNever;
@@ -224,6 +225,55 @@ class Engine {
     heap_.rebuild(key_buffer_, window);
     ++windows_;
     return window;
+  }
+
+  // Every pair in the same or adjacent cells, once (half stencil).
+  void sweep_cells(double window) {
+    grid_.for_each_pair([&](int i) -> const Vec<D>& { return particles_[i].x; },
+                        [&](int i) -> const Vec<D>& { return particles_[i].v; }, box_,
+                        [&](int i, int j, const Vec<D>& dr, const Vec<D>& dv) {
+      const double t = small_box_ ? contact_over_images(dr, dv, window) : approaching_contact(dr, dv, window);
+      if (t < window) {
+        offer_collision(i, j, t);
+        offer_collision(j, i, t);
+      }
+    });
+  }
+
+  // The listed pairs, and every pair in adjacent cells of an outlier (see pair_list.hpp).
+  void sweep_pair_list(double window) {
+    const double half_skin = 0.5 * pair_list_.skin(), half_skin2 = half_skin * half_skin;
+    outliers_.clear();
+    bool rebuild = !pair_list_.built();
+    if (!rebuild) {
+      const auto& origin = pair_list_.origins();
+      for (int i = 0; i < size(); ++i) {
+        const Particle& p = particles_[i];
+        const Vec<D> d = minimum_image<D>(p.x - origin[i], box_, inv_box_);
+        const double d2 = d.squaredNorm(), flight2 = p.v.squaredNorm() * window * window;
+        // (|d| + |v| w)^2 <= 2 (d^2 + v^2 w^2): the square roots only where that is not enough.
+        if (2.0 * (d2 + flight2) >= half_skin2 && std::sqrt(d2) + std::sqrt(flight2) >= half_skin)
+          outliers_.push_back(i);
+      }
+      rebuild = outliers_.size() > static_cast<std::size_t>(size()) / 32;
+    }
+    if (rebuild) {
+      refresh_views();
+      pair_list_.build(pos_view_, box_);
+      outliers_.clear();
+      for (int i = 0; i < size(); ++i)
+        if (particles_[i].v.squaredNorm() * window * window >= half_skin2) outliers_.push_back(i);
+    }
+    auto test = [&](int i, int j) {
+      const Vec<D> dr = minimum_image<D>(particles_[i].x - particles_[j].x, box_, inv_box_);
+      const double t = approaching_contact(dr, particles_[i].v - particles_[j].v, window);
+      if (t < window) {
+        offer_collision(i, j, t);
+        offer_collision(j, i, t);
+      }
+    };
+    for (const auto& [i, j] : pair_list_.pairs()) test(i, j);
+    for (const int i : outliers_) grid_.for_each_neighbour(i, [&](int j) { test(i, j); });
   }
 
   void offer_collision(int i, int j, double t) {
@@ -432,11 +482,10 @@ class Engine {
 
   void synchronous_kick() {
     const double amplitude = std::sqrt(cfg_.noise_strength_sq * cfg_.kick_interval);
+    static_assert(sizeof(Vec<D>) == D * sizeof(double), "kick_buffer_ is read as N * D doubles");
+    kick_stream_.fill_normal(kick_buffer_.data()->data(), kick_buffer_.size() * D, amplitude);
     Vec<D> mean = Vec<D>::Zero();
-    for (auto& dv : kick_buffer_) {
-      for (int k = 0; k < D; ++k) dv[k] = amplitude * kick_stream_.normal();
-      mean += dv;
-    }
+    for (const auto& dv : kick_buffer_) mean += dv;
     mean /= size();
     KickRecord<D> rec{elapsed_, 0.0, Vec<D>::Zero()};
     for (int i = 0; i < size(); ++i) {
@@ -456,7 +505,7 @@ class Engine {
     drift(i, t);
     const double amplitude = std::sqrt(cfg_.noise_strength_sq / cfg_.poisson_rate);
     Vec<D> dv;
-    for (int k = 0; k < D; ++k) dv[k] = amplitude * poisson_value_stream_.normal();
+    poisson_value_stream_.fill_normal(dv.data(), D, amplitude);
     Vec<D>& v = particles_[i].v;
     KickRecord<D> rec{elapsed_ + t, v.dot(dv) + 0.5 * dv.squaredNorm(), dv};
     v += dv;
@@ -532,6 +581,8 @@ class Engine {
   std::vector<Vec<D>> kick_buffer_;
   std::vector<Observer<D>*> observers_;
   CellGrid<D> grid_;
+  PairList<D> pair_list_;
+  std::vector<int> outliers_;  // this window's particles that the pair list cannot vouch for
   double box_, inv_box_;
   bool small_box_ = false;
   double window_ = 0.0;

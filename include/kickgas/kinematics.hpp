@@ -25,10 +25,14 @@ inline double contact_time(const Vec<D>& dr, const Vec<D>& dv, double sigma_squa
   return c / (-b + std::sqrt(disc));
 }
 
-// Minimum-image displacement in a periodic cube of side L.
+// Minimum-image displacement in a periodic cube of side L. Rounds d / L to the nearest
+// integer (ties to even) by adding and subtracting 1.5 * 2^52: exact for |d / L| < 2^51 and
+// the same result as std::nearbyint, but two additions instead of a library call (x86-64
+// without SSE4.1 has no rounding instruction).
 template <int D>
 inline Vec<D> minimum_image(Vec<D> d, double box, double inv_box) {
-  for (int k = 0; k < D; ++k) d[k] -= box * std::nearbyint(d[k] * inv_box);
+  constexpr double kRound = 0x1.8p52;
+  for (int k = 0; k < D; ++k) d[k] -= box * ((d[k] * inv_box + kRound) - kRound);
   return d;
 }
 

@@ -9,8 +9,11 @@
 #include <Random123/philox.h>
 
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <limits>
 
 namespace kickgas {
 
@@ -33,6 +36,7 @@ struct StreamKey {
 class RandomStream {
  public:
   using Philox = r123::Philox4x64;
+  static constexpr std::uint64_t kSignBit = std::uint64_t{1} << 63;
   static constexpr std::uint32_t kBlockWords = 4096;  // words per Philox-seeded block
 
   RandomStream() = default;
@@ -61,17 +65,52 @@ class RandomStream {
       const double sign = static_cast<double>(1 - static_cast<int>((u >> 7) & 2));
       const double x = static_cast<double>(static_cast<std::int64_t>(u >> 11)) * 0x1.0p-53 * z.x[layer];
       if (x < z.x[layer + 1]) return sign * x;
-      if (layer == 0) {  // the tail beyond R, by Marsaglia's exponential method
-        double a, b;
-        do {
-          a = -std::log(uniform()) / z.x[1];
-          b = -std::log(uniform());
-        } while (2.0 * b < a * a);
-        return sign * (z.x[1] + a);
-      }
-      const double y = z.f[layer] + uniform() * (z.f[layer + 1] - z.f[layer]);
-      if (y < std::exp(-0.5 * x * x)) return sign * x;
+      if (const double r = rare_normal(layer, sign, x); r == r) return r;  // NaN: rejected, draw again
     }
+  }
+
+  // out[k] = scale * (a standard normal deviate) for k < n: the same numbers as n calls of
+  // normal(), but the generator state stays in registers for the common path (the kicks draw
+  // N * d deviates at a time, and this is their hot loop).
+  void fill_normal(double* out, std::size_t n, double scale) {
+    const ZigguratTables& z = *tables_;
+    std::uint64_t s0 = block_[0], s1 = block_[1], s2 = block_[2], s3 = block_[3];
+    std::uint32_t used = word_index_;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (used == kBlockWords) {  // every 4096 words: hand over to the member path to reseed
+        block_ = {s0, s1, s2, s3};
+        word_index_ = used;
+        out[k] = scale * normal();
+        s0 = block_[0], s1 = block_[1], s2 = block_[2], s3 = block_[3];
+        used = word_index_;
+        continue;
+      }
+      const std::uint64_t u = std::rotl(s0 + s3, 23) + s0;
+      const std::uint64_t t = s1 << 17;
+      s2 ^= s0;
+      s3 ^= s1;
+      s1 ^= s2;
+      s0 ^= s3;
+      s2 ^= t;
+      s3 = std::rotl(s3, 45);
+      ++used;
+      const int layer = static_cast<int>(u & 0xff);
+      const double x = static_cast<double>(static_cast<std::int64_t>(u >> 11)) * 0x1.0p-53 * z.x[layer];
+      if (x < z.x[layer + 1]) {
+        // Bit 8 is the sign, as in normal(): flipped into the sign bit of x (x > 0 here).
+        out[k] = scale * std::bit_cast<double>(std::bit_cast<std::uint64_t>(x) ^ ((u << 55) & kSignBit));
+        continue;
+      }
+      const double sign = static_cast<double>(1 - static_cast<int>((u >> 7) & 2));
+      // Rare (about 1%): the tail or a wedge. Finish this deviate as normal() would.
+      block_ = {s0, s1, s2, s3};
+      word_index_ = used;
+      out[k] = scale * finish_normal(u, sign, x);
+      s0 = block_[0], s1 = block_[1], s2 = block_[2], s3 = block_[3];
+      used = word_index_;
+    }
+    block_ = {s0, s1, s2, s3};
+    word_index_ = used;
   }
 
   // Exponential deviate with unit mean.
@@ -112,6 +151,28 @@ class RandomStream {
       return t;
     }();
     return tables;
+  }
+
+  // The ziggurat's rare path for the word that gave (layer, sign, x): the deviate, or NaN if
+  // it is rejected and a new word must be drawn.
+  double rare_normal(int layer, double sign, double x) {
+    const ZigguratTables& z = *tables_;
+    if (layer == 0) {  // the tail beyond R, by Marsaglia's exponential method
+      double a, b;
+      do {
+        a = -std::log(uniform()) / z.x[1];
+        b = -std::log(uniform());
+      } while (2.0 * b < a * a);
+      return sign * (z.x[1] + a);
+    }
+    const double y = z.f[layer] + uniform() * (z.f[layer + 1] - z.f[layer]);
+    if (y < std::exp(-0.5 * x * x)) return sign * x;
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  // Completes a deviate whose first word fell on the rare path, exactly as normal() does.
+  double finish_normal(std::uint64_t u, double sign, double x) {
+    if (const double r = rare_normal(static_cast<int>(u & 0xff), sign, x); r == r) return r;
+    return normal();
   }
 
   std::uint64_t next_word() {
