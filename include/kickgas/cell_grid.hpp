@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "kickgas/vec.hpp"
@@ -34,7 +35,9 @@ class CellGrid {
     static constexpr auto forward = forward_offsets();
     neighbours_.assign(static_cast<std::size_t>(cells) * kStencil, 0);
     Coords home{};
+    edge_cell_.assign(cells, 0);
     for (int c = 0; c < cells; ++c, advance(home)) {
+      for (int k = 0; k < D; ++k) edge_cell_[c] |= static_cast<std::uint8_t>(home[k] == 0 || home[k] == per_side_ - 1);
       int* out = &neighbours_[static_cast<std::size_t>(c) * kStencil];
       out[0] = c;
       for (int f = 0; f < kForward; ++f) {
@@ -55,11 +58,13 @@ class CellGrid {
     prev_.assign(n, -1);
     cell_.resize(n);
     ucell_.resize(n);
+    walls_.resize(n);
     wcell_.resize(n);
     for (int i = n - 1; i >= 0; --i) {
       for (int k = 0; k < D; ++k)
         ucell_[i][k] = std::clamp(static_cast<int>(position(i)[k] * inv_side_), 0, per_side_ - 1);
       wcell_[i] = ucell_[i];
+      set_walls(i);
       cell_[i] = index(wcell_[i]);
       link(i);
     }
@@ -67,17 +72,25 @@ class CellGrid {
 
   // Particle i's position was shifted by `images` box lengths along k (wrapped into the box):
   // shift its unwrapped cell coordinate with it, so positions and cells stay consistent.
-  void rebase(int i, int k, int images) { ucell_[i][k] += images * per_side_; }
+  void rebase(int i, int k, int images) {
+    ucell_[i][k] += images * per_side_;
+    set_walls(i);
+  }
 
   bool single_cell() const { return per_side_ == 1; }
   double side() const { return side_; }
   int cells_per_side() const { return per_side_; }
-  const Coords& unwrapped_cell(int i) const { return ucell_[i]; }
+  // The walls of particle i's cell in unwrapped coordinates: cell * side and (cell + 1) * side.
+  struct Walls {
+    Vec<D> lower, upper;
+  };
+  const Walls& walls(int i) const { return walls_[i]; }
 
   // Moves particle i one cell along dimension k in direction dir (+1 or -1).
   void move(int i, int k, int dir) {
     unlink(i);
     ucell_[i][k] += dir;
+    set_walls(i);
     wcell_[i][k] = wrap_once(wcell_[i][k] + dir);
     cell_[i] = index(wcell_[i]);
     link(i);
@@ -110,53 +123,41 @@ class CellGrid {
 
   // f(i, j, dr, dv) once for every pair in the same or adjacent cells (half stencil), with
   // dr = r_i - r_j for the images in those cells and dv = v_i - v_j. Positions must be in
-  // [0, L). With at least 5 cells per side dr is the minimum image. The particles are first
-  // copied in cell order (a counting sort), so the sweep reads memory sequentially instead of
-  // chasing the linked lists, and only occupied cells are visited.
+  // [0, L); with at least 5 cells per side dr is the minimum image. Walks the cell lists
+  // particle by particle: no pass over the (mostly empty) cells and no copies.
   template <class Position, class Velocity, class F>
-  void for_each_pair(Position&& position, Velocity&& velocity, double box, F&& f) {
-    sort_by_cell(position, velocity);
+  void for_each_pair(Position&& position, Velocity&& velocity, double box, F&& f) const {
+    const int n = size();
     if (single_cell()) {
-      for (int a = 0; a < size(); ++a)
-        for (int b = a + 1; b < size(); ++b)
-          f(order_[a], order_[b], sorted_pos_[a] - sorted_pos_[b], sorted_vel_[a] - sorted_vel_[b]);
+      for (int a = 0; a < n; ++a)
+        for (int b = a + 1; b < n; ++b) f(a, b, position(a) - position(b), velocity(a) - velocity(b));
       return;
     }
     static constexpr auto forward = forward_offsets();
-    for (const int c : occupied_) {
-      const int begin = start_[c], end = start_[c + 1];
-      Coords home;
-      for (int k = 0, rest = c; k < D; ++k, rest /= per_side_) home[k] = rest % per_side_;
-      for (int a = begin; a < end; ++a) {
-        const Vec<D> ra = sorted_pos_[a], va = sorted_vel_[a];
-        for (int b = a + 1; b < end; ++b) f(order_[a], order_[b], ra - sorted_pos_[b], va - sorted_vel_[b]);
-      }
-      const int* neighbour = &neighbours_[static_cast<std::size_t>(c) * kStencil + 1];
+    for (int i = 0; i < n; ++i) {
+      const Vec<D> ri = position(i), vi = velocity(i);
+      for (int j = next_[i]; j >= 0; j = next_[j]) f(i, j, ri - position(j), vi - velocity(j));
+      const Coords& home = wcell_[i];
+      const bool edge = edge_cell_[cell_[i]];  // only these see neighbours through the boundary
+      const int* neighbour = &neighbours_[static_cast<std::size_t>(cell_[i]) * kStencil + 1];
       for (int o = 0; o < kForward; ++o) {
-        const int other = neighbour[o];
-        const int obegin = start_[other], oend = start_[other + 1];
-        if (obegin == oend) continue;
-        // The neighbour's particles are seen through the periodic boundary if the offset
-        // leaves the box: shift them by one box length along those axes.
-        Vec<D> shift;
-        for (int k = 0; k < D; ++k) {
-          const int to = home[k] + forward[o][k];
-          shift[k] = box * (static_cast<double>(to >= per_side_) - static_cast<double>(to < 0));
-        }
-        for (int a = begin; a < end; ++a) {
-          const Vec<D> ra = sorted_pos_[a] - shift, va = sorted_vel_[a];
-          for (int b = obegin; b < oend; ++b) f(order_[a], order_[b], ra - sorted_pos_[b], va - sorted_vel_[b]);
-        }
+        int j = head_[neighbour[o]];
+        if (j < 0) continue;
+        Vec<D> shifted_ri = ri;
+        if (edge)
+          for (int k = 0; k < D; ++k) {
+            const int to = home[k] + forward[o][k];
+            shifted_ri[k] -= box * (static_cast<double>(to >= per_side_) - static_cast<double>(to < 0));
+          }
+        for (; j >= 0; j = next_[j]) f(i, j, shifted_ri - position(j), vi - velocity(j));
       }
     }
   }
 
   std::size_t memory_bytes() const {
     return (head_.capacity() + next_.capacity() + prev_.capacity() + cell_.capacity() +
-            start_.capacity() + order_.capacity() + fill_.capacity() + occupied_.capacity() +
-            neighbours_.capacity()) * sizeof(int) +
-           (ucell_.capacity() + wcell_.capacity()) * sizeof(Coords) +
-           (sorted_pos_.capacity() + sorted_vel_.capacity()) * sizeof(Vec<D>);
+            neighbours_.capacity()) * sizeof(int) + edge_cell_.capacity() +
+           (ucell_.capacity() + wcell_.capacity()) * sizeof(Coords) + walls_.capacity() * sizeof(Walls);
   }
 
  private:
@@ -179,27 +180,6 @@ class CellGrid {
     return out;
   }
   int size() const { return static_cast<int>(cell_.size()); }
-  template <class Position, class Velocity>
-  void sort_by_cell(Position& position, Velocity& velocity) {
-    const int n = size();
-    start_.assign(head_.size() + 1, 0);
-    for (int i = 0; i < n; ++i) ++start_[cell_[i] + 1];
-    for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
-    order_.resize(n);
-    sorted_pos_.resize(n);
-    sorted_vel_.resize(n);
-    fill_.assign(start_.begin(), start_.end() - 1);
-    occupied_.clear();
-    for (std::size_t c = 0; c + 1 < start_.size(); ++c)
-      if (start_[c + 1] > start_[c]) occupied_.push_back(static_cast<int>(c));
-    for (int i = 0; i < n; ++i) {
-      const int s = fill_[cell_[i]]++;
-      order_[s] = i;
-      sorted_pos_[s] = position(i);
-      sorted_vel_[s] = velocity(i);
-    }
-  }
-
   // Wraps a coordinate that is at most one cell outside [0, per_side).
   int wrap_once(int c) const { return c < 0 ? c + per_side_ : (c >= per_side_ ? c - per_side_ : c); }
   int index(const Coords& w) const {
@@ -227,6 +207,12 @@ class CellGrid {
     }
     return false;
   }
+  void set_walls(int i) {
+    for (int k = 0; k < D; ++k) {
+      walls_[i].lower[k] = ucell_[i][k] * side_;
+      walls_[i].upper[k] = (ucell_[i][k] + 1) * side_;
+    }
+  }
   void link(int i) {
     const int c = cell_[i];
     prev_[i] = -1;
@@ -243,11 +229,10 @@ class CellGrid {
   double side_ = 1.0, inv_side_ = 1.0;
   std::vector<int> head_, next_, prev_, cell_;
   std::vector<int> neighbours_;  // kStencil cell indices per cell
+  std::vector<std::uint8_t> edge_cell_;  // 1 for cells on the box edge
   std::vector<Coords> ucell_;  // unwrapped cell coordinates (follow the unwrapped position)
+  std::vector<Walls> walls_;   // from ucell_, kept so crossing times need no conversions
   std::vector<Coords> wcell_;  // the same, wrapped into [0, per_side)
-  // The counting-sort copy used by for_each_pair.
-  std::vector<int> start_, fill_, order_, occupied_;
-  std::vector<Vec<D>> sorted_pos_, sorted_vel_;
 };
 
 }  // namespace kickgas

@@ -216,13 +216,12 @@ class Engine {
     // (coll_partner_ needs no reset: it is only read where coll_time_ is finite.)
     std::fill(coll_time_.begin(), coll_time_.end(), kNever);
     if (pair_list_.skin() > 0.0) sweep_pair_list(window); else sweep_cells(window);
-    key_buffer_.resize(size());
-    for (int i = 0; i < size(); ++i) {
+    const bool cells = !grid_.single_cell();
+    heap_.rebuild(size(), [&](int i) {
       cross_time_[i] = kNever;
-      if (!grid_.single_cell()) find_crossing(i);
-      key_buffer_[i] = next_event_time(i);
-    }
-    heap_.rebuild(key_buffer_, window);
+      if (cells) find_crossing(i);
+      return next_event_time(i);
+    }, window);
     ++windows_;
     return window;
   }
@@ -355,15 +354,15 @@ class Engine {
 
   // The time at which i leaves its cell, if before the window ends (from i's own clock).
   void find_crossing(int i) {
-    const auto& cell = grid_.unwrapped_cell(i);
-    const double side = grid_.side();
+    const auto& walls = grid_.walls(i);
     const Particle& p = particles_[i];
     double best = window_ - p.clock;
     int code = -1;
     for (int k = 0; k < D; ++k) {
       const double v = p.v[k];
-      // The wall ahead, without a branch on the sign of v (it would mispredict half the time).
-      const double wall = (cell[k] + static_cast<double>(v > 0.0)) * side;
+      // The wall ahead, as a select rather than a branch on the sign of v (it would
+      // mispredict half the time).
+      const double wall = v > 0.0 ? walls.upper[k] : walls.lower[k];
       const double ahead = wall - p.x[k];  // same sign as v, up to round-off
       // Most particles cannot reach the wall before the window ends: (ahead / v) < best
       // tested without a division.
@@ -576,7 +575,6 @@ class Engine {
   std::vector<double> coll_time_, cross_time_, next_kick_;
   std::vector<int> coll_partner_, cross_code_;
   std::vector<std::uint32_t> coll_partner_count_;
-  std::vector<double> key_buffer_;
   EventHeap heap_;
   std::vector<Vec<D>> kick_buffer_;
   std::vector<Observer<D>*> observers_;

@@ -19,14 +19,19 @@ class EventHeap {
   int top() const { return heap_.front().id; }
   double top_key() const { return heap_.front().key; }
 
-  // Builds the heap from every particle whose key is below `limit` (O(n)).
-  void rebuild(const std::vector<double>& keys, double limit) {
+  // Builds the heap from every particle i < n whose key(i) is below `limit` (O(n)).
+  template <class Key>
+  void rebuild(int n, Key&& key, double limit) {
     heap_.clear();
-    for (int i = 0; i < static_cast<int>(keys.size()); ++i) {
-      where_[i] = -1;
-      if (keys[i] < limit) heap_.push_back({keys[i], i});
+    for (int i = 0; i < n; ++i) {
+      const double k = key(i);
+      if (k < limit) {
+        where_[i] = static_cast<int>(heap_.size());
+        heap_.push_back({k, i});
+      } else {
+        where_[i] = -1;
+      }
     }
-    for (int s = 0; s < static_cast<int>(heap_.size()); ++s) where_[heap_[s].id] = s;
     for (int s = static_cast<int>(heap_.size()) / 2 - 1; s >= 0; --s) sift_down(s);
   }
 
