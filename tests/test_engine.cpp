@@ -269,3 +269,43 @@ TEST(PairList, RestoredEngineContinuesBitForBit) {
       ASSERT_EQ(a.velocities()[i][k], b.velocities()[i][k]);
     }
 }
+
+// Hard spheres (D = 3) through the same engine: elastic energy and momentum conserved, no
+// overlap at any contact or at window ends (every 8th), with the 3D stencils (13 forward cells, far
+// layers of 9) and, driven at K = 100, the pair list.
+TEST(ThreeD, SpheresConserveAndNeverOverlap) {
+  for (double K : {0.0, 100.0}) {
+    ModelParams m;
+    m.dim = 3;
+    m.N = 500;
+    m.phi = 0.3;
+    m.alpha = K > 0.0 ? 0.8 : 1.0;
+    m.kicks_per_collision = K;
+    Engine<3> e = initial_engine<3>(m, RunControl{}, StreamKey{5, 0, 0});
+    ASSERT_EQ(e.uses_pair_list(), K > 0.0);
+    Recorder<3> rec;
+    e.add_observer(&rec);
+    double k0 = 0.0;
+    for (const auto& v : e.velocities()) k0 += 0.5 * v.squaredNorm();
+    for (int w = 0; e.collisions() < 20000; ++w) {
+      e.advance_window();
+      if (w % 8 != 0) continue;  // every 8th window: the O(N^2) check is the slow part
+      const auto x = e.positions();
+      const double L = e.box_length();
+      for (int i = 0; i < e.size(); ++i)
+        for (int j = i + 1; j < e.size(); ++j)
+          ASSERT_GT(minimum_image<3>(x[i] - x[j], L, 1.0 / L).norm(), 1.0 - 1e-10) << "K " << K;
+    }
+    for (const auto& c : rec.records) ASSERT_NEAR(c.distance, 1.0, 1e-10);
+    Vec<3> p = Vec<3>::Zero();
+    double k1 = 0.0;
+    for (const auto& v : e.velocities()) {
+      p += v;
+      k1 += 0.5 * v.squaredNorm();
+    }
+    EXPECT_LT(p.norm(), 1e-12 * e.size());
+    if (K == 0.0) {
+      EXPECT_NEAR(k1 / k0, 1.0, 1e-10);
+    }
+  }
+}

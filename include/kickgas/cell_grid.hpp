@@ -113,12 +113,10 @@ class CellGrid {
   template <class F>
   void for_each_new_neighbour(int i, int k, int dir, F&& f) const {
     if (single_cell()) return;
-    Coords off;
-    off.fill(-1);
-    off[k] = dir;
-    do {
-      for (int j = head_[shifted(wcell_[i], off)]; j >= 0; j = next_[j]) f(j);
-    } while (next_offset(off, k));
+    static constexpr auto slots = new_layer_slots();
+    const int* cells = &neighbours_[static_cast<std::size_t>(cell_[i]) * kStencil];
+    for (const int s : slots[2 * k + (dir > 0 ? 1 : 0)])
+      for (int j = head_[cells[s]]; j >= 0; j = next_[j]) f(j);
   }
 
   // f(i, j, dr, dv) once for every pair in the same or adjacent cells (half stencil), with
@@ -179,6 +177,21 @@ class CellGrid {
     }
     return out;
   }
+  // For a move along k in direction dir (index 2k + (dir > 0)): the stencil slots of the far
+  // layer, offsets with dir in k and -1..1 in the other dimensions.
+  static constexpr int kLayer = kStencil / 3;  // 3^(D-1)
+  static constexpr std::array<std::array<int, kLayer>, 2 * D> new_layer_slots() {
+    constexpr auto forward = forward_offsets();
+    std::array<std::array<int, kLayer>, 2 * D> out{};
+    for (int k = 0; k < D; ++k)
+      for (int d = 0; d < 2; ++d) {
+        int count = 0;
+        for (int f = 0; f < kForward; ++f)
+          for (int sign : {1, -1})
+            if (forward[f][k] * sign == (d ? 1 : -1)) out[2 * k + d][count++] = sign > 0 ? 1 + f : 1 + kForward + f;
+      }
+    return out;
+  }
   int size() const { return static_cast<int>(cell_.size()); }
   // Wraps a coordinate that is at most one cell outside [0, per_side).
   int wrap_once(int c) const { return c < 0 ? c + per_side_ : (c >= per_side_ ? c - per_side_ : c); }
@@ -197,15 +210,6 @@ class CellGrid {
     int c = 0;
     for (int k = D - 1; k >= 0; --k) c = c * per_side_ + wrap_once(home[k] + off[k]);
     return c;
-  }
-  // Next offset in {-1,0,1}^D, holding dimension `fixed` (or none if fixed < 0).
-  static bool next_offset(Coords& off, int fixed) {
-    for (int k = 0; k < D; ++k) {
-      if (k == fixed) continue;
-      if (off[k] < 1) { ++off[k]; return true; }
-      off[k] = -1;
-    }
-    return false;
   }
   void set_walls(int i) {
     for (int k = 0; k < D; ++k) {
