@@ -6,10 +6,10 @@
 // synchronised and only events that happen before the window ends are predicted: with frequent
 // kicks this is the whole saving, because a kick invalidates every prediction anyway.
 // Each particle holds its next collision (partner and the partner's collision counter, for
-// lazy invalidation), its next cell crossing and its next Poisson kick; an indexed heap keeps
-// the particles ordered by the earliest of the three. At the window end all particles are drifted to the
-// end, wrapped into the box, and clocks are rebased to zero, so times and positions keep full
-// precision however long the run.
+// lazy invalidation), its next cell crossing and its next Poisson kick; a calendar queue
+// (calendar_queue.hpp) keeps the particles ordered by the earliest of the three. At the window
+// end all particles are drifted to the end, wrapped into the box, and clocks are rebased to
+// zero, so times and positions keep full precision however long the run.
 #include <algorithm>
 #include <array>
 #include <cassert>
@@ -25,7 +25,7 @@
 #include "kickgas/cell_grid.hpp"
 #include "kickgas/collision.hpp"
 #include "kickgas/collision_policy.hpp"
-#include "kickgas/event_heap.hpp"
+#include "kickgas/calendar_queue.hpp"
 #include "kickgas/kinematics.hpp"
 #include "kickgas/observer.hpp"
 #include "kickgas/pair_list.hpp"
@@ -86,7 +86,7 @@ class Engine {
     coll_partner_count_.assign(n, 0);
     cross_time_.assign(n, kNever);
     cross_code_.assign(n, 0);
-    heap_.reset(n);
+    queue_.reset(n);
     grid_.configure(box_, std::max(cfg_.min_cell_side, 1.0) * (1.0 + 1e-12),
                     std::max(27.0, cfg_.max_cells_per_particle * n));
     grid_.build(size(), [&](int i) -> const Vec<D>& { return particles_[i].x; });
@@ -112,9 +112,9 @@ class Engine {
   // Runs one window: the event loop of kickgas.
   void advance_window() {
     const double window = begin_window();
-    while (!heap_.empty() && heap_.top_key() < window) {
-      const int i = heap_.top();
-      const double t = heap_.top_key();
+    while (!queue_.empty() && queue_.top_key() < window) {
+      const int i = queue_.top();
+      const double t = queue_.top_key();
       if (t == next_kick_[i]) {
         poisson_kick(i, t);
       } else if (t == cross_time_[i]) {
@@ -154,7 +154,7 @@ class Engine {
     const std::size_t n = particles_.capacity();
     return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + 3 * sizeof(double) + 3 * sizeof(int) +
                 2 * sizeof(std::uint32_t)) +
-           kick_buffer_.capacity() * sizeof(Vec<D>) + heap_.memory_bytes() + grid_.memory_bytes() +
+           kick_buffer_.capacity() * sizeof(Vec<D>) + queue_.memory_bytes() + grid_.memory_bytes() +
            pair_list_.memory_bytes() + outliers_.capacity() * sizeof(int);
   }
 
@@ -217,7 +217,7 @@ class Engine {
     std::fill(coll_time_.begin(), coll_time_.end(), kNever);
     if (pair_list_.skin() > 0.0) sweep_pair_list(window); else sweep_cells(window);
     const bool cells = !grid_.single_cell();
-    heap_.rebuild(size(), [&](int i) {
+    queue_.rebuild(size(), [&](int i) {
       cross_time_[i] = kNever;
       if (cells) find_crossing(i);
       return next_event_time(i);
@@ -285,7 +285,7 @@ class Engine {
   }
 
   double next_event_time(int i) const { return std::min({coll_time_[i], cross_time_[i], next_kick_[i]}); }
-  void reschedule(int i) { heap_.update(i, next_event_time(i), window_); }
+  void reschedule(int i) { queue_.update(i, next_event_time(i), window_); }
 
   // Contact time of a pair whose positions are given at the same instant, or kNever if it is
   // not before `horizon`.
@@ -575,7 +575,7 @@ class Engine {
   std::vector<double> coll_time_, cross_time_, next_kick_;
   std::vector<int> coll_partner_, cross_code_;
   std::vector<std::uint32_t> coll_partner_count_;
-  EventHeap heap_;
+  CalendarQueue queue_;
   std::vector<Vec<D>> kick_buffer_;
   std::vector<Observer<D>*> observers_;
   CellGrid<D> grid_;
