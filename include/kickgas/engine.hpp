@@ -246,15 +246,20 @@ class Engine {
     bool rebuild = !pair_list_.built();
     if (!rebuild) {
       const auto& origin = pair_list_.origins();
+      // The displacement since the build is read as a minimum image, which is unambiguous only
+      // below L/2: a particle that has gone L/4 forces a rebuild (it moves far less per window).
+      const double far2 = box_ * box_ / 16.0;
       for (int i = 0; i < size(); ++i) {
         const Particle& p = particles_[i];
         const Vec<D> d = minimum_image<D>(p.x - origin[i], box_, inv_box_);
         const double d2 = d.squaredNorm(), flight2 = p.v.squaredNorm() * window * window;
         // (|d| + |v| w)^2 <= 2 (d^2 + v^2 w^2): the square roots only where that is not enough.
-        if (2.0 * (d2 + flight2) >= half_skin2 && std::sqrt(d2) + std::sqrt(flight2) >= half_skin)
+        if (2.0 * (d2 + flight2) >= half_skin2 && std::sqrt(d2) + std::sqrt(flight2) >= half_skin) {
           outliers_.push_back(i);
+          rebuild = rebuild || d2 > far2;
+        }
       }
-      rebuild = outliers_.size() > static_cast<std::size_t>(size()) / 32;
+      rebuild = rebuild || outliers_.size() > static_cast<std::size_t>(size()) / 32;
     }
     if (rebuild) {
       refresh_views();
