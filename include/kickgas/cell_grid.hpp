@@ -138,6 +138,7 @@ class CellGrid {
       const Coords& home = wcell_[i];
       const bool edge = edge_cell_[cell_[i]];  // only these see neighbours through the boundary
       const int* neighbour = &neighbours_[static_cast<std::size_t>(cell_[i]) * kStencil + 1];
+#pragma GCC unroll 4
       for (int o = 0; o < kForward; ++o) {
         int j = head_[neighbour[o]];
         if (j < 0) continue;

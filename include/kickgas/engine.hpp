@@ -228,11 +228,17 @@ class Engine {
 
   // Every pair in the same or adjacent cells, once (half stencil).
   void sweep_cells(double window) {
+    // One loop per contact test, so the test is not chosen again for every pair.
+    if (small_box_) sweep_cells_with([&](const Vec<D>& dr, const Vec<D>& dv) { return contact_over_images(dr, dv, window); });
+    else sweep_cells_with([&](const Vec<D>& dr, const Vec<D>& dv) { return approaching_contact(dr, dv, window); });
+  }
+  template <class Contact>
+  void sweep_cells_with(Contact&& contact) {
     grid_.for_each_pair([&](int i) -> const Vec<D>& { return particles_[i].x; },
                         [&](int i) -> const Vec<D>& { return particles_[i].v; }, box_,
                         [&](int i, int j, const Vec<D>& dr, const Vec<D>& dv) {
-      const double t = small_box_ ? contact_over_images(dr, dv, window) : approaching_contact(dr, dv, window);
-      if (t < window) {
+      const double t = contact(dr, dv);
+      if (t < window_) {
         offer_collision(i, j, t);
         offer_collision(j, i, t);
       }

@@ -36,7 +36,6 @@ struct StreamKey {
 class RandomStream {
  public:
   using Philox = r123::Philox4x64;
-  static constexpr std::uint64_t kSignBit = std::uint64_t{1} << 63;
   static constexpr std::uint32_t kBlockWords = 4096;  // words per Philox-seeded block
 
   RandomStream() = default;
@@ -60,11 +59,14 @@ class RandomStream {
     const ZigguratTables& z = *tables_;
     while (true) {
       const std::uint64_t u = next_word();
+      // Bits 0-7: layer, bit 8: sign, bits 11-63: the uniform. The common case (inside the
+      // layer's rectangle) is an integer compare and one signed multiply: no sign branch,
+      // which would mispredict every other deviate.
+      const std::uint64_t bits = u >> 11;
       const int layer = static_cast<int>(u & 0xff);
-      // Branch-free sign: a 50/50 branch here would mispredict every other deviate.
+      if (bits < z.inside[layer]) return static_cast<double>(static_cast<std::int64_t>(bits)) * z.signed_width[u & 0x1ff];
       const double sign = static_cast<double>(1 - static_cast<int>((u >> 7) & 2));
-      const double x = static_cast<double>(static_cast<std::int64_t>(u >> 11)) * 0x1.0p-53 * z.x[layer];
-      if (x < z.x[layer + 1]) return sign * x;
+      const double x = static_cast<double>(static_cast<std::int64_t>(bits)) * 0x1.0p-53 * z.x[layer];
       if (const double r = rare_normal(layer, sign, x); r == r) return r;  // NaN: rejected, draw again
     }
   }
@@ -94,14 +96,14 @@ class RandomStream {
       s2 ^= t;
       s3 = std::rotl(s3, 45);
       ++used;
+      const std::uint64_t bits = u >> 11;  // as in normal()
       const int layer = static_cast<int>(u & 0xff);
-      const double x = static_cast<double>(static_cast<std::int64_t>(u >> 11)) * 0x1.0p-53 * z.x[layer];
-      if (x < z.x[layer + 1]) {
-        // Bit 8 is the sign, as in normal(): flipped into the sign bit of x (x > 0 here).
-        out[k] = scale * std::bit_cast<double>(std::bit_cast<std::uint64_t>(x) ^ ((u << 55) & kSignBit));
+      if (bits < z.inside[layer]) {
+        out[k] = scale * (static_cast<double>(static_cast<std::int64_t>(bits)) * z.signed_width[u & 0x1ff]);
         continue;
       }
       const double sign = static_cast<double>(1 - static_cast<int>((u >> 7) & 2));
+      const double x = static_cast<double>(static_cast<std::int64_t>(bits)) * 0x1.0p-53 * z.x[layer];
       // Rare (about 1%): the tail or a wedge. Finish this deviate as normal() would.
       block_ = {s0, s1, s2, s3};
       word_index_ = used;
@@ -135,6 +137,11 @@ class RandomStream {
   struct ZigguratTables {
     std::array<double, 257> x;  // layer i spans heights f[i]..f[i+1] with width x[i]
     std::array<double, 257> f;  // f[i] = exp(-x[i]^2 / 2)
+    // The fast path: a 53-bit uniform b gives x = b 2^-53 x[i], inside the rectangle below
+    // layer i + 1 when b < inside[i] = floor(2^53 x[i+1] / x[i]); signed_width[i + 256 s] =
+    // (-1)^s x[i] 2^-53 (exact: a power-of-2 scaling), so b * signed_width is that x, signed.
+    std::array<std::uint64_t, 256> inside;
+    std::array<double, 512> signed_width;
   };
   // Built once; immutable and shared by all streams (no state).
   static const ZigguratTables& ziggurat_tables() {
@@ -148,6 +155,11 @@ class RandomStream {
       for (int i = 1; i < 255; ++i) t.x[i + 1] = std::sqrt(-2.0 * std::log(area / t.x[i] + f(t.x[i])));
       t.x[256] = 0.0;
       for (int i = 0; i < 257; ++i) t.f[i] = f(t.x[i]);
+      for (int i = 0; i < 256; ++i) {
+        t.inside[i] = static_cast<std::uint64_t>(std::floor(0x1.0p53 * (t.x[i + 1] / t.x[i])));
+        t.signed_width[i] = t.x[i] * 0x1.0p-53;
+        t.signed_width[i + 256] = -t.x[i] * 0x1.0p-53;
+      }
       return t;
     }();
     return tables;
