@@ -309,3 +309,27 @@ TEST(ThreeD, SpheresConserveAndNeverOverlap) {
     }
   }
 }
+
+// The pair-list sweep must not miss a collision anywhere from dilute to dense: a missed one
+// shows up as an overlap at a window end or at a later contact. (At phi = 0.05 the mean free
+// time is longer, so K = 300 is needed for windows short enough to use the list.)
+TEST(PairList, NoOverlapFromDiluteToDense) {
+  for (double phi : {0.05, 0.5, 0.75}) {
+    Engine<2> e = driven_engine(200, phi, 0.8, phi < 0.1 ? 300.0 : 100.0, 3);
+    ASSERT_TRUE(e.uses_pair_list()) << "phi " << phi;
+    Recorder<2> rec;
+    e.add_observer(&rec);
+    for (int w = 0; w < 3000; ++w) {
+      e.advance_window();
+      const auto x = e.positions();
+      const double L = e.box_length();
+      for (int i = 0; i < e.size(); ++i)
+        for (int j = i + 1; j < e.size(); ++j)
+          ASSERT_GT(minimum_image<2>(x[i] - x[j], L, 1.0 / L).norm(), 1.0 - 1e-10)
+              << "phi " << phi << " window " << w << " pair " << i << "," << j;
+    }
+    EXPECT_GE(e.pair_list_builds(), 2u) << "phi " << phi;
+    ASSERT_GT(rec.records.size(), 500u) << "phi " << phi;
+    for (const auto& c : rec.records) ASSERT_NEAR(c.distance, 1.0, 1e-10);
+  }
+}
