@@ -30,23 +30,10 @@ class CellGrid {
     int cells = 1;
     for (int k = 0; k < D; ++k) cells *= per_side_;
     head_.assign(cells, -1);
-    // Per cell: itself, then the forward half of the stencil, then the backward half. Looked up
-    // in the hot loops instead of wrapping coordinates each time.
-    static constexpr auto forward = forward_offsets();
-    neighbours_.assign(static_cast<std::size_t>(cells) * kStencil, 0);
     Coords home{};
     edge_cell_.assign(cells, 0);
-    for (int c = 0; c < cells; ++c, advance(home)) {
+    for (int c = 0; c < cells; ++c, advance(home))
       for (int k = 0; k < D; ++k) edge_cell_[c] |= static_cast<std::uint8_t>(home[k] == 0 || home[k] == per_side_ - 1);
-      int* out = &neighbours_[static_cast<std::size_t>(c) * kStencil];
-      out[0] = c;
-      for (int f = 0; f < kForward; ++f) {
-        Coords back = forward[f];
-        for (auto& b : back) b = -b;
-        out[1 + f] = shifted(home, forward[f]);
-        out[1 + kForward + f] = shifted(home, back);
-      }
-    }
   }
 
   // Builds membership from positions in [0, L). Afterwards it is kept up to date by move().
@@ -103,7 +90,7 @@ class CellGrid {
       for (int j = head_[0]; j >= 0; j = next_[j]) if (j != i) f(j);
       return;
     }
-    const int* cells = &neighbours_[static_cast<std::size_t>(cell_[i]) * kStencil];
+    const auto cells = stencil(wcell_[i]);
     for (int s = 0; s < kStencil; ++s)
       for (int j = head_[cells[s]]; j >= 0; j = next_[j]) if (j != i) f(j);
   }
@@ -114,7 +101,7 @@ class CellGrid {
   void for_each_new_neighbour(int i, int k, int dir, F&& f) const {
     if (single_cell()) return;
     static constexpr auto slots = new_layer_slots();
-    const int* cells = &neighbours_[static_cast<std::size_t>(cell_[i]) * kStencil];
+    const auto cells = stencil(wcell_[i]);
     for (const int s : slots[2 * k + (dir > 0 ? 1 : 0)])
       for (int j = head_[cells[s]]; j >= 0; j = next_[j]) f(j);
   }
@@ -137,7 +124,8 @@ class CellGrid {
       for (int j = next_[i]; j >= 0; j = next_[j]) f(i, j, ri - position(j), vi - velocity(j));
       const Coords& home = wcell_[i];
       const bool edge = edge_cell_[cell_[i]];  // only these see neighbours through the boundary
-      const int* neighbour = &neighbours_[static_cast<std::size_t>(cell_[i]) * kStencil + 1];
+      const auto cells = stencil(home);
+      const int* neighbour = &cells[1];
 #pragma GCC unroll 4
       for (int o = 0; o < kForward; ++o) {
         int j = head_[neighbour[o]];
@@ -154,8 +142,8 @@ class CellGrid {
   }
 
   std::size_t memory_bytes() const {
-    return (head_.capacity() + next_.capacity() + prev_.capacity() + cell_.capacity() +
-            neighbours_.capacity()) * sizeof(int) + edge_cell_.capacity() +
+    return (head_.capacity() + next_.capacity() + prev_.capacity() + cell_.capacity()) * sizeof(int) +
+           edge_cell_.capacity() +
            (ucell_.capacity() + wcell_.capacity()) * sizeof(Coords) + walls_.capacity() * sizeof(Walls);
   }
 
@@ -194,6 +182,29 @@ class CellGrid {
     return out;
   }
   int size() const { return static_cast<int>(cell_.size()); }
+  // The cell indices of the stencil around a cell: itself, the forward half, the backward half.
+  // Computed from the coordinates (a few adds) rather than looked up: a table would cost
+  // 4 * 3^D bytes per cell, the largest item of the engine's memory.
+  std::array<int, kStencil> stencil(const Coords& home) const {
+    static constexpr auto forward = forward_offsets();
+    std::array<std::array<int, 3>, D> part;  // part[k][o + 1]: wrapped (home[k] + o) * stride of k
+    int stride = 1;
+    for (int k = 0; k < D; ++k, stride *= per_side_)
+      for (int o = -1; o <= 1; ++o) part[k][o + 1] = wrap_once(home[k] + o) * stride;
+    std::array<int, kStencil> out;
+    out[0] = 0;
+    for (int k = 0; k < D; ++k) out[0] += part[k][1];
+    for (int f = 0; f < kForward; ++f) {
+      int ahead = 0, behind = 0;
+      for (int k = 0; k < D; ++k) {
+        ahead += part[k][1 + forward[f][k]];
+        behind += part[k][1 - forward[f][k]];
+      }
+      out[1 + f] = ahead;
+      out[1 + kForward + f] = behind;
+    }
+    return out;
+  }
   // Wraps a coordinate that is at most one cell outside [0, per_side).
   int wrap_once(int c) const { return c < 0 ? c + per_side_ : (c >= per_side_ ? c - per_side_ : c); }
   int index(const Coords& w) const {
@@ -206,11 +217,6 @@ class CellGrid {
       if (++w[k] < per_side_) return;
       w[k] = 0;
     }
-  }
-  int shifted(const Coords& home, const Coords& off) const {
-    int c = 0;
-    for (int k = D - 1; k >= 0; --k) c = c * per_side_ + wrap_once(home[k] + off[k]);
-    return c;
   }
   void set_walls(int i) {
     for (int k = 0; k < D; ++k) {
@@ -233,7 +239,6 @@ class CellGrid {
   int per_side_ = 1;
   double side_ = 1.0, inv_side_ = 1.0;
   std::vector<int> head_, next_, prev_, cell_;
-  std::vector<int> neighbours_;  // kStencil cell indices per cell
   std::vector<std::uint8_t> edge_cell_;  // 1 for cells on the box edge
   std::vector<Coords> ucell_;  // unwrapped cell coordinates (follow the unwrapped position)
   std::vector<Walls> walls_;   // from ucell_, kept so crossing times need no conversions
