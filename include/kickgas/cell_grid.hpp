@@ -45,13 +45,11 @@ class CellGrid {
     prev_.assign(n, -1);
     cell_.resize(n);
     ucell_.resize(n);
-    walls_.resize(n);
     wcell_.resize(n);
     for (int i = n - 1; i >= 0; --i) {
       for (int k = 0; k < D; ++k)
         ucell_[i][k] = std::clamp(static_cast<int>(position(i)[k] * inv_side_), 0, per_side_ - 1);
       wcell_[i] = ucell_[i];
-      set_walls(i);
       cell_[i] = index(wcell_[i]);
       link(i);
     }
@@ -61,23 +59,17 @@ class CellGrid {
   // shift its unwrapped cell coordinate with it, so positions and cells stay consistent.
   void rebase(int i, int k, int images) {
     ucell_[i][k] += images * per_side_;
-    set_walls(i);
   }
 
   bool single_cell() const { return per_side_ == 1; }
   double side() const { return side_; }
   int cells_per_side() const { return per_side_; }
-  // The walls of particle i's cell in unwrapped coordinates: cell * side and (cell + 1) * side.
-  struct Walls {
-    Vec<D> lower, upper;
-  };
-  const Walls& walls(int i) const { return walls_[i]; }
+  const Coords& unwrapped_cell(int i) const { return ucell_[i]; }
 
   // Moves particle i one cell along dimension k in direction dir (+1 or -1).
   void move(int i, int k, int dir) {
     unlink(i);
     ucell_[i][k] += dir;
-    set_walls(i);
     wcell_[i][k] = wrap_once(wcell_[i][k] + dir);
     cell_[i] = index(wcell_[i]);
     link(i);
@@ -144,7 +136,7 @@ class CellGrid {
   std::size_t memory_bytes() const {
     return (head_.capacity() + next_.capacity() + prev_.capacity() + cell_.capacity()) * sizeof(int) +
            edge_cell_.capacity() +
-           (ucell_.capacity() + wcell_.capacity()) * sizeof(Coords) + walls_.capacity() * sizeof(Walls);
+           (ucell_.capacity() + wcell_.capacity()) * sizeof(Coords);
   }
 
  private:
@@ -218,12 +210,6 @@ class CellGrid {
       w[k] = 0;
     }
   }
-  void set_walls(int i) {
-    for (int k = 0; k < D; ++k) {
-      walls_[i].lower[k] = ucell_[i][k] * side_;
-      walls_[i].upper[k] = (ucell_[i][k] + 1) * side_;
-    }
-  }
   void link(int i) {
     const int c = cell_[i];
     prev_[i] = -1;
@@ -241,7 +227,6 @@ class CellGrid {
   std::vector<int> head_, next_, prev_, cell_;
   std::vector<std::uint8_t> edge_cell_;  // 1 for cells on the box edge
   std::vector<Coords> ucell_;  // unwrapped cell coordinates (follow the unwrapped position)
-  std::vector<Walls> walls_;   // from ucell_, kept so crossing times need no conversions
   std::vector<Coords> wcell_;  // the same, wrapped into [0, per_side)
 };
 

@@ -365,15 +365,15 @@ class Engine {
 
   // The time at which i leaves its cell, if before the window ends (from i's own clock).
   void find_crossing(int i) {
-    const auto& walls = grid_.walls(i);
+    const auto& cell = grid_.unwrapped_cell(i);
+    const double side = grid_.side();
     const Particle& p = particles_[i];
     double best = window_ - p.clock;
     int code = -1;
     for (int k = 0; k < D; ++k) {
       const double v = p.v[k];
-      // The wall ahead, as a select rather than a branch on the sign of v (it would
-      // mispredict half the time).
-      const double wall = v > 0.0 ? walls.upper[k] : walls.lower[k];
+      // The wall ahead, without a branch on the sign of v (it would mispredict half the time).
+      const double wall = (cell[k] + static_cast<double>(v > 0.0)) * side;
       const double ahead = wall - p.x[k];  // same sign as v, up to round-off
       // Most particles cannot reach the wall before the window ends: (ahead / v) < best
       // tested without a division.
