@@ -80,12 +80,7 @@ class Engine {
     if (box_ <= 2.02)
       throw std::invalid_argument("box side L = " + std::to_string(box_) +
                                   " sigma is too small (need L > 2.02 sigma): raise N or lower phi");
-    count_.assign(n, 0);
-    coll_time_.assign(n, kNever);
-    coll_partner_.assign(n, -1);
-    coll_partner_count_.assign(n, 0);
-    cross_time_.assign(n, kNever);
-    cross_code_.assign(n, 0);
+    schedule_.assign(n, Schedule{});
     queue_.reset(n);
     grid_.configure(box_, std::max(cfg_.min_cell_side, 1.0) * (1.0 + 1e-12),
                     std::max(27.0, cfg_.max_cells_per_particle * n));
@@ -102,6 +97,7 @@ class Engine {
     time_to_sample_ = cfg_.sample_interval > 0.0 ? cfg_.sample_interval : kNever;
     kick_buffer_.resize(cfg_.drive == DriveMode::Synchronous ? n : 0);
     next_kick_.assign(n, kNever);
+    poisson_ = cfg_.drive == DriveMode::Poisson;
     if (cfg_.drive == DriveMode::Poisson)
       for (auto& t : next_kick_) t = poisson_time_stream_.exponential() / cfg_.poisson_rate;
   }
@@ -115,14 +111,14 @@ class Engine {
     while (!queue_.empty() && queue_.top_key() < window) {
       const int i = queue_.top();
       const double t = queue_.top_key();
-      if (t == next_kick_[i]) {
+      if (poisson_ && t == next_kick_[i]) {
         poisson_kick(i, t);
-      } else if (t == cross_time_[i]) {
+      } else if (t == schedule_[i].cross_time) {
         cross_cell(i, t);
-      } else if (count_[coll_partner_[i]] != coll_partner_count_[i]) {
+      } else if (schedule_[schedule_[i].partner].count != schedule_[i].partner_count) {
         predict(i, -1);  // the partner has collided since: this prediction is stale
       } else {
-        collide(i, coll_partner_[i], t);
+        collide(i, schedule_[i].partner, t);
       }
     }
     end_window(window);
@@ -152,8 +148,7 @@ class Engine {
   }
   std::size_t memory_bytes() const {
     const std::size_t n = particles_.capacity();
-    return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + 3 * sizeof(double) + 3 * sizeof(int) +
-                2 * sizeof(std::uint32_t)) +
+    return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + sizeof(Schedule) + sizeof(double)) +
            kick_buffer_.capacity() * sizeof(Vec<D>) + queue_.memory_bytes() + grid_.memory_bytes() +
            pair_list_.memory_bytes() + outliers_.capacity() * sizeof(int);
   }
@@ -213,12 +208,12 @@ class Engine {
       window = std::min(window, box_ / (4.0 * vmax));
     }
     window_ = window;
-    // (coll_partner_ needs no reset: it is only read where coll_time_ is finite.)
-    std::fill(coll_time_.begin(), coll_time_.end(), kNever);
+    // (The partner needs no reset: it is only read where the collision time is finite.)
+    for (auto& s : schedule_) s.coll_time = kNever;
     if (pair_list_.skin() > 0.0) sweep_pair_list(window); else sweep_cells(window);
     const bool cells = !grid_.single_cell();
     queue_.rebuild(size(), [&](int i) {
-      cross_time_[i] = kNever;
+      schedule_[i].cross_time = kNever;
       if (cells) find_crossing(i);
       return next_event_time(i);
     }, window);
@@ -288,14 +283,17 @@ class Engine {
 
   void offer_collision(int i, int j, double t) {
     // Ties go to the lower partner index, so the choice never depends on the scan order.
-    if (t < coll_time_[i] || (t == coll_time_[i] && j < coll_partner_[i])) {
-      coll_time_[i] = t;
-      coll_partner_[i] = j;
-      coll_partner_count_[i] = count_[j];
+    if (t < schedule_[i].coll_time || (t == schedule_[i].coll_time && j < schedule_[i].partner)) {
+      schedule_[i].coll_time = t;
+      schedule_[i].partner = j;
+      schedule_[i].partner_count = schedule_[j].count;
     }
   }
 
-  double next_event_time(int i) const { return std::min({coll_time_[i], cross_time_[i], next_kick_[i]}); }
+  double next_event_time(int i) const {
+    const double t = std::min(schedule_[i].coll_time, schedule_[i].cross_time);
+    return poisson_ ? std::min(t, next_kick_[i]) : t;
+  }
   void reschedule(int i) { queue_.update(i, next_event_time(i), window_); }
 
   // Contact time of a pair whose positions are given at the same instant, or kNever if it is
@@ -352,8 +350,8 @@ class Engine {
   // Re-predicts i's next collision with every neighbour but `skip` (see collide) and its next
   // cell crossing, and reschedules it.
   void predict(int i, int skip) {
-    coll_time_[i] = kNever;
-    coll_partner_[i] = -1;
+    schedule_[i].coll_time = kNever;
+    schedule_[i].partner = -1;
     grid_.for_each_neighbour(i, [&](int j) {
       if (j == skip) return;
       const double t = predicted_contact(i, j);
@@ -382,12 +380,12 @@ class Engine {
         code = 2 * k + static_cast<int>(v > 0.0);
       }
     }
-    cross_time_[i] = code < 0 ? kNever : p.clock + best;
-    cross_code_[i] = code;
+    schedule_[i].cross_time = code < 0 ? kNever : p.clock + best;
+    schedule_[i].cross_code = code;
   }
 
   void cross_cell(int i, double t) {
-    const int k = cross_code_[i] / 2, dir = (cross_code_[i] % 2) ? 1 : -1;
+    const int k = schedule_[i].cross_code / 2, dir = (schedule_[i].cross_code % 2) ? 1 : -1;
     grid_.move(i, k, dir);
     ++crossings_;
     grid_.for_each_new_neighbour(i, k, dir, [&](int j) {
@@ -395,14 +393,14 @@ class Engine {
       if (tc < window_) {
         offer_collision(i, j, tc);
         // j may now have i as its earliest partner
-        if (tc < coll_time_[j] || (tc == coll_time_[j] && i < coll_partner_[j])) {
+        if (tc < schedule_[j].coll_time || (tc == schedule_[j].coll_time && i < schedule_[j].partner)) {
           offer_collision(j, i, tc);
           reschedule(j);
         }
       }
     });
     find_crossing(i);
-    if (cross_time_[i] <= t) cross_time_[i] = t;  // round-off: never schedule into the past
+    if (schedule_[i].cross_time <= t) schedule_[i].cross_time = t;  // round-off: never schedule into the past
     reschedule(i);
   }
 
@@ -475,8 +473,8 @@ class Engine {
     if (policy_) policy_->after_collision(rec, vi, vj);
     rec.vi_after = vi;
     rec.vj_after = vj;
-    ++count_[i];
-    ++count_[j];
+    ++schedule_[i].count;
+    ++schedule_[j].count;
     ++collisions_;
     watchdog(i, j, t);
     for (auto* o : observers_) o->on_collision(rec);
@@ -519,7 +517,7 @@ class Engine {
     Vec<D>& v = particles_[i].v;
     KickRecord<D> rec{elapsed_ + t, v.dot(dv) + 0.5 * dv.squaredNorm(), dv};
     v += dv;
-    ++count_[i];
+    ++schedule_[i].count;
     ++poisson_kicks_;
     if (poisson_kicks_ % static_cast<std::uint64_t>(size()) == 0) ++kicks_;
     next_kick_[i] = t + poisson_time_stream_.exponential() / cfg_.poisson_rate;
@@ -581,11 +579,20 @@ class Engine {
   std::vector<Particle> particles_;
   mutable std::vector<Vec<D>> pos_view_, vel_view_;
   mutable bool views_stale_ = true;
-  std::vector<std::uint32_t> count_;  // collisions and kicks of each particle (invalidation)
-  // Each particle's next events, relative to the window start (kNever: none in this window).
-  std::vector<double> coll_time_, cross_time_, next_kick_;
-  std::vector<int> coll_partner_, cross_code_;
-  std::vector<std::uint32_t> coll_partner_count_;
+  // Each particle's next events, relative to the window start (kNever: none in this window),
+  // and its event counter, in one record: an event reads and writes them together, so they
+  // share a cache line (the engine's speed follows its memory footprint more than its
+  // instruction count).
+  struct Schedule {
+    double coll_time = kNever;
+    double cross_time = kNever;
+    int partner = -1;                 // the predicted collision partner...
+    std::uint32_t partner_count = 0;  // ...and its counter then (stale if it has changed)
+    int cross_code = 0;               // 2 k + (1 if the crossing is in +k)
+    std::uint32_t count = 0;          // collisions and kicks of this particle (invalidation)
+  };
+  std::vector<Schedule> schedule_;
+  std::vector<double> next_kick_;  // Poisson kicks only (kNever otherwise)
   CalendarQueue queue_;
   std::vector<Vec<D>> kick_buffer_;
   std::vector<Observer<D>*> observers_;
@@ -594,6 +601,7 @@ class Engine {
   std::vector<int> outliers_;  // this window's particles that the pair list cannot vouch for
   double box_, inv_box_;
   bool small_box_ = false;
+  bool poisson_ = false;  // Poisson kicks: next_kick_ is read
   double window_ = 0.0;
   double time_to_kick_ = kNever, time_to_sample_ = kNever;
   double elapsed_ = 0.0, clock_error_ = 0.0;
