@@ -22,10 +22,7 @@ namespace kickgas {
 class CalendarQueue {
  public:
   void reset(int n) {
-    next_.assign(n, -1);
-    prev_.assign(n, -1);
-    day_.assign(n, kAbsent);
-    key_.assign(n, 0.0);
+    entry_.assign(n, Entry{});
     heads_.assign(1, -1);
     mask_ = 0;
     size_ = 0;
@@ -40,10 +37,10 @@ class CalendarQueue {
     double sum = 0.0;
     size_ = 0;
     for (int i = 0; i < n; ++i) {
-      key_[i] = key(i);
-      day_[i] = kAbsent;
-      if (key_[i] < limit) {
-        sum += key_[i];
+      entry_[i].key = key(i);
+      entry_[i].day = kAbsent;
+      if (entry_[i].key < limit) {
+        sum += entry_[i].key;
         ++size_;
       }
     }
@@ -58,14 +55,14 @@ class CalendarQueue {
     today_ = 0;
     size_ = 0;  // counted again by insert
     for (int i = 0; i < n; ++i)
-      if (key_[i] < limit) insert(i);
+      if (entry_[i].key < limit) insert(i);
     stale_min_ = true;
   }
 
   // Sets particle i's key; keys at or beyond `limit` take it out of the queue.
   void update(int i, double key, double limit) {
-    if (day_[i] != kAbsent) remove(i);
-    key_[i] = key;
+    if (entry_[i].day != kAbsent) remove(i);
+    entry_[i].key = key;
     if (key < limit) insert(i);
   }
 
@@ -76,12 +73,11 @@ class CalendarQueue {
   }
   double top_key() {
     if (stale_min_) find_min();
-    return size_ == 0 ? kNone : key_[min_];
+    return size_ == 0 ? kNone : entry_[min_].key;
   }
 
   std::size_t memory_bytes() const {
-    return (next_.capacity() + prev_.capacity() + heads_.capacity()) * sizeof(int) +
-           day_.capacity() * sizeof(std::int64_t) + key_.capacity() * sizeof(double);
+    return entry_.capacity() * sizeof(Entry) + heads_.capacity() * sizeof(int);
   }
 
  private:
@@ -92,23 +88,23 @@ class CalendarQueue {
     // An event is never earlier than the one being processed, except a contact predicted at
     // once (t = 0 from round-off overlap) from an older clock: it goes to today's bucket,
     // where it is the smallest key.
-    std::int64_t day = static_cast<std::int64_t>(key_[i] * inv_width_);
+    std::int64_t day = static_cast<std::int64_t>(entry_[i].key * inv_width_);
     if (day < today_) day = today_;
-    day_[i] = day;
+    entry_[i].day = day;
     int& head = heads_[static_cast<std::size_t>(day) & mask_];
-    prev_[i] = -1;
-    next_[i] = head;
-    if (head >= 0) prev_[head] = i;
+    entry_[i].prev = -1;
+    entry_[i].next = head;
+    if (head >= 0) entry_[head].prev = i;
     head = i;
     ++size_;
     if (day == today_) stale_min_ = true;
   }
   void remove(int i) {
-    if (prev_[i] >= 0) next_[prev_[i]] = next_[i];
-    else heads_[static_cast<std::size_t>(day_[i]) & mask_] = next_[i];
-    if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
-    if (day_[i] == today_) stale_min_ = true;
-    day_[i] = kAbsent;
+    if (entry_[i].prev >= 0) entry_[entry_[i].prev].next = entry_[i].next;
+    else heads_[static_cast<std::size_t>(entry_[i].day) & mask_] = entry_[i].next;
+    if (entry_[i].next >= 0) entry_[entry_[i].next].prev = entry_[i].prev;
+    if (entry_[i].day == today_) stale_min_ = true;
+    entry_[i].day = kAbsent;
     --size_;
   }
   // The smallest (key, index) of today's entries; days without entries are skipped, and after
@@ -119,14 +115,14 @@ class CalendarQueue {
     for (std::uint32_t turned = 0;; ++today_, ++turned) {
       if (turned > mask_) {  // a whole turn without an entry for the day: jump to the next one
         std::int64_t next_day = -1;
-        for (std::size_t i = 0; i < day_.size(); ++i)
-          if (day_[i] != kAbsent && (next_day < 0 || day_[i] < next_day)) next_day = day_[i];
+        for (std::size_t i = 0; i < entry_.size(); ++i)
+          if (entry_[i].day != kAbsent && (next_day < 0 || entry_[i].day < next_day)) next_day = entry_[i].day;
         today_ = next_day;
         turned = 0;
       }
       int best = -1;
-      for (int i = heads_[static_cast<std::size_t>(today_) & mask_]; i >= 0; i = next_[i])
-        if (day_[i] == today_ && (best < 0 || key_[i] < key_[best] || (key_[i] == key_[best] && i < best))) best = i;
+      for (int i = heads_[static_cast<std::size_t>(today_) & mask_]; i >= 0; i = entry_[i].next)
+        if (entry_[i].day == today_ && (best < 0 || entry_[i].key < entry_[best].key || (entry_[i].key == entry_[best].key && i < best))) best = i;
       if (best >= 0) {
         min_ = best;
         return;
@@ -134,9 +130,13 @@ class CalendarQueue {
     }
   }
 
-  std::vector<int> next_, prev_;     // bucket lists
-  std::vector<std::int64_t> day_;    // floor(key / width), or kAbsent when not queued
-  std::vector<double> key_;
+  // One record per particle: what an update reads and writes together.
+  struct Entry {
+    double key = 0.0;
+    std::int64_t day = kAbsent;  // floor(key / width), or kAbsent when not queued
+    int next = -1, prev = -1;    // bucket list
+  };
+  std::vector<Entry> entry_;
   std::vector<int> heads_;           // first entry of each bucket
   std::uint32_t mask_ = 0;           // bucket count - 1 (a power of 2)
   double inv_width_ = 1.0;
