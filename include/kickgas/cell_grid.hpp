@@ -42,15 +42,12 @@ class CellGrid {
   void build(int n, Position&& position) {
     std::fill(head_.begin(), head_.end(), -1);
     next_.assign(n, -1);
-    prev_.assign(n, -1);
-    cell_.resize(n);
-    ucell_.resize(n);
-    wcell_.resize(n);
+    place_.assign(n, Place{});
     for (int i = n - 1; i >= 0; --i) {
       for (int k = 0; k < D; ++k)
-        ucell_[i][k] = std::clamp(static_cast<int>(position(i)[k] * inv_side_), 0, per_side_ - 1);
-      wcell_[i] = ucell_[i];
-      cell_[i] = index(wcell_[i]);
+        place_[i].unwrapped[k] = std::clamp(static_cast<int>(position(i)[k] * inv_side_), 0, per_side_ - 1);
+      place_[i].wrapped = place_[i].unwrapped;
+      place_[i].cell = index(place_[i].wrapped);
       link(i);
     }
   }
@@ -58,20 +55,20 @@ class CellGrid {
   // Particle i's position was shifted by `images` box lengths along k (wrapped into the box):
   // shift its unwrapped cell coordinate with it, so positions and cells stay consistent.
   void rebase(int i, int k, int images) {
-    ucell_[i][k] += images * per_side_;
+    place_[i].unwrapped[k] += images * per_side_;
   }
 
   bool single_cell() const { return per_side_ == 1; }
   double side() const { return side_; }
   int cells_per_side() const { return per_side_; }
-  const Coords& unwrapped_cell(int i) const { return ucell_[i]; }
+  const Coords& unwrapped_cell(int i) const { return place_[i].unwrapped; }
 
   // Moves particle i one cell along dimension k in direction dir (+1 or -1).
   void move(int i, int k, int dir) {
     unlink(i);
-    ucell_[i][k] += dir;
-    wcell_[i][k] = wrap_once(wcell_[i][k] + dir);
-    cell_[i] = index(wcell_[i]);
+    place_[i].unwrapped[k] += dir;
+    place_[i].wrapped[k] = wrap_once(place_[i].wrapped[k] + dir);
+    place_[i].cell = index(place_[i].wrapped);
     link(i);
   }
 
@@ -82,7 +79,7 @@ class CellGrid {
       for (int j = head_[0]; j >= 0; j = next_[j]) if (j != i) f(j);
       return;
     }
-    const auto cells = stencil(wcell_[i]);
+    const auto cells = stencil(place_[i].wrapped);
     for (int s = 0; s < kStencil; ++s)
       for (int j = head_[cells[s]]; j >= 0; j = next_[j]) if (j != i) f(j);
   }
@@ -93,7 +90,7 @@ class CellGrid {
   void for_each_new_neighbour(int i, int k, int dir, F&& f) const {
     if (single_cell()) return;
     static constexpr auto slots = new_layer_slots();
-    const auto cells = stencil(wcell_[i]);
+    const auto cells = stencil(place_[i].wrapped);
     for (const int s : slots[2 * k + (dir > 0 ? 1 : 0)])
       for (int j = head_[cells[s]]; j >= 0; j = next_[j]) f(j);
   }
@@ -114,8 +111,8 @@ class CellGrid {
     for (int i = 0; i < n; ++i) {
       const Vec<D> ri = position(i), vi = velocity(i);
       for (int j = next_[i]; j >= 0; j = next_[j]) f(i, j, ri - position(j), vi - velocity(j));
-      const Coords& home = wcell_[i];
-      const bool edge = edge_cell_[cell_[i]];  // only these see neighbours through the boundary
+      const Coords& home = place_[i].wrapped;
+      const bool edge = edge_cell_[place_[i].cell];  // only these see neighbours through the boundary
       const auto cells = stencil(home);
       const int* neighbour = &cells[1];
 #pragma GCC unroll 4
@@ -134,9 +131,8 @@ class CellGrid {
   }
 
   std::size_t memory_bytes() const {
-    return (head_.capacity() + next_.capacity() + prev_.capacity() + cell_.capacity()) * sizeof(int) +
-           edge_cell_.capacity() +
-           (ucell_.capacity() + wcell_.capacity()) * sizeof(Coords);
+    return (head_.capacity() + next_.capacity()) * sizeof(int) + edge_cell_.capacity() +
+           place_.capacity() * sizeof(Place);
   }
 
  private:
@@ -173,7 +169,7 @@ class CellGrid {
       }
     return out;
   }
-  int size() const { return static_cast<int>(cell_.size()); }
+  int size() const { return static_cast<int>(place_.size()); }
   // The cell indices of the stencil around a cell: itself, the forward half, the backward half.
   // Computed from the coordinates (a few adds) rather than looked up: a table would cost
   // 4 * 3^D bytes per cell, the largest item of the engine's memory.
@@ -211,23 +207,30 @@ class CellGrid {
     }
   }
   void link(int i) {
-    const int c = cell_[i];
-    prev_[i] = -1;
+    const int c = place_[i].cell;
+    place_[i].prev = -1;
     next_[i] = head_[c];
-    if (head_[c] >= 0) prev_[head_[c]] = i;
+    if (head_[c] >= 0) place_[head_[c]].prev = i;
     head_[c] = i;
   }
   void unlink(int i) {
-    if (prev_[i] >= 0) next_[prev_[i]] = next_[i]; else head_[cell_[i]] = next_[i];
-    if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
+    if (place_[i].prev >= 0) next_[place_[i].prev] = next_[i]; else head_[place_[i].cell] = next_[i];
+    if (next_[i] >= 0) place_[next_[i]].prev = place_[i].prev;
   }
 
   int per_side_ = 1;
   double side_ = 1.0, inv_side_ = 1.0;
-  std::vector<int> head_, next_, prev_, cell_;
+  // next_ alone, because list walks read it for every neighbour; the rest of a particle's place
+  // in the grid is read and written together, when it moves or looks around.
+  std::vector<int> head_, next_;
+  struct Place {
+    int prev = -1;       // in its cell's list
+    int cell = 0;        // index of its cell
+    Coords unwrapped{};  // cell coordinates following the unwrapped position
+    Coords wrapped{};    // the same, wrapped into [0, per_side)
+  };
+  std::vector<Place> place_;
   std::vector<std::uint8_t> edge_cell_;  // 1 for cells on the box edge
-  std::vector<Coords> ucell_;  // unwrapped cell coordinates (follow the unwrapped position)
-  std::vector<Coords> wcell_;  // the same, wrapped into [0, per_side)
 };
 
 }  // namespace kickgas
