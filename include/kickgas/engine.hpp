@@ -405,6 +405,14 @@ class Engine {
   }
 
   void end_window(double end) {
+    time_to_kick_ -= end;
+    time_to_sample_ -= end;
+    const bool sample = time_to_sample_ <= 0.0, kick = time_to_kick_ <= 0.0;
+    // A kick with no sample before it is applied in the same pass over the particles as the
+    // drift (the same arithmetic, one pass less).
+    const bool kick_in_drift = kick && !sample;
+    KickRecord<D> kick_record{0.0, 0.0, Vec<D>::Zero()};
+    if (kick_in_drift) draw_kicks();
     for (int i = 0; i < size(); ++i) {
       Particle& p = particles_[i];
       p.x += p.v * (end - p.clock);
@@ -417,21 +425,27 @@ class Engine {
         if (x >= box_) x -= box_;  // round-off can leave x == L
         grid_.rebase(i, k, -static_cast<int>(images));
       }
+      if (kick_in_drift) apply_kick(p.v, kick_buffer_[i], kick_record);
     }
     views_stale_ = true;
     if (cfg_.drive == DriveMode::Poisson)
       for (auto& t : next_kick_) t -= end;
     advance_clock(end);
-    time_to_kick_ -= end;
-    time_to_sample_ -= end;
-    if (time_to_sample_ <= 0.0) {
+    if (sample) {
       time_to_sample_ = cfg_.sample_interval;
       const StateView<D> view = state();
       for (auto* o : observers_) o->on_sample(view);
     }
-    if (time_to_kick_ <= 0.0) {
+    if (kick) {
       time_to_kick_ = cfg_.kick_interval;
-      synchronous_kick();
+      if (!kick_in_drift) {
+        draw_kicks();
+        for (int i = 0; i < size(); ++i) apply_kick(particles_[i].v, kick_buffer_[i], kick_record);
+      }
+      kick_record.time = elapsed_;
+      ++kicks_;
+      views_stale_ = true;
+      for (auto* o : observers_) o->on_kick(kick_record);
     }
   }
 
@@ -488,25 +502,23 @@ class Engine {
     predict(j, separating ? i : -1);
   }
 
-  void synchronous_kick() {
+  // The synchronous kick: every particle gets xi0 sqrt(dt) eta per component, by default with
+  // the mean kick removed so the total momentum stays zero. draw_kicks fills kick_buffer_;
+  // apply_kick adds one particle's kick and its energy and momentum to the record.
+  void draw_kicks() {
     const double amplitude = std::sqrt(cfg_.noise_strength_sq * cfg_.kick_interval);
     static_assert(sizeof(Vec<D>) == D * sizeof(double), "kick_buffer_ is read as N * D doubles");
     kick_stream_.fill_normal(kick_buffer_.data()->data(), kick_buffer_.size() * D, amplitude);
+    if (!cfg_.subtract_mean_kick) return;
     Vec<D> mean = Vec<D>::Zero();
     for (const auto& dv : kick_buffer_) mean += dv;
     mean /= size();
-    KickRecord<D> rec{elapsed_, 0.0, Vec<D>::Zero()};
-    for (int i = 0; i < size(); ++i) {
-      Vec<D> dv = kick_buffer_[i];
-      if (cfg_.subtract_mean_kick) dv -= mean;
-      Vec<D>& v = particles_[i].v;
-      rec.energy_change += v.dot(dv) + 0.5 * dv.squaredNorm();
-      rec.momentum_change += dv;
-      v += dv;
-    }
-    ++kicks_;
-    views_stale_ = true;
-    for (auto* o : observers_) o->on_kick(rec);
+    for (auto& dv : kick_buffer_) dv -= mean;
+  }
+  static void apply_kick(Vec<D>& v, const Vec<D>& dv, KickRecord<D>& rec) {
+    rec.energy_change += v.dot(dv) + 0.5 * dv.squaredNorm();
+    rec.momentum_change += dv;
+    v += dv;
   }
 
   void poisson_kick(int i, double t) {
