@@ -62,6 +62,20 @@ Engine<2> driven_engine(int N, double phi, double alpha, double K, std::uint64_t
 }
 Engine<2> elastic_engine(int N, double phi, std::uint64_t seed) { return model_engine(N, phi, 1.0, 0.0, seed); }
 
+// No two centres closer than 1 - 1e-10 (between windows, all clocks synchronised; O(N^2)).
+template <int D>
+::testing::AssertionResult no_overlap(const Engine<D>& e) {
+  const auto x = e.positions();
+  const double L = e.box_length();
+  for (int i = 0; i < e.size(); ++i)
+    for (int j = i + 1; j < e.size(); ++j) {
+      const double d = minimum_image<D>(x[i] - x[j], L, 1.0 / L).norm();
+      if (!(d > 1.0 - 1e-10))
+        return ::testing::AssertionFailure() << "pair " << i << "," << j << " at distance " << d;
+    }
+  return ::testing::AssertionSuccess();
+}
+
 void run_collisions(Engine<2>& e, std::uint64_t n) {
   while (e.collisions() < n) e.advance_window();
 }
@@ -149,13 +163,7 @@ TEST(Overlaps, NoneAtContactOrBetweenWindows) {
     e.add_observer(&rec);
     for (int w = 0; w < 3000; ++w) {
       e.advance_window();
-      const auto x = e.positions();
-      const double L = e.box_length();
-      for (int i = 0; i < e.size(); ++i)
-        for (int j = i + 1; j < e.size(); ++j) {
-          const Vec<2> d = minimum_image<2>(x[i] - x[j], L, 1.0 / L);
-          ASSERT_GT(d.norm(), 1.0 - 1e-10) << "phi " << phi << " pair " << i << "," << j;
-        }
+      ASSERT_TRUE(no_overlap(e)) << "phi " << phi << " window " << w;
     }
     ASSERT_GT(rec.records.size(), 1000u);
     for (const auto& c : rec.records) ASSERT_NEAR(c.distance, 1.0, 1e-10);
@@ -290,11 +298,7 @@ TEST(ThreeD, SpheresConserveAndNeverOverlap) {
     for (int w = 0; e.collisions() < 20000; ++w) {
       e.advance_window();
       if (w % 8 != 0) continue;  // every 8th window: the O(N^2) check is the slow part
-      const auto x = e.positions();
-      const double L = e.box_length();
-      for (int i = 0; i < e.size(); ++i)
-        for (int j = i + 1; j < e.size(); ++j)
-          ASSERT_GT(minimum_image<3>(x[i] - x[j], L, 1.0 / L).norm(), 1.0 - 1e-10) << "K " << K;
+      ASSERT_TRUE(no_overlap(e)) << "K " << K << " window " << w;
     }
     for (const auto& c : rec.records) ASSERT_NEAR(c.distance, 1.0, 1e-10);
     Vec<3> p = Vec<3>::Zero();
@@ -321,12 +325,7 @@ TEST(PairList, NoOverlapFromDiluteToDense) {
     e.add_observer(&rec);
     for (int w = 0; w < 3000; ++w) {
       e.advance_window();
-      const auto x = e.positions();
-      const double L = e.box_length();
-      for (int i = 0; i < e.size(); ++i)
-        for (int j = i + 1; j < e.size(); ++j)
-          ASSERT_GT(minimum_image<2>(x[i] - x[j], L, 1.0 / L).norm(), 1.0 - 1e-10)
-              << "phi " << phi << " window " << w << " pair " << i << "," << j;
+      ASSERT_TRUE(no_overlap(e)) << "phi " << phi << " window " << w;
     }
     EXPECT_GE(e.pair_list_builds(), 2u) << "phi " << phi;
     ASSERT_GT(rec.records.size(), 500u) << "phi " << phi;
