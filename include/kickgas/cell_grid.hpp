@@ -30,6 +30,13 @@ class CellGrid {
     int cells = 1;
     for (int k = 0; k < D; ++k) cells *= per_side_;
     head_.assign(cells, -1);
+    if (per_side_ >= 3) {
+      // Index offsets of the stencil for cells off the box edge, where no coordinate wraps.
+      Coords centre;
+      centre.fill(1);
+      const auto around = stencil_of(centre);
+      for (int s = 0; s < kStencil; ++s) interior_offset_[s] = around[s] - around[0];
+    }
     Coords home{};
     edge_cell_.assign(cells, 0);
     for (int c = 0; c < cells; ++c, advance(home))
@@ -79,7 +86,7 @@ class CellGrid {
       for (int j = head_[0]; j >= 0; j = next_[j]) if (j != i) f(j);
       return;
     }
-    const auto cells = stencil(place_[i].wrapped);
+    const auto cells = stencil(place_[i]);
     for (int s = 0; s < kStencil; ++s)
       for (int j = head_[cells[s]]; j >= 0; j = next_[j]) if (j != i) f(j);
   }
@@ -90,7 +97,7 @@ class CellGrid {
   void for_each_new_neighbour(int i, int k, int dir, F&& f) const {
     if (single_cell()) return;
     static constexpr auto slots = new_layer_slots();
-    const auto cells = stencil(place_[i].wrapped);
+    const auto cells = stencil(place_[i]);
     for (const int s : slots[2 * k + (dir > 0 ? 1 : 0)])
       for (int j = head_[cells[s]]; j >= 0; j = next_[j]) f(j);
   }
@@ -113,7 +120,7 @@ class CellGrid {
       for (int j = next_[i]; j >= 0; j = next_[j]) f(i, j, ri - position(j), vi - velocity(j));
       const Coords& home = place_[i].wrapped;
       const bool edge = edge_cell_[place_[i].cell];  // only these see neighbours through the boundary
-      const auto cells = stencil(home);
+      const auto cells = stencil(place_[i]);
       const int* neighbour = &cells[1];
 #pragma GCC unroll 4
       for (int o = 0; o < kForward; ++o) {
@@ -136,7 +143,12 @@ class CellGrid {
   }
 
  private:
-  static constexpr int kForward = (D == 2) ? 4 : 13;
+  struct Place {
+    int prev = -1;       // in its cell's list
+    int cell = 0;        // index of its cell
+    Coords unwrapped{};  // cell coordinates following the unwrapped position
+    Coords wrapped{};    // the same, wrapped into [0, per_side)
+  };  static constexpr int kForward = (D == 2) ? 4 : 13;
   static constexpr int kStencil = 1 + 2 * kForward;  // 3^D
   // Offsets in {-1,0,1}^D whose last non-zero component is positive: each pair of adjacent
   // cells is visited from exactly one side.
@@ -173,7 +185,13 @@ class CellGrid {
   // The cell indices of the stencil around a cell: itself, the forward half, the backward half.
   // Computed from the coordinates (a few adds) rather than looked up: a table would cost
   // 4 * 3^D bytes per cell, the largest item of the engine's memory.
-  std::array<int, kStencil> stencil(const Coords& home) const {
+  std::array<int, kStencil> stencil(const Place& p) const {
+    if (edge_cell_[p.cell]) return stencil_of(p.wrapped);
+    std::array<int, kStencil> out;
+    for (int s = 0; s < kStencil; ++s) out[s] = p.cell + interior_offset_[s];
+    return out;
+  }
+  std::array<int, kStencil> stencil_of(const Coords& home) const {
     static constexpr auto forward = forward_offsets();
     std::array<std::array<int, 3>, D> part;  // part[k][o + 1]: wrapped (home[k] + o) * stride of k
     int stride = 1;
@@ -223,14 +241,10 @@ class CellGrid {
   // next_ alone, because list walks read it for every neighbour; the rest of a particle's place
   // in the grid is read and written together, when it moves or looks around.
   std::vector<int> head_, next_;
-  struct Place {
-    int prev = -1;       // in its cell's list
-    int cell = 0;        // index of its cell
-    Coords unwrapped{};  // cell coordinates following the unwrapped position
-    Coords wrapped{};    // the same, wrapped into [0, per_side)
-  };
+
   std::vector<Place> place_;
   std::vector<std::uint8_t> edge_cell_;  // 1 for cells on the box edge
+  std::array<int, kStencil> interior_offset_{};  // stencil index offsets off the edge
 };
 
 }  // namespace kickgas

@@ -116,7 +116,7 @@ class Engine {
       } else if (t == schedule_[i].cross_time) {
         cross_cell(i, t);
       } else if (schedule_[schedule_[i].partner].count != schedule_[i].partner_count) {
-        predict(i, -1);  // the partner has collided since: this prediction is stale
+        predict(i, -1, false);  // the partner has collided since: this prediction is stale
       } else {
         collide(i, schedule_[i].partner, t);
       }
@@ -299,12 +299,7 @@ class Engine {
   // Contact time of a pair whose positions are given at the same instant, or kNever if it is
   // not before `horizon`.
   double pair_contact_time(const Vec<D>& ri, const Vec<D>& rj, const Vec<D>& dv, double horizon) const {
-    Vec<D> dr = ri - rj;
-    const double half = 0.5 * box_;
-    for (int k = 0; k < D; ++k) {
-      while (dr[k] > half) dr[k] -= box_;
-      while (dr[k] < -half) dr[k] += box_;
-    }
+    const Vec<D> dr = minimum_image<D>(ri - rj, box_, inv_box_);
     return small_box_ ? contact_over_images(dr, dv, horizon) : approaching_contact(dr, dv, horizon);
   }
 
@@ -347,9 +342,9 @@ class Engine {
     return tref + pair_contact_time(ri, rj, a.v - b.v, window_ - tref);
   }
 
-  // Re-predicts i's next collision with every neighbour but `skip` (see collide) and its next
-  // cell crossing, and reschedules it.
-  void predict(int i, int skip) {
+  // Re-predicts i's next collision with every neighbour but `skip` (see collide) and, if its
+  // velocity has changed (`moved`), its next cell crossing; reschedules it.
+  void predict(int i, int skip, bool moved = true) {
     schedule_[i].coll_time = kNever;
     schedule_[i].partner = -1;
     grid_.for_each_neighbour(i, [&](int j) {
@@ -357,7 +352,7 @@ class Engine {
       const double t = predicted_contact(i, j);
       if (t < window_) offer_collision(i, j, t);
     });
-    if (!grid_.single_cell()) find_crossing(i);
+    if (moved && !grid_.single_cell()) find_crossing(i);
     reschedule(i);
   }
 
@@ -412,7 +407,8 @@ class Engine {
     // drift (the same arithmetic, one pass less).
     const bool kick_in_drift = kick && !sample;
     KickRecord<D> kick_record{0.0, 0.0, Vec<D>::Zero()};
-    if (kick_in_drift) draw_kicks();
+    Vec<D> mean_kick = Vec<D>::Zero();
+    if (kick_in_drift) mean_kick = draw_kicks();
     for (int i = 0; i < size(); ++i) {
       Particle& p = particles_[i];
       p.x += p.v * (end - p.clock);
@@ -425,7 +421,7 @@ class Engine {
         if (x >= box_) x -= box_;  // round-off can leave x == L
         grid_.rebase(i, k, -static_cast<int>(images));
       }
-      if (kick_in_drift) apply_kick(p.v, kick_buffer_[i], kick_record);
+      if (kick_in_drift) apply_kick(p.v, kick_buffer_[i] - mean_kick, kick_record);
     }
     views_stale_ = true;
     if (cfg_.drive == DriveMode::Poisson)
@@ -439,8 +435,8 @@ class Engine {
     if (kick) {
       time_to_kick_ = cfg_.kick_interval;
       if (!kick_in_drift) {
-        draw_kicks();
-        for (int i = 0; i < size(); ++i) apply_kick(particles_[i].v, kick_buffer_[i], kick_record);
+        mean_kick = draw_kicks();
+        for (int i = 0; i < size(); ++i) apply_kick(particles_[i].v, kick_buffer_[i] - mean_kick, kick_record);
       }
       kick_record.time = elapsed_;
       ++kicks_;
@@ -503,17 +499,17 @@ class Engine {
   }
 
   // The synchronous kick: every particle gets xi0 sqrt(dt) eta per component, by default with
-  // the mean kick removed so the total momentum stays zero. draw_kicks fills kick_buffer_;
-  // apply_kick adds one particle's kick and its energy and momentum to the record.
-  void draw_kicks() {
+  // the mean kick removed so the total momentum stays zero. draw_kicks fills kick_buffer_ and
+  // returns the mean to subtract (zero if it is kept); apply_kick adds one particle's kick and
+  // its energy and momentum to the record.
+  Vec<D> draw_kicks() {
     const double amplitude = std::sqrt(cfg_.noise_strength_sq * cfg_.kick_interval);
     static_assert(sizeof(Vec<D>) == D * sizeof(double), "kick_buffer_ is read as N * D doubles");
     kick_stream_.fill_normal(kick_buffer_.data()->data(), kick_buffer_.size() * D, amplitude);
-    if (!cfg_.subtract_mean_kick) return;
     Vec<D> mean = Vec<D>::Zero();
+    if (!cfg_.subtract_mean_kick) return mean;
     for (const auto& dv : kick_buffer_) mean += dv;
-    mean /= size();
-    for (auto& dv : kick_buffer_) dv -= mean;
+    return mean / size();
   }
   static void apply_kick(Vec<D>& v, const Vec<D>& dv, KickRecord<D>& rec) {
     rec.energy_change += v.dot(dv) + 0.5 * dv.squaredNorm();
