@@ -21,6 +21,9 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "kickgas/cell_grid.hpp"
 #include "kickgas/collision.hpp"
@@ -363,6 +366,26 @@ class Engine {
     const Particle& p = particles_[i];
     double best = window_ - p.clock;
     int code = -1;
+#if defined(__SSE2__)
+    if constexpr (D == 2) {
+      // Most particles reach no wall before the window ends. This tests both walls at once,
+      // with the loop's operations in packed form, so that common case costs a dozen
+      // instructions. It is exact: the loop's best only shrinks, so if no wall passes with the
+      // first best, none passes in the loop either.
+      const __m128d v = _mm_loadu_pd(p.v.data());
+      const __m128d ahead = _mm_sub_pd(
+          _mm_mul_pd(_mm_add_pd(_mm_cvtepi32_pd(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(cell.data()))),
+                                _mm_and_pd(_mm_cmpgt_pd(v, _mm_setzero_pd()), _mm_set1_pd(1.0))),
+                     _mm_set1_pd(side)),
+          _mm_loadu_pd(p.x.data()));
+      const __m128d reached = _mm_cmplt_pd(_mm_mul_pd(ahead, v), _mm_mul_pd(_mm_mul_pd(v, v), _mm_set1_pd(best)));
+      if (_mm_movemask_pd(reached) == 0) {
+        schedule_[i].cross_time = kNever;
+        schedule_[i].cross_code = -1;
+        return;
+      }
+    }
+#endif
     for (int k = 0; k < D; ++k) {
       const double v = p.v[k];
       // The wall ahead, without a branch on the sign of v (it would mispredict half the time).
