@@ -23,6 +23,7 @@ class CalendarQueue {
  public:
   void reset(int n) {
     entry_.assign(n, Entry{});
+    active_.assign(n, 0);
     heads_.assign(1, -1);
     mask_ = 0;
     size_ = 0;
@@ -34,16 +35,20 @@ class CalendarQueue {
   // the bucket width so that the earliest entries have about two per bucket.
   template <class Key>
   void rebuild(int n, Key&& key, double limit) {
+    // Without branches on whether a key is in the window (with short windows, a coin toss per
+    // particle): the queued particles are listed in active_ as they come.
     double sum = 0.0;
     size_ = 0;
     for (int i = 0; i < n; ++i) {
-      entry_[i].key = key(i);
+      const double k = key(i);
+      entry_[i].key = k;
       entry_[i].day = kAbsent;
-      if (entry_[i].key < limit) {
-        sum += entry_[i].key;
-        ++size_;
-      }
+      const bool queued = k < limit;
+      active_[static_cast<std::size_t>(size_)] = i;
+      size_ += static_cast<int>(queued);
+      sum += queued ? k : 0.0;
     }
+    const int queued = size_;
     // Pending events are spread over a few mean waiting times: two entries per bucket, and
     // about four mean waiting times before the buckets wrap around.
     const double mean = size_ > 0 ? sum / size_ : 1.0;
@@ -54,8 +59,7 @@ class CalendarQueue {
     mask_ = buckets - 1;
     today_ = 0;
     size_ = 0;  // counted again by insert
-    for (int i = 0; i < n; ++i)
-      if (entry_[i].key < limit) insert(i);
+    for (int a = 0; a < queued; ++a) insert(active_[static_cast<std::size_t>(a)]);
     stale_min_ = true;
   }
 
@@ -77,7 +81,7 @@ class CalendarQueue {
   }
 
   std::size_t memory_bytes() const {
-    return entry_.capacity() * sizeof(Entry) + heads_.capacity() * sizeof(int);
+    return entry_.capacity() * sizeof(Entry) + (heads_.capacity() + active_.capacity()) * sizeof(int);
   }
 
  private:
@@ -137,6 +141,7 @@ class CalendarQueue {
     int next = -1, prev = -1;    // bucket list
   };
   std::vector<Entry> entry_;
+  std::vector<int> active_;           // rebuild: the particles to queue
   std::vector<int> heads_;           // first entry of each bucket
   std::uint32_t mask_ = 0;           // bucket count - 1 (a power of 2)
   double inv_width_ = 1.0;

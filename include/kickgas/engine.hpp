@@ -432,19 +432,24 @@ class Engine {
     KickRecord<D> kick_record{0.0, 0.0, Vec<D>::Zero()};
     Vec<D> mean_kick = Vec<D>::Zero();
     if (kick_in_drift) mean_kick = draw_kicks();
-    for (int i = 0; i < size(); ++i) {
-      Particle& p = particles_[i];
+    // Locals, so the compiler need not reload them after every store through a particle.
+    const double box = box_, inv_box = inv_box_;
+    const int n = size();
+    Particle* const particle = particles_.data();
+    const Vec<D>* const kicks = kick_buffer_.data();
+    for (int i = 0; i < n; ++i) {
+      Particle& p = particle[i];
       p.x += p.v * (end - p.clock);
       p.clock = 0.0;
       for (int k = 0; k < D; ++k) {
         double& x = p.x[k];
-        if (x >= 0.0 && x < box_) continue;
-        const double images = std::floor(x * inv_box_);
-        x -= images * box_;
-        if (x >= box_) x -= box_;  // round-off can leave x == L
+        if (x >= 0.0 && x < box) [[likely]] continue;
+        const double images = std::floor(x * inv_box);
+        x -= images * box;
+        if (x >= box) x -= box;  // round-off can leave x == L
         grid_.rebase(i, k, -static_cast<int>(images));
       }
-      if (kick_in_drift) apply_kick(p.v, kick_buffer_[i] - mean_kick, kick_record);
+      if (kick_in_drift) apply_kick(p.v, kicks[i] - mean_kick, kick_record);
     }
     views_stale_ = true;
     if (cfg_.drive == DriveMode::Poisson)
