@@ -48,7 +48,7 @@ class CellGrid {
   template <class Position>
   void build(int n, Position&& position) {
     std::fill(head_.begin(), head_.end(), -1);
-    next_.assign(n, -1);
+    next_.assign(n + 1, -1);  // next_[n] = -1: the sentinel of for_each_pair ends its list
     place_.assign(n, Place{});
     for (int i = n - 1; i >= 0; --i) {
       for (int k = 0; k < D; ++k)
@@ -105,9 +105,13 @@ class CellGrid {
   // f(i, j, dr, dv) once for every pair in the same or adjacent cells (half stencil), with
   // dr = r_i - r_j for the images in those cells and dv = v_i - v_j. Positions must be in
   // [0, L); with at least 5 cells per side dr is the minimum image. Walks the cell lists
-  // particle by particle: no pass over the (mostly empty) cells and no copies.
+  // particle by particle: no pass over the (mostly empty) cells and no copies. An empty
+  // forward cell gives one call with j = N (one past the last particle: the sentinel) instead
+  // of a branch on whether it is empty, which goes either way at random and was the costliest
+  // of the sweep: position(N) must make every contact test fail (the engine's is NaN).
   template <class Position, class Velocity, class F>
   void for_each_pair(Position&& position, Velocity&& velocity, double box, F&& f) const {
+    const int sentinel = size();
     const int n = size();
     if (single_cell()) {
       for (int a = 0; a < n; ++a)
@@ -125,14 +129,15 @@ class CellGrid {
 #pragma GCC unroll 4
       for (int o = 0; o < kForward; ++o) {
         int j = head_[neighbour[o]];
-        if (j < 0) continue;
+        j = j < 0 ? sentinel : j;
         Vec<D> shifted_ri = ri;
         if (edge)
           for (int k = 0; k < D; ++k) {
             const int to = home[k] + forward[o][k];
             shifted_ri[k] -= box * (static_cast<double>(to >= per_side_) - static_cast<double>(to < 0));
           }
-        for (; j >= 0; j = next_[j]) f(i, j, shifted_ri - position(j), vi - velocity(j));
+        f(i, j, shifted_ri - position(j), vi - velocity(j));
+        for (j = next_[j]; j >= 0; j = next_[j]) f(i, j, shifted_ri - position(j), vi - velocity(j));
       }
     }
   }

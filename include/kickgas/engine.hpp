@@ -127,7 +127,7 @@ class Engine {
     end_window(window);
   }
 
-  int size() const { return static_cast<int>(particles_.size()); }
+  int size() const { return static_cast<int>(particles_.size()) - 1; }  // (without the sentinel)
   double time() const { return elapsed_; }
   std::uint64_t collisions() const { return collisions_; }
   std::uint64_t kicks() const { return kicks_; }
@@ -596,17 +596,21 @@ class Engine {
     Vec<D> v;      // velocity
     double clock;  // the particle's local time, relative to the window start
   };
+  // Particle N is the cell sweep's sentinel for an empty cell (CellGrid::for_each_pair): at
+  // rest at a NaN position, so that every contact test with it fails (NaN compares false).
   static std::vector<Particle> to_particles(const std::vector<Vec<D>>& x, const std::vector<Vec<D>>& v) {
-    std::vector<Particle> out(x.size());
+    std::vector<Particle> out(x.size() + 1);
     for (std::size_t i = 0; i < x.size(); ++i) out[i] = {x[i], v[i], 0.0};
+    out.back() = {Vec<D>::Constant(std::numeric_limits<double>::quiet_NaN()), Vec<D>::Zero(), 0.0};
     return out;
   }
   // Contiguous copies for StateView, rebuilt when asked for after a change.
   void refresh_views() const {
     if (!views_stale_) return;
-    pos_view_.resize(particles_.size());
-    vel_view_.resize(particles_.size());
-    for (std::size_t i = 0; i < particles_.size(); ++i) {
+    const auto n = static_cast<std::size_t>(size());
+    pos_view_.resize(n);
+    vel_view_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
       pos_view_[i] = particles_[i].x;
       vel_view_[i] = particles_[i].v;
     }
