@@ -22,9 +22,10 @@ namespace kickgas {
 class CalendarQueue {
  public:
   void reset(int n) {
-    entry_.assign(n, Entry{});
+    n_ = n;
+    entry_.assign(n + 1, Entry{});  // entry n: the dummy (see Entry)
     active_.assign(n, 0);
-    heads_.assign(1, -1);
+    link_.assign(n + 2, -1);        // n + 1 + one bucket head
     mask_ = 0;
     size_ = 0;
     today_ = 0;
@@ -55,7 +56,7 @@ class CalendarQueue {
     const auto buckets = std::bit_ceil(static_cast<std::uint32_t>(2 * size_ + 2));
     inv_width_ = size_ > 0 && mean > 0.0 ? size_ / (2.0 * mean) : 1.0;
     if (!(inv_width_ < 1e12)) inv_width_ = 1e12;  // all keys (nearly) zero
-    heads_.assign(buckets, -1);
+    link_.assign(static_cast<std::size_t>(n_) + 1 + buckets, -1);
     mask_ = buckets - 1;
     today_ = 0;
     size_ = 0;  // counted again by insert
@@ -81,7 +82,7 @@ class CalendarQueue {
   }
 
   std::size_t memory_bytes() const {
-    return entry_.capacity() * sizeof(Entry) + (heads_.capacity() + active_.capacity()) * sizeof(int);
+    return entry_.capacity() * sizeof(Entry) + (link_.capacity() + active_.capacity()) * sizeof(int);
   }
 
  private:
@@ -93,24 +94,28 @@ class CalendarQueue {
     // once (t = 0 from round-off overlap) from an older clock: it goes to today's bucket,
     // where it is the smallest key.
     std::int64_t day = static_cast<std::int64_t>(entry_[i].key * inv_width_);
-    if (day < today_) day = today_;
+    day = day < today_ ? today_ : day;
     entry_[i].day = day;
-    int& head = heads_[static_cast<std::size_t>(day) & mask_];
-    entry_[i].prev = -1;
-    entry_[i].next = head;
-    if (head >= 0) entry_[head].prev = i;
-    head = i;
+    const int head = head_slot(day), first = link_[head];
+    link_[i] = first;
+    entry_[i].prev = head;
+    entry_[or_dummy(first)].prev = i;
+    link_[head] = i;
     ++size_;
-    if (day == today_) stale_min_ = true;
+    stale_min_ = stale_min_ | (day == today_);
   }
   void remove(int i) {
-    if (entry_[i].prev >= 0) entry_[entry_[i].prev].next = entry_[i].next;
-    else heads_[static_cast<std::size_t>(entry_[i].day) & mask_] = entry_[i].next;
-    if (entry_[i].next >= 0) entry_[entry_[i].next].prev = entry_[i].prev;
-    if (entry_[i].day == today_) stale_min_ = true;
+    const int next = link_[i], prev = entry_[i].prev;
+    link_[prev] = next;
+    entry_[or_dummy(next)].prev = prev;
+    stale_min_ = stale_min_ | (entry_[i].day == today_);
     entry_[i].day = kAbsent;
     --size_;
   }
+  // j, or the dummy entry if j = -1, by arithmetic: the compiler made a branch of `j >= 0 ? j : n`,
+  // and it goes either way at random.
+  int or_dummy(int j) const { return j + ((j >> 31) & (n_ + 1)); }
+  int head_slot(std::int64_t day) const { return n_ + 1 + static_cast<int>(static_cast<std::uint64_t>(day) & mask_); }
   // The smallest (key, index) of today's entries; days without entries are skipped, and after
   // a full turn of empty buckets the next day is found directly.
   void find_min() {
@@ -119,13 +124,13 @@ class CalendarQueue {
     for (std::uint32_t turned = 0;; ++today_, ++turned) {
       if (turned > mask_) {  // a whole turn without an entry for the day: jump to the next one
         std::int64_t next_day = -1;
-        for (std::size_t i = 0; i < entry_.size(); ++i)
+        for (int i = 0; i < n_; ++i)
           if (entry_[i].day != kAbsent && (next_day < 0 || entry_[i].day < next_day)) next_day = entry_[i].day;
         today_ = next_day;
         turned = 0;
       }
       int best = -1;
-      for (int i = heads_[static_cast<std::size_t>(today_) & mask_]; i >= 0; i = entry_[i].next)
+      for (int i = link_[head_slot(today_)]; i >= 0; i = link_[i])
         if (entry_[i].day == today_ && (best < 0 || entry_[i].key < entry_[best].key || (entry_[i].key == entry_[best].key && i < best))) best = i;
       if (best >= 0) {
         min_ = best;
@@ -134,15 +139,19 @@ class CalendarQueue {
     }
   }
 
-  // One record per particle: what an update reads and writes together.
+  // One record per particle: what an update reads and writes together. The bucket lists are
+  // singly linked through link_ (entry i's successor is link_[i]; bucket b's first entry is
+  // link_[n + 1 + b]), and prev is the link_ slot that holds i, so insert and remove need no
+  // branch on whether a neighbour exists: a missing one is the dummy entry n (and slot n).
   struct Entry {
     double key = 0.0;
     std::int64_t day = kAbsent;  // floor(key / width), or kAbsent when not queued
-    int next = -1, prev = -1;    // bucket list
+    int prev = -1;               // the link_ slot pointing to this entry
   };
   std::vector<Entry> entry_;
+  std::vector<int> link_;
+  int n_ = 0;
   std::vector<int> active_;           // rebuild: the particles to queue
-  std::vector<int> heads_;           // first entry of each bucket
   std::uint32_t mask_ = 0;           // bucket count - 1 (a power of 2)
   double inv_width_ = 1.0;
   std::int64_t today_ = 0;           // the day (bucket number) of the next event

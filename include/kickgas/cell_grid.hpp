@@ -87,8 +87,15 @@ class CellGrid {
       return;
     }
     const auto cells = stencil(place_[i]);
-    for (int s = 0; s < kStencil; ++s)
-      for (int j = head_[cells[s]]; j >= 0; j = next_[j]) if (j != i) f(j);
+    std::array<int, kStencil> first;
+    const int occupied = first_of_occupied(cells, kStencil, first);
+    for (int c = 0; c < occupied; ++c) {
+      int j = first[c];
+      do {
+        if (j != i) f(j);
+        j = next_[j];
+      } while (j >= 0);
+    }
   }
 
   // f(j) for the particles in the cells that became adjacent to i when it moved one cell along
@@ -98,8 +105,11 @@ class CellGrid {
     if (single_cell()) return;
     static constexpr auto slots = new_layer_slots();
     const auto cells = stencil(place_[i]);
-    for (const int s : slots[2 * k + (dir > 0 ? 1 : 0)])
-      for (int j = head_[cells[s]]; j >= 0; j = next_[j]) f(j);
+    std::array<int, kLayer> layer, first;
+    for (int s = 0; s < kLayer; ++s) layer[s] = cells[slots[2 * k + (dir > 0 ? 1 : 0)][s]];
+    const int occupied = first_of_occupied(layer, kLayer, first);
+    for (int c = 0; c < occupied; ++c)
+      for (int j = first[c]; j >= 0; j = next_[j]) f(j);
   }
 
   // f(i, j, dr, dv) once for every pair in the same or adjacent cells (half stencil), with
@@ -187,6 +197,19 @@ class CellGrid {
     return out;
   }
   int size() const { return static_cast<int>(place_.size()); }
+  // The first particle of each occupied cell among cells[0..count), in order, and how many:
+  // collected without a branch on whether a cell is empty (about one in four is occupied, so
+  // that branch would go either way at random: the neighbour loops' costliest).
+  template <std::size_t M, std::size_t K>
+  int first_of_occupied(const std::array<int, M>& cells, int count, std::array<int, K>& first) const {
+    int occupied = 0;
+    for (int s = 0; s < count; ++s) {
+      const int j = head_[cells[s]];
+      first[static_cast<std::size_t>(occupied)] = j;
+      occupied += static_cast<int>(j >= 0);
+    }
+    return occupied;
+  }
   // The cell indices of the stencil around a cell: itself, the forward half, the backward half.
   // Computed from the coordinates (a few adds) rather than looked up: a table would cost
   // 4 * 3^D bytes per cell, the largest item of the engine's memory.

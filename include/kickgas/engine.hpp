@@ -101,6 +101,7 @@ class Engine {
     kick_buffer_.resize(cfg_.drive == DriveMode::Synchronous ? n : 0);
     next_kick_.assign(n, kNever);
     poisson_ = cfg_.drive == DriveMode::Poisson;
+    short_windows_ = cfg_.drive == DriveMode::Synchronous;
     if (cfg_.drive == DriveMode::Poisson)
       for (auto& t : next_kick_) t = poisson_time_stream_.exponential() / cfg_.poisson_rate;
   }
@@ -351,9 +352,10 @@ class Engine {
     schedule_[i].coll_time = kNever;
     schedule_[i].partner = -1;
     grid_.for_each_neighbour(i, [&](int j) {
-      if (j == skip) return;
       const double t = predicted_contact(i, j);
-      if (t < window_) offer_collision(i, j, t);
+      // One branch, almost never taken, rather than a test for the skipped partner first
+      // (which comes once, at a random place in the loop).
+      if (static_cast<int>(t < window_) & static_cast<int>(j != skip)) offer_collision(i, j, t);
     });
     if (moved && !grid_.single_cell()) find_crossing(i);
     reschedule(i);
@@ -378,12 +380,32 @@ class Engine {
                                 _mm_and_pd(_mm_cmpgt_pd(v, _mm_setzero_pd()), _mm_set1_pd(1.0))),
                      _mm_set1_pd(side)),
           _mm_loadu_pd(p.x.data()));
-      const __m128d reached = _mm_cmplt_pd(_mm_mul_pd(ahead, v), _mm_mul_pd(_mm_mul_pd(v, v), _mm_set1_pd(best)));
-      if (_mm_movemask_pd(reached) == 0) {
+      const __m128d v2 = _mm_mul_pd(v, v);
+      const __m128d reached = _mm_cmplt_pd(_mm_mul_pd(ahead, v), _mm_mul_pd(v2, _mm_set1_pd(best)));
+      const int mask = _mm_movemask_pd(reached);
+      if (short_windows_ && mask == 0) {  // (with long windows the branch would go either way)
         schedule_[i].cross_time = kNever;
         schedule_[i].cross_code = -1;
         return;
       }
+      // Otherwise the loop below, step by step, with selects instead of its two branches (which
+      // go either way at random): both divisions at once, max(t, 0) as std::max(0.0, t).
+      const __m128d t = _mm_max_pd(_mm_div_pd(ahead, v), _mm_setzero_pd());
+      const __m128d up = _mm_cmpgt_pd(v, _mm_setzero_pd());
+      const auto select = [](__m128d m, __m128d a, __m128d b) { return _mm_or_pd(_mm_and_pd(m, a), _mm_andnot_pd(m, b)); };
+      const __m128d best0 = _mm_set_sd(best);
+      const __m128d best1 = select(reached, t, best0);  // lane 0: after the first wall
+      const __m128d hi = _mm_unpackhi_pd(ahead, ahead), v_hi = _mm_unpackhi_pd(v, v), v2_hi = _mm_unpackhi_pd(v2, v2);
+      const __m128d reached1 = _mm_cmplt_sd(_mm_mul_sd(hi, v_hi), _mm_mul_sd(v2_hi, best1));
+      const double cross = _mm_cvtsd_f64(select(reached1, _mm_unpackhi_pd(t, t), best1));
+      // The codes by arithmetic (as ?: they became branches): -1, or 2k + (1 if v_k > 0).
+      const int up_mask = _mm_movemask_pd(up);
+      const int first = -(mask & 1), second = -(_mm_movemask_pd(reached1) & 1);  // all ones if reached
+      const int code0 = (up_mask & 1) | ~first;
+      code = (second & (2 + ((up_mask >> 1) & 1))) | (~second & code0);
+      schedule_[i].cross_time = code < 0 ? kNever : p.clock + cross;
+      schedule_[i].cross_code = code;
+      return;
     }
 #endif
     for (int k = 0; k < D; ++k) {
@@ -642,6 +664,7 @@ class Engine {
   double box_, inv_box_;
   bool small_box_ = false;
   bool poisson_ = false;  // Poisson kicks: next_kick_ is read
+  bool short_windows_ = false;  // synchronous kicks: most particles reach no cell wall in a window
   double window_ = 0.0;
   double time_to_kick_ = kNever, time_to_sample_ = kNever;
   double elapsed_ = 0.0, clock_error_ = 0.0;
