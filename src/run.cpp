@@ -56,6 +56,9 @@ typename Engine<D>::Snapshot get_snapshot(ByteReader& r) {
 
 }  // namespace
 
+// Longest prediction window, in Enskog mean free times (see engine_config).
+constexpr double kWindowMeanFreeTimes = 8.0;
+
 EngineConfig engine_config(const ModelParams& model, const RunControl& control, const StreamKey& key) {
   const DerivedUnits units = derive_units(model);
   EngineConfig cfg;
@@ -69,6 +72,10 @@ EngineConfig engine_config(const ModelParams& model, const RunControl& control, 
     cfg.subtract_mean_kick = model.subtract_mean_kick;
   }
   cfg.sample_interval = control.sample_interval / units.omega_E;
+  // Windows (prediction horizons) of 8 mean free times when no kick ends them sooner: longer
+  // ones are cheaper to restart per collision, but predict further ahead than needed
+  // (measured best between 4 and 8; docs/performance.md).
+  cfg.max_window = std::min(cfg.max_window, kWindowMeanFreeTimes / units.omega_E);
   cfg.min_cell_side = control.min_cell_side;
   cfg.max_cells_per_particle = control.max_cells_per_particle;
   cfg.pair_list_skin = control.pair_list_skin;
@@ -180,12 +187,12 @@ class ReplicaImpl final : public Replica::Impl {
         start_production();
         return;
       }
-      engine_.advance_window();
+      engine_.advance_window(eq_target_);
       return;
     }
     const auto batch_end = c_start_ + static_cast<std::uint64_t>(per_batch_ * (batch_ + 1));
     if (engine_.collisions() < batch_end) {
-      engine_.advance_window();
+      engine_.advance_window(batch_end);
       return;
     }
     close_batch();

@@ -170,6 +170,30 @@ TEST(Overlaps, NoneAtContactOrBetweenWindows) {
   }
 }
 
+// Dilute gas, windows of 8 mean free times: free flights cross the box, so a pair's nearest
+// periodic image changes between a particle's last collision and a prediction made at a cell
+// crossing. Predicting with the image of that older time missed collisions (overlaps of 0.2
+// sigma, found when windows became longer than a mean free time); the image is now the one at
+// the prediction time.
+TEST(Overlaps, NoneWhenFreeFlightsCrossTheBox) {
+  Engine<2> e = elastic_engine(200, 0.02, 1);
+  Recorder<2> rec;
+  e.add_observer(&rec);
+  const double L = e.box_length();
+  double flight = 0.0;  // the longest window, times the largest speed
+  for (int w = 0; w < 100; ++w) {
+    const double t0 = e.time();
+    double vmax = 0.0;
+    for (const auto& v : e.velocities()) vmax = std::max(vmax, v.norm());
+    e.advance_window();
+    flight = std::max(flight, (e.time() - t0) * vmax);
+    ASSERT_TRUE(no_overlap(e)) << "window " << w;
+  }
+  EXPECT_GT(flight, L);  // the case this test is about
+  ASSERT_GT(rec.records.size(), 5000u);
+  for (const auto& c : rec.records) ASSERT_NEAR(c.distance, 1.0, 1e-10);
+}
+
 TEST(Determinism, SameSeedSameTrajectoryBitForBit) {
   Engine<2> a = driven_engine(300, 0.2, 0.7, 10.0, 42);
   Engine<2> b = driven_engine(300, 0.2, 0.7, 10.0, 42);

@@ -109,23 +109,36 @@ class Engine {
   void add_observer(Observer<D>* obs) { observers_.push_back(obs); }
   void clear_observers() { observers_.clear(); }
 
-  // Runs one window: the event loop of kickgas.
-  void advance_window() {
+  // Runs one window: the event loop of kickgas. The window ends early, at a collision, once
+  // the engine has counted `stop_at` collisions (batch ends fall on a window end).
+  void advance_window(std::uint64_t stop_at = std::numeric_limits<std::uint64_t>::max()) {
     const double window = begin_window();
-    while (!queue_.empty() && queue_.top_key() < window) {
-      const int i = queue_.top();
-      const double t = queue_.top_key();
-      if (poisson_ && t == next_kick_[i]) {
-        poisson_kick(i, t);
-      } else if (t == schedule_[i].cross_time) {
-        cross_cell(i, t);
-      } else if (schedule_[schedule_[i].partner].count != schedule_[i].partner_count) {
-        predict(i, -1, false);  // the partner has collided since: this prediction is stale
-      } else {
-        collide(i, schedule_[i].partner, t);
+    double end = window;
+    while (true) {
+      const double until = std::min(window, time_to_sample_);  // a static sample comes first
+      while (queue_.top_key() < until) {  // (infinite when empty)
+        const int i = queue_.top();
+        const double t = queue_.top_key();
+        if (poisson_ && t == next_kick_[i]) {
+          poisson_kick(i, t);
+        } else if (t == schedule_[i].cross_time) {
+          cross_cell(i, t);
+        } else if (schedule_[schedule_[i].partner].count != schedule_[i].partner_count) {
+          predict(i, t, -1, false);  // the partner has collided since: this prediction is stale
+        } else {
+          collide(i, schedule_[i].partner, t);
+          if (collisions_ >= stop_at) {
+            end = t;
+            goto done;
+          }
+        }
       }
+      if (!(time_to_sample_ < window)) break;
+      sample_inside(time_to_sample_);
+      time_to_sample_ += cfg_.sample_interval;
     }
-    end_window(window);
+  done:
+    end_window(end);
   }
 
   int size() const { return static_cast<int>(particles_.size()) - 1; }  // (without the sentinel)
@@ -201,7 +214,8 @@ class Engine {
 
  private:
   double begin_window() {
-    double window = std::min({time_to_kick_, time_to_sample_, cfg_.max_window});
+    // (Static samples do not end a window: they are taken inside it, see sample_inside.)
+    double window = std::min(time_to_kick_, cfg_.max_window);
     if (small_box_) {
       // No particle can be faster than sqrt(2 K) (m = 1) until the next kick: collisions do not
       // create kinetic energy. Capping the window so relative displacements stay below L/2 makes
@@ -300,12 +314,6 @@ class Engine {
   }
   void reschedule(int i) { queue_.update(i, next_event_time(i), window_); }
 
-  // Contact time of a pair whose positions are given at the same instant, or kNever if it is
-  // not before `horizon`.
-  double pair_contact_time(const Vec<D>& ri, const Vec<D>& rj, const Vec<D>& dv, double horizon) const {
-    const Vec<D> dr = minimum_image<D>(ri - rj, box_, inv_box_);
-    return small_box_ ? contact_over_images(dr, dv, horizon) : approaching_contact(dr, dv, horizon);
-  }
 
   // The earliest contact with any of the 3^D images around the minimum image (small boxes).
   double contact_over_images(const Vec<D>& dr, const Vec<D>& dv, double horizon) const {
@@ -337,22 +345,30 @@ class Engine {
   // The contact time of i and j, computed from the later of their two clocks: a function of
   // the two particles' states only, never of when or why the prediction is made, so cell
   // bookkeeping (and checkpoint restarts) cannot change a trajectory by a single bit.
-  double predicted_contact(int i, int j) const {
+  // The periodic image is the nearest one now (time `now`), not at that clock: a particle that
+  // has only crossed cells since its last collision keeps its old clock, and over a long free
+  // flight the pair's nearest image can change (the image then would miss the collision).
+  // While the pair is in adjacent cells the image now is the same whenever `now` falls.
+  double predicted_contact(int i, int j, double now) const {
     const Particle& a = particles_[i];
     const Particle& b = particles_[j];
     const double tref = std::max(a.clock, b.clock);
     const Vec<D> ri = a.x + a.v * (tref - a.clock);
     const Vec<D> rj = b.x + b.v * (tref - b.clock);
-    return tref + pair_contact_time(ri, rj, a.v - b.v, window_ - tref);
+    const Vec<D> dv = a.v - b.v;
+    const Vec<D> d = ri - rj;
+    const Vec<D> dr = d - image_shift<D>(d + dv * (now - tref), box_, inv_box_);
+    const double horizon = window_ - tref;
+    return tref + (small_box_ ? contact_over_images(dr, dv, horizon) : approaching_contact(dr, dv, horizon));
   }
 
   // Re-predicts i's next collision with every neighbour but `skip` (see collide) and, if its
   // velocity has changed (`moved`), its next cell crossing; reschedules it.
-  void predict(int i, int skip, bool moved = true) {
+  void predict(int i, double now, int skip, bool moved = true) {
     schedule_[i].coll_time = kNever;
     schedule_[i].partner = -1;
     grid_.for_each_neighbour(i, [&](int j) {
-      const double t = predicted_contact(i, j);
+      const double t = predicted_contact(i, j, now);
       // One branch, almost never taken, rather than a test for the skipped partner first
       // (which comes once, at a random place in the loop).
       if (static_cast<int>(t < window_) & static_cast<int>(j != skip)) offer_collision(i, j, t);
@@ -429,7 +445,7 @@ class Engine {
     grid_.move(i, k, dir);
     ++crossings_;
     grid_.for_each_new_neighbour(i, k, dir, [&](int j) {
-      const double tc = predicted_contact(i, j);
+      const double tc = predicted_contact(i, j, t);
       if (tc < window_) {
         offer_collision(i, j, tc);
         // j may now have i as its earliest partner
@@ -495,6 +511,27 @@ class Engine {
     }
   }
 
+  // A static sample at time t of the window: the positions at t, wrapped into the box, without
+  // touching the particles (ending the window for it would cost a restart of every prediction).
+  [[gnu::noinline]] void sample_inside(double t) {
+    const auto n = static_cast<std::size_t>(size());
+    pos_view_.resize(n);
+    vel_view_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Particle& p = particles_[i];
+      Vec<D> x = p.x + p.v * (t - p.clock);
+      for (int k = 0; k < D; ++k) {
+        x[k] -= std::floor(x[k] * inv_box_) * box_;
+        if (x[k] >= box_) x[k] -= box_;  // round-off can leave x == L
+      }
+      pos_view_[i] = x;
+      vel_view_[i] = p.v;
+    }
+    views_stale_ = true;  // they hold the sample, not the particles
+    const StateView<D> view{elapsed_ + t, box_, pos_view_, vel_view_};
+    for (auto* o : observers_) o->on_sample(view);
+  }
+
   // Kahan summation keeps the global clock exact to round-off over 1e9 windows.
   void advance_clock(double dt) {
     const double y = dt - clock_error_;
@@ -544,8 +581,8 @@ class Engine {
     // (Round-off leaves g.n ~ -1e-16 |g| at alpha = 0: that counts as sliding, not approaching.)
     const Vec<D> g = vi - vj;
     const bool separating = g.dot(normal) >= -1e-10 * g.norm();
-    predict(i, separating ? j : -1);
-    predict(j, separating ? i : -1);
+    predict(i, t, separating ? j : -1);
+    predict(j, t, separating ? i : -1);
   }
 
   // The synchronous kick: every particle gets xi0 sqrt(dt) eta per component, by default with
@@ -580,7 +617,7 @@ class Engine {
     if (poisson_kicks_ % static_cast<std::uint64_t>(size()) == 0) ++kicks_;
     next_kick_[i] = t + poisson_time_stream_.exponential() / cfg_.poisson_rate;
     for (auto* o : observers_) o->on_kick(rec);
-    predict(i, -1);
+    predict(i, t, -1);
   }
 
   // Turns an endless burst of collisions in a vanishing time (inelastic collapse) into an error.

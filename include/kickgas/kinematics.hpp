@@ -36,4 +36,14 @@ inline Vec<D> minimum_image(Vec<D> d, double box, double inv_box) {
   return d;
 }
 
+// The shift that minimum_image subtracts: L times the nearest integer to d / L, per component
+// (d - image_shift(d) is minimum_image(d), bit for bit).
+template <int D>
+inline Vec<D> image_shift(const Vec<D>& d, double box, double inv_box) {
+  constexpr double kRound = 0x1.8p52;
+  Vec<D> s;
+  for (int k = 0; k < D; ++k) s[k] = box * ((d[k] * inv_box + kRound) - kRound);
+  return s;
+}
+
 }  // namespace kickgas
