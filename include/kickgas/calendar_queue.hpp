@@ -5,9 +5,10 @@
 // Time is cut into buckets of width `width`; an entry with key t lives in bucket floor(t /
 // width) modulo the bucket count. The next event is the smallest (key, particle) among the
 // entries of the current bucket; buckets are visited in time order. Insertion and removal are
-// O(1) (doubly linked lists) and the buckets hold about two entries each, so an update costs a
-// few dozen instructions instead of the log2 N sift of a binary heap, which after every event
-// sinks the particle's new, later key through every level with two unpredictable compares.
+// O(1) and branch-free (the lists are linked through one array, with a dummy entry), and the
+// buckets hold about two entries each, so an update costs a few dozen instructions instead of
+// the log2 N sift of a binary heap, which after every event sinks the particle's new, later key
+// through every level with two unpredictable compares.
 //
 // The order is exactly that of a heap on (key, particle index): key1 < key2 implies
 // floor(key1 / width) <= floor(key2 / width), and equal keys share a bucket, where the lower

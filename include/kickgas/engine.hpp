@@ -1,8 +1,9 @@
 #pragma once
 // The event-driven engine for randomly driven inelastic hard spheres (D = 2: disks).
 //
-// Time is cut into windows that end at the next synchronous kick, the next static sample, or
-// after max_window (to rebase the clocks). At the start of a window every particle clock is
+// Time is cut into windows that end at the next synchronous kick, after max_window (to rebase
+// the clocks), or at the collision that completes a batch; static samples are taken inside a
+// window, from extrapolated positions. At the start of a window every particle clock is
 // synchronised and only events that happen before the window ends are predicted: with frequent
 // kicks this is the whole saving, because a kick invalidates every prediction anyway.
 // Each particle holds its next collision (partner and the partner's collision counter, for
