@@ -44,6 +44,9 @@ target_include_directories(kickgas_core SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR})
 target_link_libraries(kickgas_core PUBLIC Eigen3::Eigen Boost::program_options HDF5::HDF5 MPI::MPI_C
                       PRIVATE kickgas_warnings)
 target_compile_definitions(kickgas_core PUBLIC KICKGAS_VERSION="${PROJECT_VERSION}" OMPI_SKIP_MPICXX=1)
+# No errno from math functions (kickgas never reads it): std::sqrt becomes one instruction
+# instead of an instruction, a test and a library call for negative arguments. Same results.
+target_compile_options(kickgas_core PUBLIC -fno-math-errno)
 
 add_executable(kickgas src/main.cpp)
 target_link_libraries(kickgas PRIVATE kickgas_core kickgas_warnings)

@@ -522,6 +522,7 @@ class Engine {
       const Particle& p = particles_[i];
       Vec<D> x = p.x + p.v * (t - p.clock);
       for (int k = 0; k < D; ++k) {
+        if (x[k] >= 0.0 && x[k] < box_) [[likely]] continue;  // (floor is a library call)
         x[k] -= std::floor(x[k] * inv_box_) * box_;
         if (x[k] >= box_) x[k] -= box_;  // round-off can leave x == L
       }
