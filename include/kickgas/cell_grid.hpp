@@ -29,7 +29,9 @@ class CellGrid {
     inv_side_ = 1.0 / side_;
     int cells = 1;
     for (int k = 0; k < D; ++k) cells *= per_side_;
-    head_.assign(cells, -1);
+    cells_ = cells;
+    link_.assign(static_cast<std::size_t>(cells) + 1, -1);  // (build adds the particles)
+    head0_ = 1;
     if (per_side_ >= 3) {
       // Index offsets of the stencil for cells off the box edge, where no coordinate wraps.
       Coords centre;
@@ -47,9 +49,10 @@ class CellGrid {
   // position(i) returns particle i's position.
   template <class Position>
   void build(int n, Position&& position) {
-    std::fill(head_.begin(), head_.end(), -1);
-    next_.assign(n + 1, -1);  // next_[n] = -1: the sentinel of for_each_pair ends its list
-    place_.assign(n, Place{});
+    n_ = n;
+    head0_ = n + 1;
+    link_.assign(static_cast<std::size_t>(n) + 1 + cells_, -1);  // link_[n] = -1: the sentinel's list ends
+    place_.assign(n + 1, Place{});  // place_[n]: the dummy (see link)
     for (int i = n - 1; i >= 0; --i) {
       for (int k = 0; k < D; ++k)
         place_[i].unwrapped[k] = std::clamp(static_cast<int>(position(i)[k] * inv_side_), 0, per_side_ - 1);
@@ -83,7 +86,7 @@ class CellGrid {
   template <class F>
   void for_each_neighbour(int i, F&& f) const {
     if (single_cell()) {
-      for (int j = head_[0]; j >= 0; j = next_[j]) if (j != i) f(j);
+      for (int j = link_[head0_]; j >= 0; j = link_[j]) if (j != i) f(j);
       return;
     }
     const auto cells = stencil(place_[i]);
@@ -93,7 +96,7 @@ class CellGrid {
       int j = first[c];
       do {
         if (j != i) f(j);
-        j = next_[j];
+        j = link_[j];
       } while (j >= 0);
     }
   }
@@ -109,7 +112,7 @@ class CellGrid {
     for (int s = 0; s < kLayer; ++s) layer[s] = cells[slots[2 * k + (dir > 0 ? 1 : 0)][s]];
     const int occupied = first_of_occupied(layer, kLayer, first);
     for (int c = 0; c < occupied; ++c)
-      for (int j = first[c]; j >= 0; j = next_[j]) f(j);
+      for (int j = first[c]; j >= 0; j = link_[j]) f(j);
   }
 
   // f(i, j, dr, dv) once for every pair in the same or adjacent cells (half stencil), with
@@ -131,14 +134,14 @@ class CellGrid {
     static constexpr auto forward = forward_offsets();
     for (int i = 0; i < n; ++i) {
       const Vec<D> ri = position(i), vi = velocity(i);
-      for (int j = next_[i]; j >= 0; j = next_[j]) f(i, j, ri - position(j), vi - velocity(j));
+      for (int j = link_[i]; j >= 0; j = link_[j]) f(i, j, ri - position(j), vi - velocity(j));
       const Coords& home = place_[i].wrapped;
       const bool edge = edge_cell_[place_[i].cell];  // only these see neighbours through the boundary
       const auto cells = stencil(place_[i]);
       const int* neighbour = &cells[1];
 #pragma GCC unroll 4
       for (int o = 0; o < kForward; ++o) {
-        int j = head_[neighbour[o]];
+        int j = link_[head0_ + neighbour[o]];
         j = j < 0 ? sentinel : j;
         Vec<D> shifted_ri = ri;
         if (edge)
@@ -147,19 +150,19 @@ class CellGrid {
             shifted_ri[k] -= box * (static_cast<double>(to >= per_side_) - static_cast<double>(to < 0));
           }
         f(i, j, shifted_ri - position(j), vi - velocity(j));
-        for (j = next_[j]; j >= 0; j = next_[j]) f(i, j, shifted_ri - position(j), vi - velocity(j));
+        for (j = link_[j]; j >= 0; j = link_[j]) f(i, j, shifted_ri - position(j), vi - velocity(j));
       }
     }
   }
 
   std::size_t memory_bytes() const {
-    return (head_.capacity() + next_.capacity()) * sizeof(int) + edge_cell_.capacity() +
+    return link_.capacity() * sizeof(int) + edge_cell_.capacity() +
            place_.capacity() * sizeof(Place);
   }
 
  private:
   struct Place {
-    int prev = -1;       // in its cell's list
+    int prev = -1;       // the link_ slot that holds it
     int cell = 0;        // index of its cell
     Coords unwrapped{};  // cell coordinates following the unwrapped position
     Coords wrapped{};    // the same, wrapped into [0, per_side)
@@ -196,7 +199,7 @@ class CellGrid {
       }
     return out;
   }
-  int size() const { return static_cast<int>(place_.size()); }
+  int size() const { return n_; }
   // The first particle of each occupied cell among cells[0..count), in order, and how many:
   // collected without a branch on whether a cell is empty (about one in four is occupied, so
   // that branch would go either way at random: the neighbour loops' costliest).
@@ -204,7 +207,7 @@ class CellGrid {
   int first_of_occupied(const std::array<int, M>& cells, int count, std::array<int, K>& first) const {
     int occupied = 0;
     for (int s = 0; s < count; ++s) {
-      const int j = head_[cells[s]];
+      const int j = link_[head0_ + cells[s]];
       first[static_cast<std::size_t>(occupied)] = j;
       occupied += static_cast<int>(j >= 0);
     }
@@ -252,23 +255,32 @@ class CellGrid {
       w[k] = 0;
     }
   }
+  // The lists are singly linked through link_; a particle's prev is the link_ slot that holds
+  // it (a cell's head or another particle's successor), so that insertion and removal need no
+  // branch on whether a neighbour exists (they would go either way at random): a missing one
+  // is the dummy place n.
+  int or_dummy(int j) const { return j + ((j >> 31) & (n_ + 1)); }
   void link(int i) {
-    const int c = place_[i].cell;
-    place_[i].prev = -1;
-    next_[i] = head_[c];
-    if (head_[c] >= 0) place_[head_[c]].prev = i;
-    head_[c] = i;
+    const int slot = head0_ + place_[i].cell, first = link_[slot];
+    link_[i] = first;
+    place_[i].prev = slot;
+    place_[or_dummy(first)].prev = i;
+    link_[slot] = i;
   }
   void unlink(int i) {
-    if (place_[i].prev >= 0) next_[place_[i].prev] = next_[i]; else head_[place_[i].cell] = next_[i];
-    if (next_[i] >= 0) place_[next_[i]].prev = place_[i].prev;
+    const int next = link_[i], prev = place_[i].prev;
+    link_[prev] = next;
+    place_[or_dummy(next)].prev = prev;
   }
 
   int per_side_ = 1;
   double side_ = 1.0, inv_side_ = 1.0;
-  // next_ alone, because list walks read it for every neighbour; the rest of a particle's place
+  // link_ alone, because list walks read it for every neighbour: particle j's successor in its
+  // cell is link_[j], link_[n] = -1 (the sweep's sentinel), cell c's first particle is
+  // link_[n + 1 + c]. The rest of a particle's place
   // in the grid is read and written together, when it moves or looks around.
-  std::vector<int> head_, next_;
+  std::vector<int> link_;
+  int n_ = 0, head0_ = 1, cells_ = 0;
 
   std::vector<Place> place_;
   std::vector<std::uint8_t> edge_cell_;  // 1 for cells on the box edge
