@@ -362,14 +362,28 @@ class Engine {
     const double horizon = window_ - tref;
     return tref + (small_box_ ? contact_over_images(dr, dv, horizon) : approaching_contact(dr, dv, horizon));
   }
+  // The same when i's clock is `now` (>= j's): tref = now, i needs no drift and the image of
+  // the separation now is its minimum image, the same operations with the zero terms left out.
+  double predicted_contact_from(int i, int j, double now) const {
+    const Particle& a = particles_[i];
+    const Particle& b = particles_[j];
+    const Vec<D> d = a.x - (b.x + b.v * (now - b.clock));
+    const Vec<D> dv = a.v - b.v;
+    const Vec<D> dr = minimum_image<D>(d, box_, inv_box_);
+    const double horizon = window_ - now;
+    return now + (small_box_ ? contact_over_images(dr, dv, horizon) : approaching_contact(dr, dv, horizon));
+  }
 
   // Re-predicts i's next collision with every neighbour but `skip` (see collide) and, if its
   // velocity has changed (`moved`), its next cell crossing; reschedules it.
+  // AtNow: i's clock is `now` (it has just collided or been kicked), so the later clock of a
+  // pair is always i's and the general formula reduces to predicted_contact_from(i, ...).
+  template <bool AtNow = false>
   void predict(int i, double now, int skip, bool moved = true) {
     schedule_[i].coll_time = kNever;
     schedule_[i].partner = -1;
     grid_.for_each_neighbour(i, [&](int j) {
-      const double t = predicted_contact(i, j, now);
+      const double t = AtNow ? predicted_contact_from(i, j, now) : predicted_contact(i, j, now);
       // One branch, almost never taken, rather than a test for the skipped partner first
       // (which comes once, at a random place in the loop).
       if (static_cast<int>(t < window_) & static_cast<int>(j != skip)) offer_collision(i, j, t);
@@ -583,8 +597,8 @@ class Engine {
     // (Round-off leaves g.n ~ -1e-16 |g| at alpha = 0: that counts as sliding, not approaching.)
     const Vec<D> g = vi - vj;
     const bool separating = g.dot(normal) >= -1e-10 * g.norm();
-    predict(i, t, separating ? j : -1);
-    predict(j, t, separating ? i : -1);
+    predict<true>(i, t, separating ? j : -1);
+    predict<true>(j, t, separating ? i : -1);
   }
 
   // The synchronous kick: every particle gets xi0 sqrt(dt) eta per component, by default with
@@ -619,7 +633,7 @@ class Engine {
     if (poisson_kicks_ % static_cast<std::uint64_t>(size()) == 0) ++kicks_;
     next_kick_[i] = t + poisson_time_stream_.exponential() / cfg_.poisson_rate;
     for (auto* o : observers_) o->on_kick(rec);
-    predict(i, t, -1);
+    predict<true>(i, t, -1);
   }
 
   // Turns an endless burst of collisions in a vanishing time (inelastic collapse) into an error.
