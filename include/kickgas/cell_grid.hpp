@@ -107,9 +107,15 @@ class CellGrid {
   void for_each_new_neighbour(int i, int k, int dir, F&& f) const {
     if (single_cell()) return;
     static constexpr auto slots = new_layer_slots();
-    const auto cells = stencil(place_[i]);
+    const auto& slot = slots[2 * k + (dir > 0 ? 1 : 0)];
+    const Place& p = place_[i];
     std::array<int, kLayer> layer, first;
-    for (int s = 0; s < kLayer; ++s) layer[s] = cells[slots[2 * k + (dir > 0 ? 1 : 0)][s]];
+    if (edge_cell_[p.cell]) {
+      const auto cells = stencil_of(p.wrapped);
+      for (int s = 0; s < kLayer; ++s) layer[s] = cells[slot[s]];
+    } else {  // only the layer's cells, not the whole stencil
+      for (int s = 0; s < kLayer; ++s) layer[s] = p.cell + interior_offset_[slot[s]];
+    }
     const int occupied = first_of_occupied(layer, kLayer, first);
     for (int c = 0; c < occupied; ++c)
       for (int j = first[c]; j >= 0; j = link_[j]) f(j);
