@@ -29,7 +29,6 @@ class CellGrid {
     inv_side_ = 1.0 / side_;
     int cells = 1;
     for (int k = 0; k < D; ++k) cells *= per_side_;
-    cells_ = cells;
     link_.assign(static_cast<std::size_t>(cells) + 1, -1);  // (build adds the particles)
     head0_ = 1;
     if (per_side_ >= 3) {
@@ -51,7 +50,7 @@ class CellGrid {
   void build(int n, Position&& position) {
     n_ = n;
     head0_ = n + 1;
-    link_.assign(static_cast<std::size_t>(n) + 1 + cells_, -1);  // link_[n] = -1: the sentinel's list ends
+    link_.assign(static_cast<std::size_t>(n) + 1 + cell_count(), -1);  // link_[n] = -1: the sentinel's list ends
     place_.assign(n + 1, Place{});  // place_[n]: the dummy (see link)
     for (int i = n - 1; i >= 0; --i) {
       for (int k = 0; k < D; ++k)
@@ -206,6 +205,7 @@ class CellGrid {
     return out;
   }
   int size() const { return n_; }
+  std::size_t cell_count() const { return edge_cell_.size(); }
   // The first particle of each occupied cell among cells[0..count), in order, and how many:
   // collected without a branch on whether a cell is empty (about one in four is occupied, so
   // that branch would go either way at random: the neighbour loops' costliest).
@@ -286,7 +286,7 @@ class CellGrid {
   // link_[n + 1 + c]. The rest of a particle's place
   // in the grid is read and written together, when it moves or looks around.
   std::vector<int> link_;
-  int n_ = 0, head0_ = 1, cells_ = 0;
+  int n_ = 0, head0_ = 1;
 
   std::vector<Place> place_;
   std::vector<std::uint8_t> edge_cell_;  // 1 for cells on the box edge

@@ -358,9 +358,7 @@ class Engine {
     const Vec<D> rj = b.x + b.v * (tref - b.clock);
     const Vec<D> dv = a.v - b.v;
     const Vec<D> d = ri - rj;
-    const Vec<D> dr = d - image_shift<D>(d + dv * (now - tref), box_, inv_box_);
-    const double horizon = window_ - tref;
-    return tref + (small_box_ ? contact_over_images(dr, dv, horizon) : approaching_contact(dr, dv, horizon));
+    return contact_after(tref, d - image_shift<D>(d + dv * (now - tref), box_, inv_box_), dv);
   }
   // The same when i's clock is `now` (>= j's): tref = now, i needs no drift and the image of
   // the separation now is its minimum image, the same operations with the zero terms left out.
@@ -369,9 +367,13 @@ class Engine {
     const Particle& b = particles_[j];
     const Vec<D> d = a.x - (b.x + b.v * (now - b.clock));
     const Vec<D> dv = a.v - b.v;
-    const Vec<D> dr = minimum_image<D>(d, box_, inv_box_);
-    const double horizon = window_ - now;
-    return now + (small_box_ ? contact_over_images(dr, dv, horizon) : approaching_contact(dr, dv, horizon));
+    return contact_after(now, minimum_image<D>(d, box_, inv_box_), dv);
+  }
+  // The contact time for separation dr and relative velocity dv at time tref, if before the
+  // window ends.
+  double contact_after(double tref, const Vec<D>& dr, const Vec<D>& dv) const {
+    const double horizon = window_ - tref;
+    return tref + (small_box_ ? contact_over_images(dr, dv, horizon) : approaching_contact(dr, dv, horizon));
   }
 
   // Re-predicts i's next collision with every neighbour but `skip` (see collide) and, if its
