@@ -84,7 +84,8 @@ class Engine {
     if (box_ <= 2.02)
       throw std::invalid_argument("box side L = " + std::to_string(box_) +
                                   " sigma is too small (need L > 2.02 sigma): raise N or lower phi");
-    schedule_.assign(n, Schedule{});
+    counts_.assign(n + 1, 0);
+    cross_code_.assign(n, -1);
     queue_.reset(n);
     grid_.configure(box_, std::max(cfg_.min_cell_side, 1.0) * (1.0 + 1e-12),
                     std::max(27.0, cfg_.max_cells_per_particle * n));
@@ -122,12 +123,12 @@ class Engine {
         const double t = queue_.top_key();
         if (poisson_ && t == next_kick_[i]) {
           poisson_kick(i, t);
-        } else if (t == schedule_[i].cross_time) {
+        } else if (t == particles_[i].cross_time) {
           cross_cell(i, t);
-        } else if (schedule_[schedule_[i].partner].count != schedule_[i].partner_count) {
+        } else if (counts_[particles_[i].partner] != particles_[i].partner_count) {
           predict(i, t, -1, false);  // the partner has collided since: this prediction is stale
         } else {
-          collide(i, schedule_[i].partner, t);
+          collide(i, particles_[i].partner, t);
           if (collisions_ >= stop_at) {
             end = t;
             goto done;
@@ -166,7 +167,7 @@ class Engine {
   }
   std::size_t memory_bytes() const {
     const std::size_t n = particles_.capacity();
-    return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + sizeof(Schedule) + sizeof(double)) +
+    return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + sizeof(std::uint32_t) + sizeof(int) + sizeof(double)) +
            kick_buffer_.capacity() * sizeof(Vec<D>) + queue_.memory_bytes() + grid_.memory_bytes() +
            pair_list_.memory_bytes() + outliers_.capacity() * sizeof(int);
   }
@@ -228,11 +229,11 @@ class Engine {
     }
     window_ = window;
     // (The partner needs no reset: it is only read where the collision time is finite.)
-    for (auto& s : schedule_) s.coll_time = kNever;
+    for (auto& p : particles_) p.coll_time = kNever;
     if (pair_list_.skin() > 0.0) sweep_pair_list(window); else sweep_cells(window);
     const bool cells = !grid_.single_cell();
     queue_.rebuild(size(), [&](int i) {
-      schedule_[i].cross_time = kNever;
+      particles_[i].cross_time = kNever;
       if (cells) find_crossing(i);
       return next_event_time(i);
     }, window);
@@ -302,15 +303,15 @@ class Engine {
 
   void offer_collision(int i, int j, double t) {
     // Ties go to the lower partner index, so the choice never depends on the scan order.
-    if (t < schedule_[i].coll_time || (t == schedule_[i].coll_time && j < schedule_[i].partner)) {
-      schedule_[i].coll_time = t;
-      schedule_[i].partner = j;
-      schedule_[i].partner_count = schedule_[j].count;
+    if (t < particles_[i].coll_time || (t == particles_[i].coll_time && j < particles_[i].partner)) {
+      particles_[i].coll_time = t;
+      particles_[i].partner = j;
+      particles_[i].partner_count = counts_[j];
     }
   }
 
   double next_event_time(int i) const {
-    const double t = std::min(schedule_[i].coll_time, schedule_[i].cross_time);
+    const double t = std::min(particles_[i].coll_time, particles_[i].cross_time);
     return poisson_ ? std::min(t, next_kick_[i]) : t;
   }
   void reschedule(int i) { queue_.update(i, next_event_time(i), window_); }
@@ -382,8 +383,8 @@ class Engine {
   // pair is always i's and the general formula reduces to predicted_contact_from(i, ...).
   template <bool AtNow = false>
   void predict(int i, double now, int skip, bool moved = true) {
-    schedule_[i].coll_time = kNever;
-    schedule_[i].partner = -1;
+    particles_[i].coll_time = kNever;
+    particles_[i].partner = -1;
     grid_.for_each_neighbour(i, [&](int j) {
       const double t = AtNow ? predicted_contact_from(i, j, now) : predicted_contact(i, j, now);
       // One branch, almost never taken, rather than a test for the skipped partner first
@@ -417,8 +418,8 @@ class Engine {
       const __m128d reached = _mm_cmplt_pd(_mm_mul_pd(ahead, v), _mm_mul_pd(v2, _mm_set1_pd(best)));
       const int mask = _mm_movemask_pd(reached);
       if (short_windows_ && mask == 0) {  // (with long windows the branch would go either way)
-        schedule_[i].cross_time = kNever;
-        schedule_[i].cross_code = -1;
+        particles_[i].cross_time = kNever;
+        cross_code_[i] = -1;
         return;
       }
       // Otherwise the loop below, step by step, with selects instead of its two branches (which
@@ -436,8 +437,8 @@ class Engine {
       const int first = -(mask & 1), second = -(_mm_movemask_pd(reached1) & 1);  // all ones if reached
       const int code0 = (up_mask & 1) | ~first;
       code = (second & (2 + ((up_mask >> 1) & 1))) | (~second & code0);
-      schedule_[i].cross_time = code < 0 ? kNever : p.clock + cross;
-      schedule_[i].cross_code = code;
+      particles_[i].cross_time = code < 0 ? kNever : p.clock + cross;
+      cross_code_[i] = code;
       return;
     }
 #endif
@@ -453,12 +454,12 @@ class Engine {
         code = 2 * k + static_cast<int>(v > 0.0);
       }
     }
-    schedule_[i].cross_time = code < 0 ? kNever : p.clock + best;
-    schedule_[i].cross_code = code;
+    particles_[i].cross_time = code < 0 ? kNever : p.clock + best;
+    cross_code_[i] = code;
   }
 
   void cross_cell(int i, double t) {
-    const int k = schedule_[i].cross_code / 2, dir = (schedule_[i].cross_code % 2) ? 1 : -1;
+    const int k = cross_code_[i] / 2, dir = (cross_code_[i] % 2) ? 1 : -1;
     grid_.move(i, k, dir);
     ++crossings_;
     grid_.for_each_new_neighbour(i, k, dir, [&](int j) {
@@ -466,14 +467,14 @@ class Engine {
       if (tc < window_) {
         offer_collision(i, j, tc);
         // j may now have i as its earliest partner
-        if (tc < schedule_[j].coll_time || (tc == schedule_[j].coll_time && i < schedule_[j].partner)) {
+        if (tc < particles_[j].coll_time || (tc == particles_[j].coll_time && i < particles_[j].partner)) {
           offer_collision(j, i, tc);
           reschedule(j);
         }
       }
     });
     find_crossing(i);
-    if (schedule_[i].cross_time <= t) schedule_[i].cross_time = t;  // round-off: never schedule into the past
+    if (particles_[i].cross_time <= t) particles_[i].cross_time = t;  // round-off: never schedule into the past
     reschedule(i);
   }
 
@@ -588,8 +589,8 @@ class Engine {
     if (policy_) policy_->after_collision(rec, vi, vj);
     rec.vi_after = vi;
     rec.vj_after = vj;
-    ++schedule_[i].count;
-    ++schedule_[j].count;
+    ++counts_[i];
+    ++counts_[j];
     ++collisions_;
     watchdog(i, j, t);
     for (auto* o : observers_) o->on_collision(rec);
@@ -630,7 +631,7 @@ class Engine {
     Vec<D>& v = particles_[i].v;
     KickRecord<D> rec{elapsed_ + t, v.dot(dv) + 0.5 * dv.squaredNorm(), dv};
     v += dv;
-    ++schedule_[i].count;
+    ++counts_[i];
     ++poisson_kicks_;
     if (poisson_kicks_ % static_cast<std::uint64_t>(size()) == 0) ++kicks_;
     next_kick_[i] = t + poisson_time_stream_.exponential() / cfg_.poisson_rate;
@@ -667,18 +668,26 @@ class Engine {
 
   EngineConfig cfg_;
   CollisionPolicy<D>* policy_;
-  // What the neighbour loops read, together on one or two cache lines per particle.
-  struct Particle {
-    Vec<D> x;      // position at the particle's clock
-    Vec<D> v;      // velocity
-    double clock;  // the particle's local time, relative to the window start
+  // What an event and the neighbour loops read and write, in one record: for disks exactly one
+  // cache line (the engine's speed follows the cache lines it touches more than its
+  // instruction count). Event times are relative to the window start; kNever: none in this
+  // window.
+  struct alignas(D == 2 ? 64 : 8) Particle {
+    Vec<D> x;                         // position at the particle's clock
+    Vec<D> v;                         // velocity
+    double clock = 0.0;               // the particle's local time
+    double coll_time = kNever;        // its next collision...
+    double cross_time = kNever;       // ...and cell crossing
+    int partner = -1;                 // the predicted collision partner...
+    std::uint32_t partner_count = 0;  // ...and its counter then (stale if it has changed)
   };
+  static_assert(D != 2 || sizeof(Particle) == 64);
   // Particle N is the cell sweep's sentinel for an empty cell (CellGrid::for_each_pair): at
   // rest at a NaN position, so that every contact test with it fails (NaN compares false).
   static std::vector<Particle> to_particles(const std::vector<Vec<D>>& x, const std::vector<Vec<D>>& v) {
     std::vector<Particle> out(x.size() + 1);
-    for (std::size_t i = 0; i < x.size(); ++i) out[i] = {x[i], v[i], 0.0};
-    out.back() = {Vec<D>::Constant(std::numeric_limits<double>::quiet_NaN()), Vec<D>::Zero(), 0.0};
+    for (std::size_t i = 0; i < x.size(); ++i) out[i].x = x[i], out[i].v = v[i];
+    out.back().x = Vec<D>::Constant(std::numeric_limits<double>::quiet_NaN()), out.back().v = Vec<D>::Zero();
     return out;
   }
   // Contiguous copies for StateView, rebuilt when asked for after a change.
@@ -696,19 +705,10 @@ class Engine {
   std::vector<Particle> particles_;
   mutable std::vector<Vec<D>> pos_view_, vel_view_;
   mutable bool views_stale_ = true;
-  // Each particle's next events, relative to the window start (kNever: none in this window),
-  // and its event counter, in one record: an event reads and writes them together, so they
-  // share a cache line (the engine's speed follows its memory footprint more than its
-  // instruction count).
-  struct Schedule {
-    double coll_time = kNever;
-    double cross_time = kNever;
-    int partner = -1;                 // the predicted collision partner...
-    std::uint32_t partner_count = 0;  // ...and its counter then (stale if it has changed)
-    int cross_code = 0;               // 2 k + (1 if the crossing is in +k)
-    std::uint32_t count = 0;          // collisions and kicks of this particle (invalidation)
-  };
-  std::vector<Schedule> schedule_;
+  // Each particle's event counter (collisions and kicks), for lazy invalidation, and the
+  // direction of its next cell crossing (2 k + (1 if in +k), -1: none in this window).
+  std::vector<std::uint32_t> counts_;
+  std::vector<int> cross_code_;
   std::vector<double> next_kick_;  // Poisson kicks only (kNever otherwise)
   CalendarQueue queue_;
   std::vector<Vec<D>> kick_buffer_;
