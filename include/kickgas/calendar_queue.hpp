@@ -13,6 +13,7 @@
 // The order is exactly that of a heap on (key, particle index): key1 < key2 implies
 // floor(key1 / width) <= floor(key2 / width), and equal keys share a bucket, where the lower
 // index wins. Trajectories do not depend on the bucket width.
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <limits>
@@ -87,16 +88,19 @@ class CalendarQueue {
   }
 
  private:
-  static constexpr std::int64_t kAbsent = -1;
+  static constexpr std::int32_t kAbsent = -1;
+  static constexpr double kLastDay = 0x1p30;
   static constexpr double kNone = std::numeric_limits<double>::infinity();
 
   void insert(int i) {
     // An event is never earlier than the one being processed, except a contact predicted at
     // once (t = 0 from round-off overlap) from an older clock: it goes to today's bucket,
     // where it is the smallest key.
-    std::int64_t day = static_cast<std::int64_t>(entry_[i].key * inv_width_);
+    // (Days are capped at 2^30 so they fit in 32 bits: the cap keeps the order, capped entries
+    // share a day and are ordered by key there.)
+    std::int64_t day = static_cast<std::int64_t>(std::min(entry_[i].key * inv_width_, kLastDay));
     day = day < today_ ? today_ : day;
-    entry_[i].day = day;
+    entry_[i].day = static_cast<std::int32_t>(day);
     const int head = head_slot(day), first = link_[head];
     link_[i] = first;
     entry_[i].prev = head;
@@ -146,7 +150,7 @@ class CalendarQueue {
   // branch on whether a neighbour exists: a missing one is the dummy entry n (and slot n).
   struct Entry {
     double key = 0.0;
-    std::int64_t day = kAbsent;  // floor(key / width), or kAbsent when not queued
+    std::int32_t day = kAbsent;  // floor(key / width) (at most 2^30), or kAbsent when not queued
     int prev = -1;               // the link_ slot pointing to this entry
   };
   std::vector<Entry> entry_;
