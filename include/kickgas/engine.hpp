@@ -228,8 +228,8 @@ class Engine {
       window = std::min(window, box_ / (4.0 * vmax));
     }
     window_ = window;
-    // (The partner needs no reset: it is only read where the collision time is finite.)
-    for (auto& p : particles_) p.coll_time = kNever;
+    // (Every collision time is kNever here: set so by the constructor, restore and the drift
+    // pass of end_window. The partner needs no reset: it is only read where the time is finite.)
     if (pair_list_.skin() > 0.0) sweep_pair_list(window); else sweep_cells(window);
     const bool cells = !grid_.single_cell();
     queue_.rebuild(size(), [&](int i) {
@@ -497,6 +497,7 @@ class Engine {
       Particle& p = particle[i];
       p.x += p.v * (end - p.clock);
       p.clock = 0.0;
+      p.coll_time = kNever;  // for the next window (saves begin_window a pass)
       for (int k = 0; k < D; ++k) {
         double& x = p.x[k];
         if (x >= 0.0 && x < box) [[likely]] continue;
