@@ -4,19 +4,24 @@
     jobs/cost.py TABLE [TABLE ...] [--config INI] [--rate-K10 COLLISIONS_PER_S] [--ntasks N]
 
 Model (docs/jobs.md, "Cost"): a replica simulates (equilibration + production) x N pair
-collisions ("collisions per particle" is pair collisions / N, as kickgas counts them). One core
-runs r(K) = r10 x 10/K pair collisions per second at N = 5041, with r10 = 0.5e6 /s: 0.5 M/s at
-K = 10 and 0.05 M/s at K = 100, because the kicks dominate the work (K kicks of all N particles
-per Enskog mean free time against N omega_E/2 collisions). So
+collisions ("collisions per particle" is pair collisions / N, as kickgas counts them). Each pair
+collision costs T_COLL plus T_KICK for each of the 2 K / (omega/omega_E) particle-kicks that come
+with it (K kicks of all N particles per Enskog mean free time against N omega/2 collisions),
+with omega/omega_E = 1, which errs on the safe side (it is 1 to 5.6 in the paper's scans). So
 
-    core-hours = sum over rows of  points x replicas x (equilibration + production) x N / r(K) / 3600
+    core-hours = sum over rows of  points x replicas x (equilibration + production) x N
+                                   x (T_COLL + 2 K T_KICK) / 3600
+
+T_COLL = 1.33 us and T_KICK = 43 ns were fitted to six runs with every observable of paper.ini
+(N = 5041, alpha 0 to 0.9, phi 0.05 and 0.2, K = 10 and 100; within 30% of each, docs/jobs.md):
+0.46 M pair collisions/s at K = 10 and 0.10 M/s at K = 100.
 
 with points = (number of alphas) x (number of phis) of the row. Options come from the row's extra
 columns, else the config (--config, the table's "#config:" line, or TABLE.ini), else kickgas's
-defaults. Calibrate r10 on your machine from the collisions_per_second of a short run (kickgas
-run ... --production 20 prints it as coll/s); at small alpha omega/omega_E > 1 so there are fewer
-kicks per collision and the estimate errs on the safe side, but the collapse guards and
-recollision-dominated dynamics can slow a run down.
+defaults. --rate-K10 calibrates the model to your machine: give the collisions_per_second of a
+short K = 10 run (kickgas run ... --production 20 prints it as coll/s), and both costs are
+scaled so that the model's K = 10 rate matches it. The collapse guards and recollision-dominated
+dynamics at small alpha can slow a run down.
 """
 import argparse
 import os
@@ -24,6 +29,13 @@ import shlex
 import sys
 
 DEFAULTS = {"N": 1000.0, "kicks-per-collision": 10.0, "equilibration": 50.0, "production": 200.0}
+T_COLL = 1.33e-6  # s per pair collision (collisions, crossings, observables)
+T_KICK = 43e-9    # s per particle-kick (the window restarts of synchronous kicks)
+
+
+def seconds_per_collision(K, scale=1.0):
+    """Cost of one pair collision with its 2 K particle-kicks (omega/omega_E = 1)."""
+    return scale * (T_COLL + 2.0 * K * T_KICK)
 
 
 def read_ini(path):
@@ -55,7 +67,7 @@ def rows(table):
                 yield s.split()
 
 
-def row_cost(fields, common, rate10):
+def row_cost(fields, common, scale):
     alphas, phis, replicas = fields[0].split(","), fields[1].split(","), int(fields[2])
     opts = dict(DEFAULTS)
     opts.update({k: float(v) for k, v in common.items() if k in DEFAULTS})
@@ -65,17 +77,22 @@ def row_cost(fields, common, rate10):
             opts[tok[2:]] = float(extra[i + 1])
     points = len(alphas) * len(phis)
     collisions = points * replicas * (opts["equilibration"] + opts["production"]) * opts["N"]
-    rate = rate10 * 10.0 / opts["kicks-per-collision"]
-    return collisions, rate, collisions / rate / 3600.0, opts
+    seconds = collisions * seconds_per_collision(opts["kicks-per-collision"], scale)
+    return collisions, collisions / seconds, seconds / 3600.0, opts
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description="Expected cost of scan tables in core-hours.")
     ap.add_argument("tables", nargs="+")
     ap.add_argument("--config", help="INI with the common options (default: from the table)")
-    ap.add_argument("--rate-K10", type=float, default=0.5e6, help="pair collisions per second per core at K = 10")
+    ap.add_argument("--rate-K10", type=float, default=None,
+                    help="your machine's pair collisions per second per core at K = 10 (calibrates the model)")
     ap.add_argument("--ntasks", type=int, default=1, help="ranks per array task, for the wall time")
     a = ap.parse_args(argv)
+    if a.rate_K10 is not None and not a.rate_K10 > 0.0:
+        ap.error(f"--rate-K10 {a.rate_K10}: must be a positive number of collisions per second")
+    # The model's K = 10 rate is 1 / seconds_per_collision(10).
+    scale = 1.0 if a.rate_K10 is None else 1.0 / (a.rate_K10 * seconds_per_collision(10.0))
     grand = 0.0
     for table in a.tables:
         cfg = a.config or table_config(table)
@@ -84,7 +101,7 @@ def main(argv=None):
         print(f"  {'alphas':<12}{'phis':<10}{'R':>4}{'N':>7}{'K':>6}{'coll/replica':>14}{'core-h':>9}{'wall-h':>8}")
         total = 0.0
         for fields in rows(table):
-            coll, rate, ch, o = row_cost(fields, common, a.rate_K10)
+            coll, rate, ch, o = row_cost(fields, common, scale)
             reps = int(fields[2]) * len(fields[0].split(",")) * len(fields[1].split(","))
             wall = ch / min(a.ntasks, reps)
             total += ch

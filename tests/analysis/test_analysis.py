@@ -429,13 +429,24 @@ class JobScripts(unittest.TestCase):
         out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"),
                               os.path.join(ROOT, "jobs", "scans", "paper-phi0.2.tsv")],
                              capture_output=True, text=True, check=True).stdout
-        # 12 points x 8 replicas x (200 + 2000) x 5041 collisions at 0.5e6 / s
-        expected = 12 * 8 * 2200 * 5041 / 0.5e6 / 3600
-        self.assertIn(f"total {expected:.2f} core-hours", out)
+        # 12 points x 8 replicas x (200 + 2000) x 5041 collisions at 1.33 us + 2 K x 43 ns each
+        collisions = 12 * 8 * 2200 * 5041
+        self.assertIn(f"total {collisions * (1.33e-6 + 20 * 43e-9) / 3600:.2f} core-hours", out)
         out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"),
                               os.path.join(ROOT, "jobs", "scans", "paper-small-alpha-K100.tsv")],
                              capture_output=True, text=True, check=True).stdout
-        self.assertIn(f"total {10 * 8 * 2200 * 5041 / 0.05e6 / 3600:.2f} core-hours", out)
+        self.assertIn(f"total {10 * 8 * 2200 * 5041 * (1.33e-6 + 200 * 43e-9) / 3600:.2f} core-hours", out)
+        # Calibrated to a machine twice as fast at K = 10: half the cost.
+        out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"), "--rate-K10",
+                              str(2.0 / (1.33e-6 + 20 * 43e-9)),
+                              os.path.join(ROOT, "jobs", "scans", "paper-phi0.2.tsv")],
+                             capture_output=True, text=True, check=True).stdout
+        self.assertIn(f"total {collisions * (1.33e-6 + 20 * 43e-9) / 2 / 3600:.2f} core-hours", out)
+        bad = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"), "--rate-K10", "0",
+                              os.path.join(ROOT, "jobs", "scans", "paper-phi0.2.tsv")],
+                             capture_output=True, text=True)
+        self.assertNotEqual(bad.returncode, 0)
+        self.assertIn("--rate-K10", bad.stderr)
 
     def test_run_table_with_standin(self):
         tmp = tempfile.mkdtemp(prefix="kickgas-run-table-")
