@@ -96,7 +96,7 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
     ("equilibration", po::value(&cfg.control.equilibration)->default_value(50.0), "collisions per particle (pair collisions / N) before measuring; >= 0")
     ("production", po::value(&cfg.control.production)->default_value(200.0), "collisions per particle measured; > 0")
     ("batches", po::value(&cfg.control.batches)->default_value(16), "batches per replica for the error bars; 2 <= B <= 100000")
-    ("sample-interval", po::value(&cfg.control.sample_interval)->default_value(1.0), "static samples every this many Enskog mean free times; > 0")
+    ("sample-interval", po::value(&cfg.control.sample_interval)->default_value(1.0), "static samples every this many Enskog mean free times; > 0 (with synchronous kicks offset by half a kick interval, so they fall between kicks)")
     ("observables", po::value(&observables)->default_value(""), "optional observables, comma-separated: velocity, rates, moments, collisional, structure, recollisions, snapshot (docs/observables.md)")
     ("snapshot-times", po::value(&snapshot_times)->default_value(""), "snapshot observable: also take snapshots at these times, Enskog mean free times after the production start, comma-separated, increasing, >= 0")
     ("cell-side", po::value(&cfg.control.min_cell_side)->default_value(1.0), "engine tuning: smallest cell side, sigma; 1 <= x <= 10")

@@ -213,6 +213,73 @@ TEST(Determinism, SameSeedSameTrajectoryBitForBit) {
   EXPECT_FALSE(same_as_other_seed);
 }
 
+// The order and times of static samples and kicks, as the observers see them.
+class SampleKickLog : public Observer<2> {
+ public:
+  struct Event {
+    bool sample;
+    double time;
+  };
+  std::string name() const override { return "log"; }
+  void on_sample(const StateView<2>& s) override { events.push_back({true, s.time}); }
+  void on_kick(const KickRecord<2>& k) override { events.push_back({false, k.time}); }
+  void merge(const Observer<2>&) override {}
+  void report(Report&) const override {}
+  void save_state(ByteWriter&) const override {}
+  void load_state(ByteReader&) override {}
+  std::unique_ptr<Observer<2>> clone_empty() const override { return std::make_unique<SampleKickLog>(); }
+  std::vector<Event> events;
+};
+
+// The velocity distribution jumps at each synchronous kick (at alpha = 0.5, K = 10, a2 is 6%
+// lower just after a kick than just before), so samples must not fall on one side of the jump
+// by round-off: with the interval a whole number of kick intervals they fall midway between
+// kicks, and one that falls on a kick is delivered before it (sees the pre-kick velocities).
+TEST(Samples, FallMidwayBetweenKicksOrJustBeforeOne) {
+  ModelParams m;
+  m.N = 200;
+  m.phi = 0.2;
+  m.alpha = 0.5;
+  m.kicks_per_collision = 10.0;
+  const DerivedUnits units = derive_units(m);
+  const double dt = units.kick_interval;
+  for (const double interval_in_kicks : {10.0, 1.5}) {
+    RunControl control;
+    control.sample_interval = interval_in_kicks / m.kicks_per_collision;  // mean free times
+    Engine<2> e = initial_engine<2>(m, control, StreamKey{9, 0, 0});
+    SampleKickLog log;
+    e.add_observer(&log);
+    while (e.kicks() < 400) e.advance_window();
+    int samples = 0, on_kicks = 0;
+    double last_kick = 0.0;
+    for (std::size_t a = 0; a < log.events.size(); ++a) {
+      const auto& ev = log.events[a];
+      if (!ev.sample) {
+        EXPECT_NEAR(ev.time - last_kick, dt, 1e-9 * dt) << "kick " << a;
+        last_kick = ev.time;
+        continue;
+      }
+      ++samples;
+      const double phase = (ev.time - last_kick) / dt;  // since the last kick delivered
+      if (interval_in_kicks == 10.0) {
+        EXPECT_NEAR(phase, 0.5, 1e-6) << "sample at t = " << ev.time;
+      } else if (std::abs(phase - 1.0) < 1e-6) {  // on a kick: delivered just before it
+        ++on_kicks;
+        ASSERT_LT(a + 1, log.events.size());
+        EXPECT_FALSE(log.events[a + 1].sample);
+        EXPECT_NEAR(log.events[a + 1].time, ev.time, 1e-9 * dt);
+      } else {
+        EXPECT_NEAR(phase, 0.5, 1e-6) << "sample at t = " << ev.time;
+      }
+    }
+    // 400 kick intervals: 40 samples at 10 dt; at 1.5 dt, 266, half of them on kicks.
+    EXPECT_NEAR(samples, 400.0 / interval_in_kicks, 1.0);
+    if (interval_in_kicks == 1.5) {
+      EXPECT_NEAR(on_kicks, samples / 2.0, 1.0);
+    }
+  }
+}
+
 TEST(Extremes, TwoParticlesWithNoise) {
   for (double alpha : {0.0, 0.5}) {
     Engine<2> e = driven_engine(2, 0.1, alpha, 50.0, 9);
