@@ -91,6 +91,11 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if a.rate_K10 is not None and not a.rate_K10 > 0.0:
         ap.error(f"--rate-K10 {a.rate_K10}: must be a positive number of collisions per second")
+    if a.ntasks < 1:
+        ap.error(f"--ntasks {a.ntasks}: must be at least 1")
+    for path in a.tables + ([a.config] if a.config else []):
+        if not os.path.isfile(path):
+            ap.error(f"{path}: no such file")
     # The model's K = 10 rate is 1 / seconds_per_collision(10).
     scale = 1.0 if a.rate_K10 is None else 1.0 / (a.rate_K10 * seconds_per_collision(10.0))
     grand = 0.0
@@ -100,8 +105,12 @@ def main(argv=None):
         print(f"{table} (options: {cfg or 'kickgas defaults'})")
         print(f"  {'alphas':<12}{'phis':<10}{'R':>4}{'N':>7}{'K':>6}{'coll/replica':>14}{'core-h':>9}{'wall-h':>8}")
         total = 0.0
-        for fields in rows(table):
-            coll, rate, ch, o = row_cost(fields, common, scale)
+        for number, fields in enumerate(rows(table)):
+            try:
+                coll, rate, ch, o = row_cost(fields, common, scale)
+            except (IndexError, ValueError) as err:
+                ap.error(f"{table}, row {number} ({' '.join(fields)}): expected 'alphas phis replicas "
+                         f"first_replica seed [options]' with numbers ({err})")
             reps = int(fields[2]) * len(fields[0].split(",")) * len(fields[1].split(","))
             wall = ch / min(a.ntasks, reps)
             total += ch

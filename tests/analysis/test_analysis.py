@@ -447,6 +447,12 @@ class JobScripts(unittest.TestCase):
                              capture_output=True, text=True)
         self.assertNotEqual(bad.returncode, 0)
         self.assertIn("--rate-K10", bad.stderr)
+        for args, named in ((["--ntasks", "0", os.path.join(ROOT, "jobs", "scans", "paper-phi0.2.tsv")], "--ntasks"),
+                            ([os.path.join(ROOT, "jobs", "scans", "no-such-table.tsv")], "no-such-table.tsv")):
+            bad = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py")] + args, capture_output=True, text=True)
+            self.assertNotEqual(bad.returncode, 0)
+            self.assertIn(named, bad.stderr)
+            self.assertNotIn("Traceback", bad.stderr)
 
     def test_run_table_with_standin(self):
         tmp = tempfile.mkdtemp(prefix="kickgas-run-table-")
