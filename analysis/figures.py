@@ -905,9 +905,14 @@ def main(argv=None):
     ap.add_argument("--dpi", type=int, default=110)
     ap.add_argument("--only", default="", help="comma-separated figure-name prefixes, e.g. fig01,fig11")
     a = ap.parse_args(argv)
-    res = kr.read_result(a.result)
+    if a.dpi <= 0:
+        ap.error(f"--dpi {a.dpi}: must be a positive number of dots per inch")
+    res = kr.read_result_or_exit(ap, a.result)
     only = [s for s in a.only.split(",") if s]
     records = save_figures(res, a.out, dpi=a.dpi, only=only)
+    if only and not records:
+        names = sorted({r.key.split("_")[0] for r in build_figures(res)})
+        ap.error(f"--only {a.only}: matches no figure of this file (its figures: {', '.join(names)})")
     drawn = [r for r in records if r.path]
     for r in drawn:
         print(f"wrote {r.path}")

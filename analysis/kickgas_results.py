@@ -30,6 +30,7 @@ the standard error of that mean; the r grid is read from the note "rows of B bin
 of each replica, one row each) or from a snapshot group {x, y, vx, vy} (frames in time).
 """
 import math
+import os
 import re
 import warnings
 
@@ -493,6 +494,17 @@ def read_point(grp, name=None):
             p["snapshot"] = _read_snapshot(grp[key])
             break
     return p
+
+
+def read_result_or_exit(parser, path):
+    """read_result for a command-line script: an unreadable or foreign file is a usage error
+    (parser.error: the message and exit status 2), not a traceback."""
+    if not os.path.isfile(path):
+        parser.error(f"{path}: no such file")
+    try:
+        return read_result(path)
+    except (OSError, KeyError, ValueError) as err:
+        parser.error(f"{path}: not a readable kickgas result file ({err})")
 
 
 def read_result(path):

@@ -276,7 +276,9 @@ def main(argv=None):
     ap.add_argument("--out", required=True, help="REPORT.html")
     ap.add_argument("--dpi", type=int, default=90)
     a = ap.parse_args(argv)
-    res = kr.read_result(a.result)
+    if a.dpi <= 0:
+        ap.error(f"--dpi {a.dpi}: must be a positive number of dots per inch")
+    res = kr.read_result_or_exit(ap, a.result)
     text, nfig, skipped = build_report(res, dpi=a.dpi)
     tmp = a.out + ".tmp"
     with open(tmp, "w", encoding="utf-8") as f:

@@ -413,6 +413,34 @@ class RealRun(unittest.TestCase):
         self.assertTrue(os.path.exists(os.path.join(out, "report.html")))
 
 
+class CommandLineErrors(unittest.TestCase):
+    """Bad input to the analysis scripts: a usage error naming the file or option, exit status 2,
+    no traceback."""
+
+    def run_script(self, script, *args):
+        return subprocess.run([PYTHON, os.path.join(ROOT, "analysis", script)] + list(args),
+                              capture_output=True, text=True)
+
+    def test_bad_files_and_options(self):
+        tmp = tempfile.mkdtemp(prefix="kickgas-cli-")
+        try:
+            garbage = os.path.join(tmp, "garbage.h5")
+            with open(garbage, "w") as f:
+                f.write("not HDF5")
+            out = os.path.join(tmp, "out")
+            cases = [("figures.py", [os.path.join(tmp, "missing.h5"), "--out", out], "missing.h5"),
+                     ("figures.py", [garbage, "--out", out], "garbage.h5"),
+                     ("report.py", [garbage, "--out", os.path.join(tmp, "r.html")], "garbage.h5"),
+                     ("figures.py", [garbage, "--out", out, "--dpi", "0"], "--dpi")]
+            for script, args, named in cases:
+                proc = self.run_script(script, *args)
+                self.assertEqual(proc.returncode, 2, (script, args, proc.stderr))
+                self.assertIn(named, proc.stderr)
+                self.assertNotIn("Traceback", proc.stderr)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
 class JobScripts(unittest.TestCase):
     """jobs/ without Slurm: syntax, the cost model, and run_table.sh end to end with the stand-in
     binary (tests/slurm/fake_kickgas.py); tests/slurm/run_slurm_test.sh covers Slurm itself."""
