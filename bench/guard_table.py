@@ -34,6 +34,8 @@ def main():
     ap.add_argument("--production", type=float, default=300)
     ap.add_argument("--K", type=float, default=50)
     args = ap.parse_args()
+    if not (os.path.isfile(args.kickgas) and os.access(args.kickgas, os.X_OK)):
+        ap.error(f"{args.kickgas}: not an executable (the kickgas binary, e.g. build/kickgas)")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for guard, extra in GUARDS:

@@ -52,6 +52,8 @@ def main():
     ap.add_argument("--alpha", default="0.3")
     ap.add_argument("--phi", default="0.2")
     a = ap.parse_args()
+    if not (os.path.isfile(a.kickgas) and os.access(a.kickgas, os.X_OK)):
+        ap.error(f"{a.kickgas}: not an executable (the kickgas binary, e.g. build/kickgas)")
     base = ["--alpha", a.alpha, "--phi", a.phi]
     with tempfile.TemporaryDirectory() as tmp:
         rows = []
