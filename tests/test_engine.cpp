@@ -11,13 +11,21 @@ using namespace kickgas;
 
 namespace {
 
-// Keeps every collision record.
+// Keeps every collision record, and the order and times of static samples and kicks.
 template <int D>
 class Recorder : public Observer<D> {
  public:
+  struct Event {
+    bool sample;  // else a kick
+    double time;
+  };
   std::string name() const override { return "recorder"; }
   void on_collision(const CollisionRecord<D>& c) override { records.push_back(c); }
-  void on_kick(const KickRecord<D>& k) override { kick_energy += k.energy_change; }
+  void on_kick(const KickRecord<D>& k) override {
+    kick_energy += k.energy_change;
+    events.push_back({false, k.time});
+  }
+  void on_sample(const StateView<D>& s) override { events.push_back({true, s.time}); }
   void merge(const Observer<D>&) override {}
   void report(Report&) const override {}
   void save_state(ByteWriter&) const override {}
@@ -25,6 +33,7 @@ class Recorder : public Observer<D> {
   std::unique_ptr<Observer<D>> clone_empty() const override { return std::make_unique<Recorder>(); }
   std::vector<CollisionRecord<D>> records;
   double kick_energy = 0.0;
+  std::vector<Event> events;
 };
 
 EngineConfig undriven(double box, double alpha) {
@@ -48,14 +57,17 @@ Vec<2> momentum(std::span<const Vec<2>> v) {
 }
 
 // A driven (or, at alpha = 1, elastic) system at (alpha, phi) with the model's units.
-Engine<2> model_engine(int N, double phi, double alpha, double K, std::uint64_t seed,
-                       const RunControl& control = RunControl{}) {
+ModelParams model(int N, double phi, double alpha, double K) {
   ModelParams m;
   m.N = N;
   m.phi = phi;
   m.alpha = alpha;
   m.kicks_per_collision = K;
-  return initial_engine<2>(m, control, StreamKey{seed, 0, 0});
+  return m;
+}
+Engine<2> model_engine(int N, double phi, double alpha, double K, std::uint64_t seed,
+                       const RunControl& control = RunControl{}) {
+  return initial_engine<2>(model(N, phi, alpha, K), control, StreamKey{seed, 0, 0});
 }
 Engine<2> driven_engine(int N, double phi, double alpha, double K, std::uint64_t seed) {
   return model_engine(N, phi, alpha, K, seed);
@@ -213,41 +225,18 @@ TEST(Determinism, SameSeedSameTrajectoryBitForBit) {
   EXPECT_FALSE(same_as_other_seed);
 }
 
-// The order and times of static samples and kicks, as the observers see them.
-class SampleKickLog : public Observer<2> {
- public:
-  struct Event {
-    bool sample;
-    double time;
-  };
-  std::string name() const override { return "log"; }
-  void on_sample(const StateView<2>& s) override { events.push_back({true, s.time}); }
-  void on_kick(const KickRecord<2>& k) override { events.push_back({false, k.time}); }
-  void merge(const Observer<2>&) override {}
-  void report(Report&) const override {}
-  void save_state(ByteWriter&) const override {}
-  void load_state(ByteReader&) override {}
-  std::unique_ptr<Observer<2>> clone_empty() const override { return std::make_unique<SampleKickLog>(); }
-  std::vector<Event> events;
-};
-
 // The velocity distribution jumps at each synchronous kick (at alpha = 0.5, K = 10, a2 is 6%
 // lower just after a kick than just before), so samples must not fall on one side of the jump
 // by round-off: with the interval a whole number of kick intervals they fall midway between
 // kicks, and one that falls on a kick is delivered before it (sees the pre-kick velocities).
 TEST(Samples, FallMidwayBetweenKicksOrJustBeforeOne) {
-  ModelParams m;
-  m.N = 200;
-  m.phi = 0.2;
-  m.alpha = 0.5;
-  m.kicks_per_collision = 10.0;
-  const DerivedUnits units = derive_units(m);
-  const double dt = units.kick_interval;
+  const double K = 10.0;
+  const double dt = derive_units(model(200, 0.2, 0.5, K)).kick_interval;
   for (const double interval_in_kicks : {10.0, 1.5}) {
     RunControl control;
-    control.sample_interval = interval_in_kicks / m.kicks_per_collision;  // mean free times
-    Engine<2> e = initial_engine<2>(m, control, StreamKey{9, 0, 0});
-    SampleKickLog log;
+    control.sample_interval = interval_in_kicks / K;  // mean free times
+    Engine<2> e = model_engine(200, 0.2, 0.5, K, 9, control);
+    Recorder<2> log;
     e.add_observer(&log);
     while (e.kicks() < 400) e.advance_window();
     int samples = 0, on_kicks = 0;
@@ -306,12 +295,7 @@ TEST(Extremes, CompletelyInelasticPairHasNoZeroTimeLoop) {
 TEST(Extremes, InelasticCollapseIsAClearError) {
   // alpha = 0 without a collapse guard: a many-body system collapses (here within ~1e5
   // collisions); the watchdog must turn that into an error naming the run and the particles.
-  ModelParams m;
-  m.N = 200;
-  m.phi = 0.05;
-  m.alpha = 0.0;
-  m.kicks_per_collision = 100.0;
-  Engine<2> e = initial_engine<2>(m, RunControl{}, StreamKey{4, 0, 0});
+  Engine<2> e = model_engine(200, 0.05, 0.0, 100.0, 4);
   try {
     run_collisions(e, 2000000);
     FAIL() << "no collapse detected";
