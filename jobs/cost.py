@@ -69,6 +69,8 @@ def rows(table):
 
 def row_cost(fields, common, scale):
     alphas, phis, replicas = fields[0].split(","), fields[1].split(","), int(fields[2])
+    if replicas < 1:
+        raise ValueError(f"replicas {replicas}: must be at least 1")
     opts = dict(DEFAULTS)
     opts.update({k: float(v) for k, v in common.items() if k in DEFAULTS})
     extra = shlex.split(" ".join(fields[5:]))

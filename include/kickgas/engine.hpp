@@ -109,10 +109,10 @@ class Engine {
     const bool synchronous = cfg_.drive == DriveMode::Synchronous;
     sample_tolerance_ = synchronous ? 1e-9 * cfg_.kick_interval : 0.0;
     time_to_sample_ = cfg_.sample_interval > 0.0 ? cfg_.sample_interval + (synchronous ? 0.5 * cfg_.kick_interval : 0.0) : kNever;
-    kick_buffer_.resize(cfg_.drive == DriveMode::Synchronous ? n : 0);
+    kick_buffer_.resize(synchronous ? n : 0);
     next_kick_.assign(n, kNever);
     poisson_ = cfg_.drive == DriveMode::Poisson;
-    short_windows_ = cfg_.drive == DriveMode::Synchronous;
+    short_windows_ = synchronous;
     if (cfg_.drive == DriveMode::Poisson)
       for (auto& t : next_kick_) t = poisson_time_stream_.exponential() / cfg_.poisson_rate;
   }
