@@ -80,7 +80,7 @@ def row_cost(fields, common, scale):
     points = len(alphas) * len(phis)
     collisions = points * replicas * (opts["equilibration"] + opts["production"]) * opts["N"]
     seconds = collisions * seconds_per_collision(opts["kicks-per-collision"], scale)
-    return collisions, collisions / seconds, seconds / 3600.0, opts
+    return collisions, points * replicas, seconds / 3600.0, opts
 
 
 def main(argv=None):
@@ -109,11 +109,10 @@ def main(argv=None):
         total = 0.0
         for number, fields in enumerate(rows(table)):
             try:
-                coll, rate, ch, o = row_cost(fields, common, scale)
+                coll, reps, ch, o = row_cost(fields, common, scale)
             except (IndexError, ValueError) as err:
                 ap.error(f"{table}, row {number} ({' '.join(fields)}): expected 'alphas phis replicas "
                          f"first_replica seed [options]' with numbers ({err})")
-            reps = int(fields[2]) * len(fields[0].split(",")) * len(fields[1].split(","))
             wall = ch / min(a.ntasks, reps)
             total += ch
             print(f"  {fields[0]:<12}{fields[1]:<10}{fields[2]:>4}{o['N']:>7.0f}{o['kicks-per-collision']:>6g}"

@@ -107,7 +107,6 @@ class Engine {
     // 1e-9 dt, e.g. an interval of 1.5 dt) sees the velocities just before it, whatever the
     // round-off of the two clocks (end_window).
     const bool synchronous = cfg_.drive == DriveMode::Synchronous;
-    sample_tolerance_ = synchronous ? 1e-9 * cfg_.kick_interval : 0.0;
     time_to_sample_ = cfg_.sample_interval > 0.0 ? cfg_.sample_interval + (synchronous ? 0.5 * cfg_.kick_interval : 0.0) : kNever;
     kick_buffer_.resize(synchronous ? n : 0);
     next_kick_.assign(n, kNever);
@@ -490,7 +489,9 @@ class Engine {
   void end_window(double end) {
     time_to_kick_ -= end;
     time_to_sample_ -= end;
-    const bool sample = time_to_sample_ <= sample_tolerance_, kick = time_to_kick_ <= 0.0;
+    // A sample this close after a kick is taken before it (see the constructor).
+    const double tolerance = cfg_.drive == DriveMode::Synchronous ? 1e-9 * cfg_.kick_interval : 0.0;
+    const bool sample = time_to_sample_ <= tolerance, kick = time_to_kick_ <= 0.0;
     // A kick with no sample before it is applied in the same pass over the particles as the
     // drift (the same arithmetic, one pass less).
     const bool kick_in_drift = kick && !sample;
@@ -732,7 +733,6 @@ class Engine {
   bool short_windows_ = false;  // synchronous kicks: most particles reach no cell wall in a window
   double window_ = 0.0;
   double time_to_kick_ = kNever, time_to_sample_ = kNever;
-  double sample_tolerance_ = 0.0;  // a sample this close after a kick is taken before it
   double elapsed_ = 0.0, clock_error_ = 0.0;
   std::uint64_t collisions_ = 0, kicks_ = 0, poisson_kicks_ = 0, windows_ = 0, crossings_ = 0;
   double burst_start_time_ = -1.0;
