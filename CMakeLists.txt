@@ -38,6 +38,10 @@ add_library(kickgas_core
   src/result_file.cpp
   src/commands.cpp
   src/checkpoint.cpp
+  src/verdicts.cpp
+  src/diagnose_heavy_tails.cpp
+  src/diagnose_contact.cpp
+  src/diagnose_batches.cpp
 )
 target_include_directories(kickgas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(kickgas_core SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR})

@@ -190,11 +190,17 @@ void write_point(const h5::Group& points_group, std::size_t position, const Poin
   }
   {
     const h5::Group o = g.create_group("observables");
+    const Verdicts verdicts = point_verdicts(pt);
     for (const auto& [name, est] : point_estimates(pt)) {
       const h5::Dataset d = o.create_dataset<double>(name, {3});
       write_from_rank0<double>(d, {est.mean, est.stderr_of_mean, static_cast<double>(est.samples)}, rank, xfer);
       auto note = pt.merged.notes.find(name);
       if (note != pt.merged.notes.end()) d.write_attribute<std::string>("note", note->second);
+      if (auto v = verdicts.find(name); v != verdicts.end()) {
+        d.write_attribute<std::string>("status", v->second.status);
+        d.write_attribute<std::string>("reason", v->second.reason);
+        d.write_attribute<std::int64_t>("stderr_meaningful", v->second.stderr_meaningful ? 1 : 0);
+      }
     }
   }
   {

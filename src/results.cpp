@@ -1,5 +1,7 @@
 #include "kickgas/results.hpp"
 
+#include "kickgas/verdicts.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -31,6 +33,8 @@ std::map<std::string, Estimate> point_estimates(const PointResult& point) {
   for (const auto& [name, values] : point.merged.series) out[name] = estimate(values);
   return out;
 }
+
+Verdicts point_verdicts(const PointResult& point) { return diagnose(point.merged, point.model); }
 
 namespace {
 
@@ -72,9 +76,14 @@ std::string summary_json(const std::vector<PointResult>& points) {
     }
     s << ", \"observables\": {";
     bool first = true;
+    const Verdicts verdicts = point_verdicts(pt);
     for (const auto& [name, est] : point_estimates(pt)) {
       s << (first ? "" : ", ") << json_string(name) << ": {\"mean\": " << json_number(est.mean)
-        << ", \"stderr\": " << json_number(est.stderr_of_mean) << "}";
+        << ", \"stderr\": " << json_number(est.stderr_of_mean);
+      if (auto v = verdicts.find(name); v != verdicts.end())
+        s << ", \"status\": " << json_string(v->second.status) << ", \"reason\": " << json_string(v->second.reason)
+          << ", \"stderr_meaningful\": " << (v->second.stderr_meaningful ? "true" : "false");
+      s << "}";
       first = false;
     }
     s << "}";
@@ -109,18 +118,22 @@ std::string summary_table(const std::vector<PointResult>& points) {
   const char* names[] = {"T_over_TE", "omega_over_omegaE", "omega_over_omegaE_T", "Z",
                          "energy_balance", "a2"};
   std::ostringstream s;
-  s << std::left << std::setw(7) << "alpha" << std::setw(7) << "phi" << std::setw(8) << "N"
+  s << std::left << std::setw(7) << "alpha" << std::setw(7) << "phi" << std::setw(7) << "K" << std::setw(8) << "N"
     << std::setw(5) << "R" << std::setw(12) << "collisions";
   for (const char* n : names) s << std::setw(24) << n;
   s << std::setw(14) << "coll/s" << "\n";
   for (const auto& pt : points) {
     const auto est = point_estimates(pt);
-    s << std::left << std::setw(7) << pt.model.alpha << std::setw(7) << pt.model.phi << std::setw(8)
-      << pt.model.N << std::setw(5) << pt.replicas.size() << std::setw(12) << pt.collisions();
+    const Verdicts verdicts = point_verdicts(pt);
+    s << std::left << std::setw(7) << pt.model.alpha << std::setw(7) << pt.model.phi << std::setw(7)
+      << pt.model.kicks_per_collision << std::setw(8) << pt.model.N << std::setw(5) << pt.replicas.size() << std::setw(12) << pt.collisions();
     for (const char* n : names) {
       auto it = est.find(n);
       std::ostringstream cell;
+      auto v = verdicts.find(n);
       if (it == est.end()) cell << "-";
+      else if (v != verdicts.end() && !v->second.stderr_meaningful)
+        cell << std::setprecision(5) << it->second.mean << " (" << v->second.status << ")";
       else cell << std::setprecision(5) << it->second.mean << " +- " << std::setprecision(2)
                 << it->second.stderr_of_mean;
       s << std::setw(24) << cell.str();
@@ -131,6 +144,8 @@ std::string summary_table(const std::vector<PointResult>& points) {
     s << std::setw(14) << rate.str() << "\n";
     for (const auto& r : pt.replicas)
       if (r.outcome.failed) s << "  replica " << r.replica << " stopped: " << r.outcome.error << "\n";
+    for (const auto& [name, v] : verdicts)
+      if (!v.stderr_meaningful) s << "  " << name << ": " << v.status << " (" << v.reason << ")\n";
   }
   return s.str();
 }

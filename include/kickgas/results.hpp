@@ -8,6 +8,7 @@
 #include "kickgas/params.hpp"
 #include "kickgas/run.hpp"
 #include "kickgas/statistics.hpp"
+#include "kickgas/verdicts.hpp"
 
 namespace kickgas {
 
@@ -36,8 +37,12 @@ void merge_replicas(PointResult& point);
 // Mean and standard error of every series of the point (all batches of all replicas).
 std::map<std::string, Estimate> point_estimates(const PointResult& point);
 
-// {"points": [{"alpha", "phi", "N", "replicas", "collisions", "observables": {NAME: {"mean",
-// "stderr"}}}]}, written to a temporary file and renamed.
+// The verdicts of the point's merged data (verdicts.hpp): the summary shows a statistic whose
+// error bar is not meaningful with its status instead of "+-".
+Verdicts point_verdicts(const PointResult& point);
+
+// {"points": [{"alpha", "phi", "N", "K", "replicas", "collisions", "observables": {NAME: {"mean",
+// "stderr"[, "status", "reason", "stderr_meaningful"]}}}]}, written to a temporary file and renamed.
 std::string summary_json(const std::vector<PointResult>& points);
 void write_file_atomically(const std::string& path, const std::string& contents);
 std::string summary_table(const std::vector<PointResult>& points);

@@ -1,0 +1,38 @@
+#pragma once
+// Verdicts: statements about one statistic of a point that only the merged data can support
+// (all batches of all replicas), e.g. "this collisional average diverges" or "these batches are
+// correlated". They are derived from the merged Report, never stored apart from it, so a result
+// file read back gives the same verdicts as the run that wrote it.
+//
+// A verdict can say that a statistic's error bar is not meaningful; the summary then shows the
+// value with its status and no "+-" (docs/observables.md, "Verdicts").
+#include <map>
+#include <string>
+
+#include "kickgas/observer.hpp"
+#include "kickgas/params.hpp"
+
+namespace kickgas {
+
+struct Verdict {
+  std::string status;              // one word or two: "converged", "divergent", "correlated", ...
+  std::string reason;              // one sentence with the figures that decided it
+  bool stderr_meaningful = true;   // false: the error bar must not be read as one
+};
+
+using Verdicts = std::map<std::string, Verdict>;  // by series name
+
+// Adds v for `name`; a statistic judged by several diagnostics keeps every status and reason
+// ("a; b") and a meaningful error bar only if all agree.
+void add_verdict(Verdicts& out, const std::string& name, const Verdict& v);
+
+// Every diagnostic below, applied to one point's merged report.
+Verdicts diagnose(const Report& merged, const ModelParams& model);
+
+// The diagnostics, one per topic (each in its own source file). Each reads only the merged report
+// and adds its verdicts; a diagnostic whose inputs are absent adds nothing.
+void diagnose_heavy_tails(const Report& merged, const ModelParams& model, Verdicts& out);
+void diagnose_contact(const Report& merged, const ModelParams& model, Verdicts& out);
+void diagnose_batches(const Report& merged, const ModelParams& model, Verdicts& out);
+
+}  // namespace kickgas
