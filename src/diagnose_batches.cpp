@@ -1,7 +1,8 @@
+#include "kickgas/results.hpp"
 #include "kickgas/verdicts.hpp"
 
 namespace kickgas {
 
-void diagnose_batches(const Report&, const ModelParams&, Verdicts&) {}
+void diagnose_batches(const PointResult&, Verdicts&) {}
 
 }  // namespace kickgas

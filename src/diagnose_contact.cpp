@@ -1,7 +1,8 @@
+#include "kickgas/results.hpp"
 #include "kickgas/verdicts.hpp"
 
 namespace kickgas {
 
-void diagnose_contact(const Report&, const ModelParams&, Verdicts&) {}
+void diagnose_contact(const PointResult&, Verdicts&) {}
 
 }  // namespace kickgas

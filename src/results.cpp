@@ -34,7 +34,7 @@ std::map<std::string, Estimate> point_estimates(const PointResult& point) {
   return out;
 }
 
-Verdicts point_verdicts(const PointResult& point) { return diagnose(point.merged, point.model); }
+Verdicts point_verdicts(const PointResult& point) { return diagnose(point); }
 
 namespace {
 

@@ -1,5 +1,7 @@
 #include "kickgas/verdicts.hpp"
 
+#include "kickgas/results.hpp"
+
 namespace kickgas {
 
 void add_verdict(Verdicts& out, const std::string& name, const Verdict& v) {
@@ -11,11 +13,11 @@ void add_verdict(Verdicts& out, const std::string& name, const Verdict& v) {
   w.stderr_meaningful = w.stderr_meaningful && v.stderr_meaningful;
 }
 
-Verdicts diagnose(const Report& merged, const ModelParams& model) {
+Verdicts diagnose(const PointResult& point) {
   Verdicts out;
-  diagnose_heavy_tails(merged, model, out);
-  diagnose_contact(merged, model, out);
-  diagnose_batches(merged, model, out);
+  diagnose_heavy_tails(point, out);
+  diagnose_contact(point, out);
+  diagnose_batches(point, out);
   return out;
 }
 

@@ -9,10 +9,9 @@
 #include <map>
 #include <string>
 
-#include "kickgas/observer.hpp"
-#include "kickgas/params.hpp"
-
 namespace kickgas {
+
+struct PointResult;  // results.hpp
 
 struct Verdict {
   std::string status;              // one word or two: "converged", "divergent", "correlated", ...
@@ -26,13 +25,15 @@ using Verdicts = std::map<std::string, Verdict>;  // by series name
 // ("a; b") and a meaningful error bar only if all agree.
 void add_verdict(Verdicts& out, const std::string& name, const Verdict& v);
 
-// Every diagnostic below, applied to one point's merged report.
-Verdicts diagnose(const Report& merged, const ModelParams& model);
+// Every diagnostic below, applied to one point (its model, units, replica rows and merged report).
+Verdicts diagnose(const PointResult& point);
 
-// The diagnostics, one per topic (each in its own source file). Each reads only the merged report
-// and adds its verdicts; a diagnostic whose inputs are absent adds nothing.
-void diagnose_heavy_tails(const Report& merged, const ModelParams& model, Verdicts& out);
-void diagnose_contact(const Report& merged, const ModelParams& model, Verdicts& out);
-void diagnose_batches(const Report& merged, const ModelParams& model, Verdicts& out);
+// The diagnostics, one per topic (each in its own source file). Each reads the point's merged
+// report (and, where it needs them, the replica rows) and adds its verdicts; a diagnostic whose
+// inputs are absent adds nothing. Rows read back from a result file carry series and arrays but
+// no histograms; the merged report has the point's histograms.
+void diagnose_heavy_tails(const PointResult& point, Verdicts& out);
+void diagnose_contact(const PointResult& point, Verdicts& out);
+void diagnose_batches(const PointResult& point, Verdicts& out);
 
 }  // namespace kickgas
