@@ -104,7 +104,7 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
     ("pair-list-skin", po::value(&cfg.control.pair_list_skin)->default_value(0.5), "engine tuning: Verlet-list skin for frequent synchronous kicks, sigma (used when sqrt(2) dt <= skin / 20); 0 (off) <= x <= 2")
     ("collapse-guard", po::value(&guard)->default_value(guard), "none | rotation | rotation-no-recollision | velocity-cutoff | tc | viscoelastic (docs/collapse-guards.md)")
     ("rotation-max-angle", po::value(&cfg.control.guard.rotation_max_angle_deg)->default_value(2.5), "rotation guards: largest rotation angle, degrees; 0 < x <= 90")
-    ("guard-below-alpha", po::value(&cfg.control.guard.below_alpha)->default_value(0.5), "rotation guards act only when alpha < this; 0 <= x <= 1")
+    ("guard-max-alpha", po::value(&cfg.control.guard.max_alpha)->default_value(0.5), "rotation guards act only when alpha <= this (the paper, Sec. IV: for alpha <= 0.5, none above); 0 <= x <= 1")
     ("velocity-cutoff", po::value(&cfg.control.guard.velocity_cutoff)->default_value(0.0), "velocity-cutoff: elastic when |g.n| < V; viscoelastic: velocity scale V (sqrt(T_E/m) units); > 0 for those guards")
     ("tc-time", po::value(&cfg.control.guard.tc_time)->default_value(0.0), "tc: elastic when either particle collided within this time (sigma sqrt(m/T_E)); > 0 for tc")
     ("collapse-burst-limit", po::value(&cfg.control.collapse_burst_limit)->default_value(20000), "watchdog: this many collisions within 1e-9 time units is inelastic collapse (an error); 100 <= n <= 1e9")
@@ -197,7 +197,7 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
   }
   require("rotation-max-angle", c.guard.rotation_max_angle_deg,
           c.guard.rotation_max_angle_deg > 0.0 && c.guard.rotation_max_angle_deg <= 90.0, "0 < x <= 90 degrees");
-  require("guard-below-alpha", c.guard.below_alpha, c.guard.below_alpha >= 0.0 && c.guard.below_alpha <= 1.0, "0 <= x <= 1");
+  require("guard-max-alpha", c.guard.max_alpha, c.guard.max_alpha >= 0.0 && c.guard.max_alpha <= 1.0, "0 <= x <= 1");
   require("collapse-burst-limit", c.collapse_burst_limit, c.collapse_burst_limit >= 100, "100 <= n <= 1000000000");
   if (c.guard.kind == GuardKind::VelocityCutoff || c.guard.kind == GuardKind::Viscoelastic)
     require("velocity-cutoff", c.guard.velocity_cutoff,

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "kickgas/collapse_guards.hpp"
 #include "kickgas/setup.hpp"
 #include "kickgas/params.hpp"
 
@@ -289,6 +290,47 @@ TEST(Extremes, CompletelyInelasticPairHasNoZeroTimeLoop) {
     ASSERT_NEAR((c.vi_after - c.vj_after).dot(c.normal), 0.0, 1e-12 * (1.0 + c.impulse));
     ASSERT_GT(c.time, last);
     last = c.time;
+  }
+}
+
+// The collisional virial needs the momentum actually given along n. A rotation guard changes g
+// after the restitution rule, and with it the normal component: the record's impulse must be
+// n.(vi_after - vi_before), and at alpha = 0 it differs from the restitution impulse |g.n|/2 in
+// almost every collision (checked, so the test fails if the record keeps the rule's impulse).
+TEST(Extremes, GuardedImpulseIsTheMomentumAppliedAlongTheNormal) {
+  GuardParams guard;
+  guard.kind = GuardKind::RotationNoRecollision;
+  const StreamKey key{4, 0, 0};
+  auto policy = make_collapse_guard<2>(guard, 0.0, 200, key);
+  Engine<2> e = initial_engine<2>(model(200, 0.1, 0.0, 50.0), RunControl{}, key, policy.get());
+  Recorder<2> rec;
+  e.add_observer(&rec);
+  run_collisions(e, 20000);
+  int differs = 0;
+  for (const auto& c : rec.records) {
+    const double applied = c.normal.dot(c.vi_after - c.vi_before);
+    ASSERT_NEAR(c.impulse, applied, 1e-12 * (1.0 + std::abs(applied)));
+    const double rule = -0.5 * (1.0 + c.restitution) * c.normal_relative_velocity();
+    if (std::abs(applied - rule) > 1e-9 * (1.0 + rule)) ++differs;
+  }
+  EXPECT_GT(differs, static_cast<int>(rec.records.size()) / 2);
+}
+
+// The rotation guards act for alpha <= --guard-max-alpha (the paper's Sec. IV: "for alpha <= 0.5",
+// "for alpha > 0.5 no such rotation was applied").
+TEST(Extremes, RotationGuardActsUpToAndIncludingItsMaxAlpha) {
+  GuardParams guard;
+  guard.kind = GuardKind::Rotation;
+  guard.max_alpha = 0.5;
+  for (double alpha : {0.5, 0.5000001}) {
+    RotationGuard<2> g(guard, alpha, StreamKey{1, 0, 0}, false);
+    CollisionRecord<2> r{};
+    r.normal = Vec<2>(1.0, 0.0);
+    Vec<2> vi(0.3, 0.7), vj(-0.2, 0.1);
+    const Vec<2> gi = vi - vj;
+    g.after_collision(r, vi, vj);
+    if (alpha <= 0.5) EXPECT_GT((vi - vj - gi).norm(), 0.0) << "not rotated at alpha = " << alpha;
+    else EXPECT_EQ((vi - vj - gi).norm(), 0.0) << "rotated at alpha = " << alpha;
   }
 }
 

@@ -689,6 +689,32 @@ TEST(Velocity, HistogramAndSixthCumulantByHand) {
   EXPECT_EQ(h.counts[static_cast<std::size_t>(std::sqrt(2.0) / 0.04)], 2u);
 }
 
+// a2 and a3 reduce each static sample by its own temperature: two samples of the same shape at
+// temperatures 1 and 4 give the one-sample values. Pooled moments would not (here a2 = +0.02 pooled
+// against -0.25 per sample), so the test fails on a pooled estimator.
+TEST(Velocity, CumulantsNormalisePerSample) {
+  std::vector<V2> pos(6, V2::Zero()),
+      vel{V2(1, 0), V2(-1, 0), V2(0, 1), V2(0, -1), V2(2, 0), V2(-2, 0)}, hot(vel);
+  for (auto& v : hot) v *= 2.0;
+  auto run = [&](bool two) {
+    VelocityObserver<2> velocity;
+    ThermoObserver<2> thermo(ThermoReference{6, 1.0, 0.0, false});
+    for (Observer<2>* o : {static_cast<Observer<2>*>(&velocity), static_cast<Observer<2>*>(&thermo)}) {
+      o->begin_batch({0.0, 20.0, pos, vel});
+      o->on_sample({0.0, 20.0, pos, vel});
+      if (two) o->on_sample({0.5, 20.0, pos, hot});
+      o->end_batch({1.0, 20.0, pos, vel}, {1.0, 0, 0, 0.0});
+    }
+    return std::pair{only(report_of(thermo), "a2"), only(report_of(velocity), "a3")};
+  };
+  const auto [a2_one, a3_one] = run(false);
+  const auto [a2_two, a3_two] = run(true);
+  const double v2 = 2.0, v4 = 6.0;  // <u^2>, <u^4> of one sample
+  EXPECT_NEAR(a2_one, v4 / (8.0 * (v2 / 2) * (v2 / 2)) - 1.0, 1e-14);
+  EXPECT_NEAR(a2_two, a2_one, 1e-14);
+  EXPECT_NEAR(a3_two, a3_one, 1e-14);
+}
+
 // a3 vanishes for the Maxwellian: its sixth moment is d(d+2)(d+4)/8.
 TEST(Velocity, SixthCumulantOfAGaussianSampleIsSmall) {
   std::mt19937_64 rng(5);

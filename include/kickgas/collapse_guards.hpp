@@ -22,7 +22,9 @@ enum class GuardKind { None, Rotation, RotationNoRecollision, VelocityCutoff, TC
 struct GuardParams {
   GuardKind kind = GuardKind::None;
   double rotation_max_angle_deg = 2.5;  // rotation: uniform angle in [-theta_max, theta_max]
-  double below_alpha = 0.5;             // rotation: applied only when alpha < this
+  // rotation: applied only when alpha <= this. The paper's MD section (Sec. IV) rotates "for
+  // alpha <= 0.5" and "for alpha > 0.5 no such rotation was applied"; its Sec. III says "< 0.5".
+  double max_alpha = 0.5;
   double velocity_cutoff = 0.0;         // velocity-cutoff: elastic when |g.n| < this;
                                         // viscoelastic: the velocity scale v_c
   double tc_time = 0.0;                 // tc: elastic when either particle collided within t_c
@@ -49,7 +51,7 @@ class RotationGuard final : public CollapseGuard<D> {
  public:
   RotationGuard(const GuardParams& p, double alpha, const StreamKey& key, bool forbid_recollision)
       : max_angle_(p.rotation_max_angle_deg * std::numbers::pi / 180.0),
-        active_(alpha < p.below_alpha),
+        active_(alpha <= p.max_alpha),
         alpha_(alpha),
         forbid_recollision_(forbid_recollision),
         stream_(key, StreamPurpose::CollapseGuard) {}

@@ -17,7 +17,10 @@ struct CollisionRecord {
   Vec<D> normal;        // unit contact vector, from j to i
   Vec<D> vi_before, vj_before, vi_after, vj_after;
   double restitution;   // the alpha that was applied to this collision
-  double impulse;       // |J| = (1 + alpha)/2 |g . n| (m = 1), the momentum given to i along n
+  // The momentum given to i along n (m = 1): (1 + alpha)/2 |g . n| by the restitution rule,
+  // plus the normal part of a collapse guard's change (a rotation of g), so that the collisional
+  // virial sum(r_ij . Delta p_i) is that of the velocities actually applied.
+  double impulse;
 
   double normal_relative_velocity() const { return (vi_before - vj_before).dot(normal); }
   // Kinetic energy lost in this collision, (1 - alpha^2) g_n^2 / 4 for m = 1.

@@ -597,7 +597,11 @@ class Engine {
     rec.vj_before = vj;
     rec.restitution = policy_ ? policy_->restitution(rec) : cfg_.alpha;
     rec.impulse = apply_restitution<D>(vi, vj, normal, rec.restitution);
-    if (policy_) policy_->after_collision(rec, vi, vj);
+    if (policy_) {
+      policy_->after_collision(rec, vi, vj);
+      // A guard's rotation moves momentum along n too: the virial needs what was applied.
+      rec.impulse = normal.dot(vi - rec.vi_before);
+    }
     rec.vi_after = vi;
     rec.vj_after = vj;
     ++counts_[i];

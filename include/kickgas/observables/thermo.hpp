@@ -8,7 +8,10 @@
 //   omega  = 2 C / (N dt)                         (eq. omegadef, per-particle rate)
 //   Z      = 1 + sum(|r_ij| J) / (d N T dt)       (eq. press, collisional virial)
 //   energy_balance = sum(collisional loss) / (P_inj dt)  (eq. gammadef, B33)
-//   a2     = <v^4> / (d (d + 2) <v^2/d>^2) - 1    (eq. cumul, from static samples)
+//   a2     = mean over the batch's static samples of <u^4>_s / (d (d + 2) (<u^2>_s / d)^2) - 1,
+//            u = v - V (eq. cumul): each sample normalised by its own T_s, as velocity's f(c) and
+//            a3, so that temperature fluctuations between samples do not enter. For Gaussian
+//            velocities of zero total momentum its expectation is -2 / ((N - 1) d + 2).
 #include <cmath>
 #include <memory>
 
@@ -41,7 +44,7 @@ class ThermoObserver : public SeriesObserver<D, ThermoObserver<D>> {
     }
     last_time_ = s.time;
     kinetic_time_integral_ = virial_ = dissipated_ = 0.0;
-    v2_sum_ = v4_sum_ = 0.0;
+    a2_sum_ = 0.0;
     samples_ = 0;
   }
   void on_collision(const CollisionRecord<D>& c) override {
@@ -57,15 +60,20 @@ class ThermoObserver : public SeriesObserver<D, ThermoObserver<D>> {
     momentum_ += k.momentum_change;
   }
   void on_sample(const StateView<D>& s) override {
+    const auto n = s.velocities.size();
+    if (n == 0) return;
     Vec<D> mean = Vec<D>::Zero();
     for (const auto& v : s.velocities) mean += v;
-    mean /= static_cast<double>(s.velocities.size());
+    mean /= static_cast<double>(n);
+    double v2 = 0.0, v4 = 0.0;
     for (const auto& v : s.velocities) {
       const double u2 = (v - mean).squaredNorm();
-      v2_sum_ += u2;
-      v4_sum_ += u2 * u2;
+      v2 += u2;
+      v4 += u2 * u2;
     }
-    samples_ += s.velocities.size();
+    if (v2 <= 0.0) return;
+    a2_sum_ += static_cast<double>(n) * v4 * D / ((D + 2.0) * v2 * v2) - 1.0;
+    ++samples_;
   }
   void end_batch(const StateView<D>& s, const BatchInfo& b) override {
     integrate_to(s.time);
@@ -81,11 +89,7 @@ class ThermoObserver : public SeriesObserver<D, ThermoObserver<D>> {
     }
     this->push("omega_over_omegaE_T", omega / (ref_.omega_E * std::sqrt(T)));
     this->push("Z", 1.0 + virial_ / (D * n * T * b.duration));
-    if (samples_ > 0) {
-      const double v2 = v2_sum_ / static_cast<double>(samples_);
-      const double v4 = v4_sum_ / static_cast<double>(samples_);
-      this->push("a2", v4 / (D * (D + 2.0) * (v2 / D) * (v2 / D)) - 1.0);
-    }
+    if (samples_ > 0) this->push("a2", a2_sum_ / static_cast<double>(samples_));
     if (b.wall_seconds > 0.0) {
       this->push("collisions_per_second", static_cast<double>(b.collisions) / b.wall_seconds);
       if (b.kicks > 0) this->push("ns_per_particle_kick", 1e9 * b.wall_seconds / (n * static_cast<double>(b.kicks)));
@@ -103,8 +107,8 @@ class ThermoObserver : public SeriesObserver<D, ThermoObserver<D>> {
   double kinetic_ = 0.0, last_time_ = 0.0, kinetic_time_integral_ = 0.0;
   Vec<D> momentum_ = Vec<D>::Zero();
   double virial_ = 0.0, dissipated_ = 0.0;
-  double v2_sum_ = 0.0, v4_sum_ = 0.0;
-  std::size_t samples_ = 0;
+  double a2_sum_ = 0.0;      // sum over samples of that sample's a2
+  std::size_t samples_ = 0;  // static samples in the batch
 };
 
 }  // namespace kickgas

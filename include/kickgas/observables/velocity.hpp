@@ -5,7 +5,8 @@
 //        and v0 = sqrt(2 T_s), T_s = sum |v - V|^2 / (d N) of that sample (so <c^2> = d/2 in every
 //        sample). f(c) = counts / (total Omega_d c^{d-1} dc) (docs/observables.md).
 //   a3   sixth-order Sonine coefficient, a3 = <S3(c^2)> / N3 = 1 + 3 a2 - 8 <c^6> / (d (d+2) (d+4)),
-//        from the batch's pooled moments exactly as thermo's a2 (eq. cumul, one order higher).
+//        per static sample (c reduced by that sample's T_s, a2 that sample's, as thermo's), and
+//        averaged over the batch's samples (eq. cumul, one order higher).
 // thermo already reports a2 and T; this observer does not repeat them.
 #include <cmath>
 #include <memory>
@@ -31,8 +32,8 @@ class VelocityObserver : public SeriesObserver<D, VelocityObserver<D>> {
   std::unique_ptr<Observer<D>> clone_empty() const override { return std::make_unique<VelocityObserver<D>>(); }
 
   void begin_batch(const StateView<D>&) override {
-    v2_ = v4_ = v6_ = 0.0;
-    values_ = 0;
+    a3_sum_ = 0.0;
+    samples_ = 0;
   }
   void on_sample(const StateView<D>& s) override {
     const auto n = s.velocities.size();
@@ -46,26 +47,25 @@ class VelocityObserver : public SeriesObserver<D, VelocityObserver<D>> {
     // c^2 = u^2 / (2 T_s), T_s = sum2 / (d N).
     const double to_c2 = D * static_cast<double>(n) / (2.0 * sum2);
     Histogram& hist = this->results_.histograms["f_c"];
+    double v4 = 0.0, v6 = 0.0;
     for (const auto& v : s.velocities) {
       const double u2 = (v - mean).squaredNorm();
-      v2_ += u2;
-      v4_ += u2 * u2;
-      v6_ += u2 * u2 * u2;
+      v4 += u2 * u2;
+      v6 += u2 * u2 * u2;
       hist.add(std::sqrt(u2 * to_c2));
     }
-    values_ += n;
+    const double m = static_cast<double>(n), m2 = sum2 / m, m4 = v4 / m, m6 = v6 / m;
+    const double a2 = m4 / (D * (D + 2.0) * (m2 / D) * (m2 / D)) - 1.0;
+    a3_sum_ += 1.0 + 3.0 * a2 - D * D * m6 / ((D + 2.0) * (D + 4.0) * m2 * m2 * m2);
+    ++samples_;
   }
   void end_batch(const StateView<D>&, const BatchInfo&) override {
-    if (values_ == 0) return;
-    const double m = static_cast<double>(values_);
-    const double v2 = v2_ / m, v4 = v4_ / m, v6 = v6_ / m;
-    const double a2 = v4 / (D * (D + 2.0) * (v2 / D) * (v2 / D)) - 1.0;
-    this->push("a3", 1.0 + 3.0 * a2 - D * D * v6 / ((D + 2.0) * (D + 4.0) * v2 * v2 * v2));
+    if (samples_ > 0) this->push("a3", a3_sum_ / static_cast<double>(samples_));
   }
 
  private:
-  double v2_ = 0.0, v4_ = 0.0, v6_ = 0.0;
-  std::size_t values_ = 0;
+  double a3_sum_ = 0.0;      // sum over samples of that sample's a3
+  std::size_t samples_ = 0;  // static samples in the batch
 };
 
 }  // namespace kickgas
