@@ -20,10 +20,15 @@ kickgas_test(test_theory SOURCES test_theory.cpp LABEL unit)
 kickgas_test(test_engine SOURCES test_engine.cpp LABEL unit)
 kickgas_test(test_rng SOURCES test_rng.cpp LABEL unit)
 kickgas_test(test_event_queue SOURCES test_event_queue.cpp LABEL unit)
-kickgas_test(test_physics SOURCES test_physics.cpp LABEL physics FAST_FILTER "*")
+kickgas_test(test_physics SOURCES test_physics.cpp LABEL physics FAST_FILTER "FastPhysics.*")
 kickgas_test(test_observables SOURCES test_observables.cpp LABEL unit)
-kickgas_test(test_physics_observables SOURCES test_physics_observables.cpp LABEL physics FAST_FILTER "*")
+kickgas_test(test_physics_observables SOURCES test_physics_observables.cpp LABEL physics FAST_FILTER "DrivenState.*")
 kickgas_test(test_result_file SOURCES test_result_file.cpp LABEL unit)
+# Validation against the paper, kinetic theory and the hard-sphere equation of state; the fast
+# subsets (FastDriven.*, Fast3D.*) run in CI. The rotation guards on a two-particle encounter.
+kickgas_test(test_physics_driven SOURCES test_physics_driven.cpp LABEL physics FAST_FILTER "FastDriven.*")
+kickgas_test(test_physics_3d SOURCES test_physics_3d.cpp LABEL physics FAST_FILTER "Fast3D.*:Kolafa.*")
+kickgas_test(test_guards SOURCES test_guards.cpp LABEL unit)
 
 # Checkpoint/restart: bit-identical results after SIGTERM and SIGKILL (lead's test).
 add_test(NAME checkpoint_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:kickgas>)

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <tuple>
 #include <unordered_map>
 
 #include "kickgas/collapse_guards.hpp"
@@ -112,15 +114,17 @@ Outcome run_case(const Case& c, double collisions_per_particle, std::uint64_t se
 
 }  // namespace
 
-// alpha = 0 and 1e-9 without a guard: a many-body system collapses - the documented error,
-// naming alpha and phi - or runs; with the paper's rotation guard it runs.
-TEST(FastExtremes, CompletelyInelasticStopsClearlyOrRuns) {
+// alpha = 0 and 1e-9 without a guard: 400 disks at phi = 0.2 (seed 1) collapse (after 21327 and
+// 20065 collisions: the watchdog's 20000 within 1e-9 time units come at once), with the
+// documented error naming alpha, phi and the guard option; with the paper's modified rotation
+// guard the same systems run.
+TEST(FastExtremes, CompletelyInelasticCollapsesWithoutAGuard) {
   for (double alpha : {0.0, 1e-9}) {
     const Outcome o = run_case({alpha, 0.2, 400, 20.0}, 200.0);
-    if (o.collapsed) {
-      EXPECT_NE(o.error.find("inelastic collapse (alpha="), std::string::npos) << o.error;
-      EXPECT_NE(o.error.find("--collapse-guard"), std::string::npos) << o.error;
-    }
+    ASSERT_TRUE(o.collapsed) << "alpha = " << alpha << ": no collapse in " << o.collisions << " collisions";
+    std::printf("  alpha = %g: collapse after %llu collisions\n", alpha, static_cast<unsigned long long>(o.collisions));
+    EXPECT_NE(o.error.find("inelastic collapse (alpha="), std::string::npos) << o.error;
+    EXPECT_NE(o.error.find("--collapse-guard"), std::string::npos) << o.error;
     const Outcome guarded = run_case({alpha, 0.2, 400, 20.0, GuardKind::RotationNoRecollision}, 50.0);
     EXPECT_FALSE(guarded.collapsed) << guarded.error;
   }
@@ -131,15 +135,14 @@ TEST(FastExtremes, NearlyElasticAndElastic) {
   EXPECT_FALSE(run_case({1.0, 0.2, 400, 10.0}, 100.0).collapsed);
 }
 
+// Very dilute driven disks and dense elastic and driven ones run (seed 1; the dense driven
+// cases at alpha = 0.9 do not collapse within 30 collisions per particle).
 TEST(FastExtremes, VeryDiluteAndDense) {
   for (double phi : {0.001, 0.01}) EXPECT_FALSE(run_case({0.8, phi, 300, 10.0}, 30.0).collapsed);
   for (double phi : {0.7, 0.8}) {
     EXPECT_FALSE(run_case({1.0, phi, 400, 10.0}, 30.0).collapsed);
-    // Driven dense inelastic disks: runs, or the documented collapse error.
     const Outcome o = run_case({0.9, phi, 400, 10.0}, 30.0);
-    if (o.collapsed) {
-      EXPECT_NE(o.error.find("inelastic collapse"), std::string::npos);
-    }
+    EXPECT_FALSE(o.collapsed) << "phi = " << phi << ": " << o.error;
   }
 }
 
@@ -162,9 +165,11 @@ TEST(FastExtremes, RareAndVeryFrequentKicks) {
   EXPECT_FALSE(run_case({0.7, 0.2, 300, 1000.0}, 3.0).collapsed);
 }
 
-// The energy balance of the extreme driven cases holds within 4 standard errors.
+// The energy balance of the extreme driven cases (exactly 1 in the steady state) within 3 standard
+// errors of the 10 batch means, each SE capped (seed 5): measured 0.9956 +- 0.0069 at K = 0.1 and
+// 1.0159 +- 0.0154 at K = 1000 (30 collisions per particle: the kicks dominate the cost).
 TEST(FastExtremes, EnergyBalanceAtExtremeKickRates) {
-  for (double K : {0.1, 1000.0}) {
+  for (const auto& [K, production, max_se] : {std::tuple{0.1, 600.0, 0.01}, std::tuple{1000.0, 30.0, 0.02}}) {
     ModelParams m;
     m.N = 300;
     m.phi = 0.2;
@@ -172,19 +177,24 @@ TEST(FastExtremes, EnergyBalanceAtExtremeKickRates) {
     m.kicks_per_collision = K;
     RunControl c;
     c.equilibration = 20;
-    c.production = K > 100 ? 30 : 600;
+    c.production = production;
     c.batches = 10;
     PointResult p;
     p.model = m;
     p.replicas.push_back({0, 0, run_replica(m, c, StreamKey{5, 0, 0})});
     merge_replicas(p);
     const Estimate e = point_estimates(p).at("energy_balance");
-    EXPECT_NEAR(e.mean, 1.0, 4.0 * e.stderr_of_mean) << "K = " << K;
+    std::printf("  K = %g: energy balance %.4f +- %.4f\n", K, e.mean, e.stderr_of_mean);
+    EXPECT_NEAR(e.mean, 1.0, 3.0 * e.stderr_of_mean) << "K = " << K;
+    EXPECT_LT(e.stderr_of_mean, max_se) << "K = " << K;
   }
 }
 
-// The noise-induced recollisions of the paper's conclusion: two particles with noise.
-TEST(FastExtremes, TwoParticleSceneMeasuresR0) {
+// The recollision classes with two particles under noise: each collision after the first two of
+// the pair repeats the previous pair with nobody in between, so every counted collision is an R0
+// and none an R1, batch by batch. (The physics of R0 against the paper is in
+// test_physics_driven.cpp.)
+TEST(FastExtremes, TwoParticleSceneIsAllR0) {
   ModelParams m;
   m.N = 2;
   m.phi = 0.05;
@@ -197,20 +207,13 @@ TEST(FastExtremes, TwoParticleSceneMeasuresR0) {
   c.observables = {"recollisions"};
   const ReplicaOutcome o = run_replica(m, c, StreamKey{3, 0, 0});
   ASSERT_FALSE(o.failed) << o.error;
-  ASSERT_TRUE(o.report.series.count("R0"));
-  {
-    PointResult p;
-    p.model = m;
-    p.replicas.push_back({0, 0, o});
-    merge_replicas(p);
-    const Estimate r0 = point_estimates(p).at("R0");
-    // With two particles every recollision is noise-induced or through an image: R0 is large.
-    EXPECT_GT(r0.mean, 0.1);
-    EXPECT_LE(r0.mean, 1.0);
-  }
+  ASSERT_EQ(o.report.series.at("R0").size(), 10u);
+  for (double x : o.report.series.at("R0")) EXPECT_EQ(x, 1.0);
+  for (double x : o.report.series.at("R1")) EXPECT_EQ(x, 0.0);
 }
 
-// N = 10^6: runs, and its memory per particle is reported (not in CI: about a minute).
+// N = 10^6: runs, and its engine memory stays near the measured 200 bytes per particle
+// (bound: 25 % above it; not in CI: about a minute).
 TEST(Extremes, MillionParticles) {
   ModelParams m;
   m.N = 1000000;
@@ -224,5 +227,5 @@ TEST(Extremes, MillionParticles) {
   const ReplicaOutcome o = run_replica(m, c, StreamKey{1, 0, 0});
   ASSERT_FALSE(o.failed) << o.error;
   std::printf("N = 1e6: engine memory %.1f bytes per particle\n", static_cast<double>(o.engine_bytes) / m.N);
-  EXPECT_LT(o.engine_bytes / m.N, 1000u);
+  EXPECT_LT(static_cast<double>(o.engine_bytes) / m.N, 250.0);
 }

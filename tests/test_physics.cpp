@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "kickgas/results.hpp"
 #include "kickgas/run.hpp"
@@ -70,4 +72,31 @@ TEST(DrivenDisks, EnergyBalanceIsOne) {
   // T/T_E is near 1 (paper, Fig. 1: slightly above 1) - a sanity bound, not the test.
   EXPECT_GT(est.at("T_over_TE").mean, 0.9);
   EXPECT_LT(est.at("T_over_TE").mean, 1.3);
+}
+
+// The CI subset (label "fast"): short runs of the same comparisons, with the wider error bars a
+// short run has and caps to match. Elastic phi = 0.2, N = 500, 5 * 10^5 collisions (seed 17):
+// Z against Henderson (1.57031) and omega/omega_E(T) against 1, 3 SE each; at 1.5 * 10^5
+// collisions the SE were 0.0019 and 0.0022, measured below.
+TEST(FastPhysics, ElasticEquationOfState) {
+  ModelParams m;
+  m.N = 500;
+  m.phi = 0.2;
+  m.alpha = 1.0;
+  RunControl c;
+  c.equilibration = 20.0;
+  c.production = 1000.0;
+  c.batches = 20;
+  PointResult p;
+  p.model = m;
+  p.replicas.push_back({0, 0, run_replica(m, c, StreamKey{17, 0, 0})});
+  merge_replicas(p);
+  const auto est = point_estimates(p);
+  for (const char* name : {"Z", "omega_over_omegaE_T"}) {
+    const Estimate& e = est.at(name);
+    const double ref = std::string(name) == "Z" ? theory::Z_elastic_reference(0.2, 2) : 1.0;
+    std::printf("  %-20s %.5f +- %.1e   reference %.5f\n", name, e.mean, e.stderr_of_mean, ref);
+    EXPECT_NEAR(e.mean, ref, 3.0 * e.stderr_of_mean) << name;
+    EXPECT_LT(e.stderr_of_mean, 0.0015) << name;
+  }
 }

@@ -322,14 +322,14 @@ class ThermoOnlyFile(unittest.TestCase):
 
 
 class RealRun(unittest.TestCase):
-    """A tiny real run (skipped unless KICKGAS_BINARY is set and its run --output works)."""
+    """A tiny real run (skipped when KICKGAS_BINARY is not set; a failed run is a failure)."""
 
     @classmethod
     def setUpClass(cls):
         cls.binary = os.environ.get("KICKGAS_BINARY", "")
         cls.tmp = tempfile.mkdtemp(prefix="kickgas-analysis-real-")
         cls.path = os.path.join(cls.tmp, "x.h5")
-        cls.skip = None
+        cls.skip = cls.failure = None
         if not cls.binary or not os.access(cls.binary, os.X_OK):
             cls.skip = "KICKGAS_BINARY not set or not executable"
             return
@@ -342,12 +342,12 @@ class RealRun(unittest.TestCase):
                "--observables", ",".join(names)]
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=cls.tmp)
         if proc.returncode != 0 or not os.path.exists(cls.path):
-            cls.skip = f"kickgas run --output did not write a result file (exit {proc.returncode}): " \
-                       f"{proc.stderr.strip()[-300:]}"
+            cls.failure = f"kickgas run --output did not write a result file (exit {proc.returncode}): " \
+                          f"{proc.stderr.strip()[-300:]}"
             return
         with h5py.File(cls.path, "r") as f:
             if "points" not in f:
-                cls.skip = "the result file has no /points group yet"
+                cls.failure = "the result file has no /points group"
 
     @classmethod
     def tearDownClass(cls):
@@ -356,6 +356,8 @@ class RealRun(unittest.TestCase):
     def setUp(self):
         if self.skip:
             self.skipTest(self.skip)
+        if self.failure:
+            self.fail(self.failure)
 
     def test_reader_numbers(self):
         res = kr.read_result(self.path)
@@ -411,6 +413,43 @@ class RealRun(unittest.TestCase):
             self.assertAlmostEqual(p["observables"]["T_over_TE"]["mean"], float(s[np.isfinite(s)].mean()),
                                    delta=1e-12)
         self.assertTrue(os.path.exists(os.path.join(out, "report.html")))
+
+
+class RealRun3D(unittest.TestCase):
+    """Hard spheres: a tiny real 3D run with every observable, and figures.py's figure set on it
+    (skipped when KICKGAS_BINARY is not set; a failed run is a failure)."""
+
+    FIGURES = ["fig01_T_omega", "fig02_a2", "fig03_g_r_phi0.2", "fig04_contact_phi0.2", "fig05_pressure_phi0.2",
+               "fig06_B_nn_phi0.2", "fig07_B_0m_B_n0_phi0.2", "fig08_collisional_averages_phi0.2",
+               "fig09_c1c2_r_phi0.2", "fig10_c1c2_contact_phi0.2", "fig11_P_b_phi0.2", "fig12_P_cos_psi12_phi0.2",
+               "fig13_P_c1c2_phi0.2", "fig14_snapshots_alpha0.5_phi0.2", "fig14_snapshots_alpha0.9_phi0.2",
+               "fig15_cold_hot_alpha0.5_phi0.2", "fig15_cold_hot_alpha0.9_phi0.2", "fig16_P_c_collapse_phi0.2",
+               "tab1_recollisions_phi0.2", "extra_P_g_P_G_phi0.2", "extra_speed_distribution_phi0.2",
+               "extra_energy_balance"]
+
+    def test_figure_set(self):
+        binary = os.environ.get("KICKGAS_BINARY", "")
+        if not binary or not os.access(binary, os.X_OK):
+            self.skipTest("KICKGAS_BINARY not set or not executable")
+        tmp = tempfile.mkdtemp(prefix="kickgas-analysis-3d-")
+        self.addCleanup(shutil.rmtree, tmp, ignore_errors=True)
+        path = os.path.join(tmp, "x3.h5")
+        proc = subprocess.run([binary, "run", "--dim", "3", "--alpha", "0.5,0.9", "--phi", "0.2", "--N", "200",
+                               "--production", "20", "--equilibration", "5", "--replicas", "2", "--quiet",
+                               "--output", path, "--observables",
+                               "velocity,rates,moments,collisional,structure,recollisions,snapshot"],
+                              capture_output=True, text=True, timeout=600, cwd=tmp)
+        self.assertEqual(proc.returncode, 0, proc.stderr[-2000:])
+        res = kr.read_result(path)
+        self.assertEqual([int(p["dim"]) for p in res["points"]], [3, 3])
+        out = os.path.join(tmp, "figs")
+        stdout = run_script("figures.py", path, "--out", out, "--dpi", "40")
+        self.assertNotIn("skipped", stdout)
+        pngs = sorted(f[:-4] for f in os.listdir(out) if f.endswith(".png"))
+        self.assertEqual(pngs, sorted(self.FIGURES))
+        for f in pngs:
+            with open(os.path.join(out, f + ".png"), "rb") as fh:
+                check_png(self, fh.read(), f)
 
 
 class CommandLineErrors(unittest.TestCase):
