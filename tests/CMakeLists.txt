@@ -40,7 +40,7 @@ set_tests_properties(ranks_bit_identical PROPERTIES LABELS "unit" TIMEOUT 300)
 
 # ---- Analysis and job scripts (analysis/, jobs/; docs/analysis.md, docs/jobs.md) -------------
 # analysis: the Python analysis on synthetic result files, jobs/run_table.sh with a stand-in
-# binary, and a tiny real run when kickgas run --output works (skipped, with the reason, before).
+# binary, and tiny real 2D and 3D runs (a failed run is a failure; skipped without KICKGAS_BINARY).
 add_test(NAME analysis COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/analysis/test_analysis.py)
 set_tests_properties(analysis PROPERTIES LABELS unit TIMEOUT 600
                      ENVIRONMENT "KICKGAS_BINARY=$<TARGET_FILE:kickgas>;MPLBACKEND=Agg")
