@@ -1,6 +1,8 @@
 // Kinetic-theory predictions; derivations and checks in docs/theory.md.
 #include "kickgas/theory.hpp"
 
+#include <boost/math/quadrature/tanh_sinh.hpp>
+
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -23,39 +25,14 @@ double dim(int d) {
 
 double thermal_speed(double T) { return std::sqrt(2.0 * T); }  // v0 = sqrt(2T/m), m = 1
 
-// Tanh-sinh (double-exponential) quadrature on [a, b]. Chosen because the psi12 integrands below have
-// kinks and logarithmic singularities at the corners of their domain, which it resolves without any
-// knowledge of where they are. Abscissae are placed by their distance from the nearer endpoint so the
-// points crowding an endpoint stay distinct; points that round onto an endpoint are skipped (their
-// weights are below 1e-20 for the bounded integrands used here).
+// Tanh-sinh (double-exponential) quadrature on [a, b], Boost.Math's: the psi12 integrands below have
+// kinks and logarithmic singularities at the corners of their domain, which it resolves without
+// knowing where they are, and it never evaluates an endpoint. Relative tolerance 1e-13; it agrees
+// with the hand-written integrator it replaced to all 16 digits (docs/theory.md).
 template <class F>
 double integrate(F&& f, double a, double b) {
-  constexpr double tau_max = 3.5;
-  constexpr int max_level = 8;
-  constexpr double rel_tol = 1e-13;
-  const double half = 0.5 * (b - a);
-  auto term = [&](double tau) {
-    const double u = 0.5 * pi * std::sinh(tau);
-    const double cu = std::cosh(u);
-    const double weight = half * 0.5 * pi * std::cosh(tau) / (cu * cu);
-    const double offset = (b - a) / (1.0 + std::exp(2.0 * std::abs(u)));  // distance to nearer endpoint
-    const double x = tau < 0.0 ? a + offset : b - offset;
-    if (x <= a || x >= b) return 0.0;
-    return weight * f(x);
-  };
-  double h = 0.5;
-  double sum = term(0.0);
-  for (double tau = h; tau <= tau_max; tau += h) sum += term(tau) + term(-tau);
-  double estimate = h * sum;
-  for (int level = 1; level <= max_level; ++level) {
-    h *= 0.5;
-    for (double tau = h; tau <= tau_max; tau += 2.0 * h) sum += term(tau) + term(-tau);
-    const double refined = h * sum;
-    const bool converged = level >= 3 && std::abs(refined - estimate) <= rel_tol * std::abs(refined);
-    estimate = refined;
-    if (converged) break;
-  }
-  return estimate;
+  boost::math::quadrature::tanh_sinh<double> rule;
+  return rule.integrate(f, a, b, 1e-13);
 }
 
 // Under molecular chaos with Maxwellian f the collisional weight of (c1, c2) is proportional to
