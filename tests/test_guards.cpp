@@ -111,7 +111,7 @@ void check_rules() {
 TEST(RotationGuards, OriginalRuleRecollidesHalfTheTimeModifiedRuleNever2D) { check_rules<2>(); }
 TEST(RotationGuards, OriginalRuleRecollidesHalfTheTimeModifiedRuleNever3D) { check_rules<3>(); }
 
-// Above --guard-below-alpha (0.5) the rotation is off: the plain alpha = 0.7 collision, once.
+// Above --guard-max-alpha (0.5) the rotation is off: the plain alpha = 0.7 collision, once.
 TEST(RotationGuards, InactiveAboveTheThreshold) {
   GuardParams p;
   p.kind = GuardKind::Rotation;
