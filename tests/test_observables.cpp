@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 
+#include "kickgas/heavy_tails.hpp"
 #include "kickgas/observables/collisional.hpp"
 #include "kickgas/observables/microcanonical.hpp"
 #include "kickgas/observables/moments.hpp"
@@ -16,6 +17,7 @@
 #include "kickgas/observables/snapshot.hpp"
 #include "kickgas/observables/structure.hpp"
 #include "kickgas/observables/velocity.hpp"
+#include "kickgas/results.hpp"
 #include "kickgas/run.hpp"
 #include "kickgas/serialize.hpp"
 #include "kickgas/theory.hpp"
@@ -313,7 +315,8 @@ TEST(Collisional, HeadOnAndObliqueCollisionsByHand) {
   EXPECT_DOUBLE_EQ(only(r, "sqrt1mb2_coll"), 1.0);
   EXPECT_DOUBLE_EQ(only(r, "c1c2_over_g_coll"), -0.5);
   EXPECT_DOUBLE_EQ(only(r, "c1c2_over_gcos_coll"), -0.5);
-  EXPECT_DOUBLE_EQ(only(r, "c1c2_over_gcos_coll_raw"), -0.5);
+  for (const char* cut : {"_cut0p1", "_cut0p03", "_cut0p01", "_cut0p003"})  // g_n = 2 is above every cutoff
+    EXPECT_DOUBLE_EQ(only(r, std::string("c1c2_over_gcos_coll") + cut), -0.5) << cut;
 
   // Oblique, perpendicular velocities: c1 = (1, 0), c2 = (0, 1); g = (1, -1), |g| = sqrt 2.
   // n at angle: cos theta = 0.8 means g.n = -0.8 sqrt2; n = -(0.8 g^ + 0.6 g^perp).
@@ -345,21 +348,24 @@ TEST(Collisional, HeadOnAndObliqueCollisionsByHand) {
   EXPECT_EQ(r.histograms.at("P_cos_psi12").counts[50], 1u);  // cos psi = 0: bin [0, 0.02)
 }
 
-// c1.c2/|g_n| below the cutoff: 1/g_n is replaced by 2/g_c (g_c = 0.1 v_E, physical units).
-TEST(Collisional, RegularisedInverseNormalSpeed) {
+// c1.c2/|g_n|: the plain mean, and below each cutoff x_c of the scan 1/g_n replaced by 2/x_c
+// (physical units, x_c in units of v_E).
+TEST(Collisional, CutoffScanOfTheInverseNormalSpeed) {
   const auto ctx = context(3, 0.1, 1.0);
   CollisionalObserver<2> obs(ctx);
   std::vector<V2> pos(3, V2::Zero()), vel{V2(1, 0), V2(-1, 0), V2(0, 0)};  // v0 = 1
   obs.begin_batch({0.0, 20.0, pos, vel});
-  // g = (2, 0); normal nearly perpendicular: g.n = -0.05 (below the cutoff 0.1 sqrt2).
+  // g = (2, 0); normal nearly perpendicular: g.n = -0.05 = -0.035 v_E, below 0.1 v_E only.
   const double gn = 0.05;
   const V2 n(-gn / 2.0, -std::sqrt(1.0 - gn * gn / 4.0));
   obs.on_collision(record(0, 1, V2(1, 0), V2(-1, 0), n, 1.0, 0.5));
   obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 1, 0, 0.0});
   const Report r = report_of(obs);
   const double cut = 0.1 * std::sqrt(2.0);
-  EXPECT_NEAR(only(r, "c1c2_over_gcos_coll"), -1.0 * 2.0 / cut, 1e-12);
-  EXPECT_NEAR(only(r, "c1c2_over_gcos_coll_raw"), -1.0 / gn, 1e-9);
+  EXPECT_NEAR(only(r, "c1c2_over_gcos_coll"), -1.0 / gn, 1e-9);
+  EXPECT_NEAR(only(r, "c1c2_over_gcos_coll_cut0p1"), -1.0 * 2.0 / cut, 1e-12);
+  for (const char* cut_name : {"_cut0p03", "_cut0p01", "_cut0p003"})
+    EXPECT_NEAR(only(r, std::string("c1c2_over_gcos_coll") + cut_name), -1.0 / gn, 1e-9) << cut_name;
 }
 
 TEST(Moments, ReducedMomentsByHand) {
@@ -384,16 +390,22 @@ TEST(Moments, ReducedMomentsByHand) {
       const double B = omega_ratio * avg / (std::pow(vE, k) * theory::coll_avg_E_gn_cosm(n - 1, m - 1, 2));
       const std::string nm = std::to_string(n) + "_" + std::to_string(m);
       EXPECT_NEAR(only(r, "B_" + nm), B, 1e-12 * std::abs(B)) << nm;
-      if (m == 0) {  // g_n = 1 > cut: regularised and raw agree
-        EXPECT_NEAR(only(r, "B_" + nm + "_raw"), B, 1e-12 * std::abs(B)) << nm;
+      if (m == 0) {  // g_n = 1 is above every cutoff: the scan agrees with the plain mean
+        for (const char* suffix : {"_cut0p1", "_cut0p03", "_cut0p01", "_cut0p003"})
+          EXPECT_NEAR(only(r, "B_" + nm + suffix), B, 1e-12 * std::abs(B)) << nm << suffix;
       }
       // b_nm / B_nm = (T_E/T)^{n/2}: the n-th power of b_1m / B_1m.
       const double t_half = only(r, "b_1_" + std::to_string(m)) / only(r, "B_1_" + std::to_string(m));
       EXPECT_NEAR(only(r, "b_" + nm) / only(r, "B_" + nm), std::pow(t_half, n), 1e-12) << nm;
     }
   EXPECT_NEAR(only(r, "B_1_1"), omega_ratio, 1e-14);
-  EXPECT_DOUBLE_EQ(only(r, "frac_gn_below_cut"), 0.0);
+  for (const char* f : {"frac_gn_below_0p1", "frac_gn_below_0p03", "frac_gn_below_0p01", "frac_gn_below_0p003"})
+    EXPECT_DOUBLE_EQ(only(r, f), 0.0) << f;
   EXPECT_GT(1.0, cut);  // both collisions have g_n = 1, above the cutoff
+  // P_log10_gn: both at log10(1 / v_E) = -0.1505, bin (7 - 0.1505) * 20 = 136.
+  const Histogram& h = r.histograms.at("P_log10_gn");
+  EXPECT_EQ(h.total(), 2u);
+  EXPECT_EQ(h.counts.at(136), 2u);
 }
 
 // b_nm = (T_E/T)^{n/2} B_nm at a known constant temperature (elastic: nothing dissipated).
@@ -412,29 +424,61 @@ TEST(Moments, LowerCaseMomentsUseTheMeasuredTemperature) {
   }
 }
 
-// B_n_0 regularisation: a collision with |v12.n| below the cutoff contributes v12^n 2/cut.
-TEST(Moments, RegularisedAndRawHeavyTailedMoments) {
+// The m = 0 moments: the plain mean of v12^n/|v12.n|, and the cutoff scan, in which a collision
+// with |v12.n| below x_c v_E contributes v12^n 2/(x_c v_E) instead; the fractions below each
+// cutoff; the histogram of log10(|v12.n|/v_E). Five collisions, one in each band between the
+// cutoffs 0.1, 0.03, 0.01, 0.003 v_E, and one at |v12.n| = 0 exactly.
+TEST(Moments, CutoffScanOfTheHeavyTailedMoments) {
   const int N = 3;
   const auto ctx = context(N, 0.1, 1.0);
   MomentsObserver<2> obs(ctx);
   std::vector<V2> pos(N, V2::Zero()), vel{V2(1, 0), V2(-1, 0), V2(0, 0)};
   obs.begin_batch({0.0, 20.0, pos, vel});
-  const double gn = 0.02;  // v12 = 2, |cos| = 0.01
-  const V2 normal(-gn / 2.0, -std::sqrt(1.0 - gn * gn / 4.0));
-  obs.on_collision(record(0, 1, V2(1, 0), V2(-1, 0), normal, 1.0, 1.0));
-  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 1, 0, 0.0});
+  const double vE = std::sqrt(2.0);
+  const std::vector<double> x{0.5, 0.05, 0.02, 0.005, 0.0012};  // |v12.n| / v_E, one per band
+  for (double xi : x) {  // v12 = 2: g.n = -x v_E
+    const double gn = xi * vE;
+    obs.on_collision(record(0, 1, V2(1, 0), V2(-1, 0), V2(-gn / 2.0, -std::sqrt(1.0 - gn * gn / 4.0)), 1.0, 1.0));
+  }
+  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 5, 0, 0.0});
   const Report r = report_of(obs);
-  const double omega_ratio = 2.0 / (N * 1.0) / ctx.units.omega_E, vE = std::sqrt(2.0), cut = 0.1 * vE;
+  const double C = 5.0, omega_ratio = 2.0 * C / (N * 1.0) / ctx.units.omega_E;
+  const std::vector<double> cutoffs{0.1, 0.03, 0.01, 0.003};
+  const std::vector<std::string> labels{"0p1", "0p03", "0p01", "0p003"};
   for (int n = 0; n < 5; ++n) {
     const double norm = std::pow(vE, n - 1) * theory::coll_avg_E_gn_cosm(n - 1, -1, 2);
     const std::string nm = "B_" + std::to_string(n) + "_0";
-    const double main = omega_ratio * std::pow(2.0, n) * 2.0 / cut / norm;
-    const double raw_value = omega_ratio * std::pow(2.0, n) / gn / norm;
-    EXPECT_NEAR(only(r, nm), main, 1e-12 * main) << nm;
-    EXPECT_NEAR(only(r, nm + "_raw"), raw_value, 1e-9 * raw_value) << nm;
+    double plain = 0.0;
+    for (double xi : x) plain += std::pow(2.0, n) / (xi * vE);
+    const double B = omega_ratio * plain / C / norm;
+    EXPECT_NEAR(only(r, nm), B, 1e-12 * B) << nm;
+    EXPECT_NEAR(only(r, "b_" + std::to_string(n) + "_0"), std::pow(2.0, 0.5 * n) * B, 1e-12 * B) << nm;  // T = 1/2
+    for (std::size_t j = 0; j < cutoffs.size(); ++j) {
+      double sum = 0.0;
+      for (double xi : x) sum += std::pow(2.0, n) * (xi >= cutoffs[j] ? 1.0 / (xi * vE) : 2.0 / (cutoffs[j] * vE));
+      const double Bc = omega_ratio * sum / C / norm;
+      EXPECT_NEAR(only(r, nm + "_cut" + labels[j]), Bc, 1e-12 * Bc) << nm << " cut " << labels[j];
+    }
     EXPECT_TRUE(r.notes.count(nm)) << nm;
   }
-  EXPECT_DOUBLE_EQ(only(r, "frac_gn_below_cut"), 1.0);
+  for (std::size_t j = 0; j < cutoffs.size(); ++j)  // 4, 3, 2, 1 of the 5 below
+    EXPECT_DOUBLE_EQ(only(r, "frac_gn_below_" + labels[j]), static_cast<double>(4 - j) / C) << labels[j];
+  // log10 x = -0.301, -1.301, -1.699, -2.301, -2.921: bins floor((log10 x + 7) * 20).
+  const Histogram& h = r.histograms.at("P_log10_gn");
+  EXPECT_EQ(h.total(), 5u);
+  EXPECT_EQ(h.underflow + h.overflow, 0u);
+  for (int bin : {133, 113, 106, 93, 81}) EXPECT_EQ(h.counts.at(static_cast<std::size_t>(bin)), 1u) << bin;
+
+  // |v12.n| = 0 exactly: the plain mean is infinite, the scan finite, the histogram's underflow.
+  MomentsObserver<2> grazing(ctx);
+  grazing.begin_batch({0.0, 20.0, pos, vel});
+  grazing.on_collision(record(0, 1, V2(1, 0), V2(-1, 0), V2(0, -1), 1.0, 1.0));
+  grazing.end_batch({1.0, 20.0, pos, vel}, {1.0, 1, 0, 0.0});
+  const Report g = report_of(grazing);
+  EXPECT_TRUE(std::isinf(only(g, "B_0_0")));
+  EXPECT_TRUE(std::isfinite(only(g, "B_0_0_cut0p003")));
+  EXPECT_DOUBLE_EQ(only(g, "frac_gn_below_0p003"), 1.0);
+  EXPECT_EQ(g.histograms.at("P_log10_gn").underflow, 1u);
 }
 
 TEST(Rates, DissipationAndPressureByHand) {
@@ -662,7 +706,10 @@ TEST(Structure, DynamicContactValuesByHand) {
   const double omega = 2.0 / (N * dt);
   const double n = theory::number_density(phi, 2);
   EXPECT_NEAR(only(r, "chi_minus"), 2.0 * omega / (2.0 * std::numbers::pi * n) * 0.5, 1e-12);
-  EXPECT_NEAR(only(r, "chi_minus_raw"), only(r, "chi_minus"), 1e-12);
+  for (const char* cut : {"_cut0p1", "_cut0p03", "_cut0p01", "_cut0p003"}) {  // g_n = 2: above every cutoff
+    EXPECT_NEAR(only(r, std::string("chi_minus") + cut), only(r, "chi_minus"), 1e-12) << cut;
+    EXPECT_NEAR(only(r, std::string("c1c2_dyn") + cut), only(r, "c1c2_dyn"), 1e-12) << cut;
+  }
   // T before the collision: K = 2, T = 2/3, v0^2 = 4/3. c1.c2 = -1/v0^2, g_n(reduced) = 2/v0.
   const double v0sq = 4.0 / 3.0;
   EXPECT_NEAR(only(r, "c1c2_dyn_minus"), -1.0 / v0sq, 1e-12);
@@ -831,4 +878,100 @@ TEST(ThreeDimensions, CellListFindsEveryClosePair) {
     const double ideal = 0.5 * N * (N - 1.0) * 4.0 * std::numbers::pi / 3.0 * (r1 * r1 * r1 - r0 * r0 * r0) / (L * L * L);
     EXPECT_NEAR(g[k] * ideal, expected[k], 1e-9) << k;
   }
+}
+
+// ---- Heavy tails: the density of |v12.n| near 0 and the verdicts (diagnose_heavy_tails) --------
+
+namespace {
+
+// P_log10_gn of n collisions with F(x) = P(|v12.n|/v_E < x) = x^gamma on [0, 1] (density
+// p(x) ~ x^(gamma - 1)), fixed seed.
+Histogram synthetic_log10_gn(double gamma, int n, std::uint64_t seed) {
+  Histogram h(MomentsObserver<2>::kLogLo, MomentsObserver<2>::kLogHi, MomentsObserver<2>::kLogBins);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < n; ++i) h.add(std::log10(std::pow(u(rng), 1.0 / gamma)));
+  return h;
+}
+
+PointResult point_with(const Histogram& h) {
+  PointResult p;
+  for (const char* name : {"B_0_0", "b_0_0", "B_0_0_cut0p01", "chi_minus", "c1c2_dyn", "B_1_1"})
+    p.merged.series[name] = {1.0, 2.0};
+  p.merged.histograms["P_log10_gn"] = h;
+  return p;
+}
+
+}  // namespace
+
+// The fitted exponent beta of p(x) ~ x^beta agrees with the true one within 3 SE, and the SE is
+// what the rule needs (well below 0.25).
+TEST(HeavyTails, FitRecoversTheExponent) {
+  for (double gamma : {1.0, 1.5, 2.0, 3.0}) {
+    const SmallSpeedExponent f = fit_small_speed_exponent(synthetic_log10_gn(gamma, 1000000, 3));
+    ASSERT_TRUE(f.fitted) << gamma;
+    std::printf("  gamma = %.1f: beta = %.4f +- %.4f below %g (%llu counts)\n", gamma, f.beta, f.beta_stderr, f.x_fit,
+                static_cast<unsigned long long>(f.fit_counts));
+    EXPECT_NEAR(f.beta, gamma - 1.0, 3.0 * f.beta_stderr) << gamma;
+    EXPECT_LT(f.beta_stderr, 0.1) << gamma;
+    EXPECT_GE(f.fit_counts, kFitCounts) << gamma;
+  }
+}
+
+// A linear density (molecular chaos) converges with a meaningful error bar; a flat one diverges
+// (log) and so do its error bars; 0 < beta < 1 converges with an infinite variance; too few counts
+// below 0.1 v_E are undetermined. Only the averages of 1/|v12.n| get a verdict, and the cut
+// variants of a divergent one are marked cutoff-dependent (their error bars stand).
+TEST(HeavyTails, VerdictsOnSyntheticDensities) {
+  const Verdicts linear = diagnose(point_with(synthetic_log10_gn(2.0, 200000, 5)));
+  ASSERT_TRUE(linear.contains("B_0_0"));
+  EXPECT_EQ(linear.at("B_0_0").status, "converged");
+  EXPECT_TRUE(linear.at("B_0_0").stderr_meaningful);
+  EXPECT_NE(linear.at("B_0_0").reason.find("beta = "), std::string::npos);
+  EXPECT_FALSE(linear.contains("B_1_1"));
+  EXPECT_FALSE(linear.contains("B_0_0_cut0p01"));
+
+  const Verdicts flat = diagnose(point_with(synthetic_log10_gn(1.0, 200000, 5)));
+  for (const char* name : {"B_0_0", "b_0_0", "chi_minus", "c1c2_dyn"}) {
+    ASSERT_TRUE(flat.contains(name)) << name;
+    EXPECT_EQ(flat.at(name).status, "divergent") << name;
+    EXPECT_FALSE(flat.at(name).stderr_meaningful) << name;
+  }
+  ASSERT_TRUE(flat.contains("B_0_0_cut0p01"));
+  EXPECT_EQ(flat.at("B_0_0_cut0p01").status, "cutoff-dependent");
+  EXPECT_TRUE(flat.at("B_0_0_cut0p01").stderr_meaningful);
+
+  const Verdicts half = diagnose(point_with(synthetic_log10_gn(1.5, 200000, 5)));
+  EXPECT_EQ(half.at("B_0_0").status, "infinite variance");
+  EXPECT_FALSE(half.at("B_0_0").stderr_meaningful);
+  EXPECT_EQ(half.at("B_0_0_cut0p01").status, "cutoff-dependent");
+
+  const Verdicts few = diagnose(point_with(synthetic_log10_gn(2.0, 5000, 5)));  // ~50 below 0.1
+  EXPECT_EQ(few.at("B_0_0").status, "undetermined");
+  EXPECT_FALSE(few.at("B_0_0").stderr_meaningful);
+
+  PointResult none = point_with(Histogram{});
+  none.merged.histograms.clear();
+  EXPECT_EQ(diagnose(none).at("B_0_0").status, "undetermined");
+
+  // The summary shows the divergent value with its status, not with "+-".
+  PointResult shown = point_with(synthetic_log10_gn(1.0, 200000, 5));
+  const std::string json = summary_json({shown});
+  EXPECT_NE(json.find("\"B_0_0\": {\"mean\": 1.5, \"stderr\": 0.5, \"status\": \"divergent\""), std::string::npos) << json;
+  EXPECT_NE(summary_table({shown}).find("  B_0_0: divergent ("), std::string::npos);
+}
+
+// The histogram merges exactly, so the verdict of a point does not depend on how its collisions
+// were split among replicas: two halves give the verdict of the whole.
+TEST(HeavyTails, MergedHalvesGiveTheVerdictOfTheWhole) {
+  const Histogram a = synthetic_log10_gn(1.0, 100000, 7), b = synthetic_log10_gn(1.0, 100000, 8);
+  Histogram whole = a;
+  whole.merge(b);
+  Report ra, rb;
+  ra.histograms["P_log10_gn"] = a;
+  rb.histograms["P_log10_gn"] = b;
+  ra.merge(rb);
+  EXPECT_EQ(ra.histograms.at("P_log10_gn"), whole);
+  const Verdicts v1 = diagnose(point_with(ra.histograms.at("P_log10_gn"))), v2 = diagnose(point_with(whole));
+  EXPECT_EQ(v1.at("B_0_0").reason, v2.at("B_0_0").reason);
 }

@@ -27,21 +27,23 @@ struct Measured {
   DerivedUnits units;
   Report report;
   std::map<std::string, Estimate> est;
+  Verdicts verdicts;
 };
 
 Measured run_point(double alpha, double phi, int N, double production, std::uint64_t seed,
-              const std::vector<std::string>& observables) {
+              const std::vector<std::string>& observables, double K = 10.0, GuardKind guard = GuardKind::None) {
   Measured r;
   r.model.N = N;
   r.model.phi = phi;
   r.model.alpha = alpha;
-  r.model.kicks_per_collision = 10.0;
+  r.model.kicks_per_collision = K;
   r.units = derive_units(r.model);
   RunControl c;
   c.equilibration = 50.0;
   c.production = production;
   c.batches = 20;
   c.observables = observables;
+  c.guard.kind = guard;
   PointResult p;
   p.model = r.model;
   p.units = r.units;
@@ -50,6 +52,7 @@ Measured run_point(double alpha, double phi, int N, double production, std::uint
   merge_replicas(p);
   r.report = p.merged;
   r.est = point_estimates(p);
+  r.verdicts = point_verdicts(p);
   return r;
 }
 
@@ -130,7 +133,8 @@ TEST(ElasticLimit, CollisionalStatisticsAreMolecularChaos) {
 
   // Reduced moments: b_nm = B_nm (T = T_E = 1) = (omega/omega_E) <g^{n-1}>/<g^{n-1}>^E, i.e. 1 up
   // to the finite-N factors of <|g|> (the collision rate) and <g^{n-1}>_coll; the |cos| parts are
-  // exact. B_n_0 is the regularised estimate (its bias, O(g_c^3), is ~1e-4).
+  // exact. B_n_0 is the plain mean of a heavy-tailed average, whose error bar stands here (the
+  // verdicts below).
   const double rate_factor = mc::pair_mean_g(N, d) / (std::sqrt(2.0) * std::tgamma((d + 1) / 2.0) / std::tgamma(d / 2.0));
   for (int n = 0; n < 5; ++n) {
     const double k = n - 1.0;
@@ -140,13 +144,19 @@ TEST(ElasticLimit, CollisionalStatisticsAreMolecularChaos) {
       expect_within(r, "b_" + nm, rate_factor * velocity_factor, 0.003);
       expect_identity(r, "b_" + nm, "B_" + nm, [](double B) { return B; }, 1e-9);
     }
-    // The raw B_n_0 is reported but not tested against its own error bar: with an infinite
-    // variance that error bar is meaningless (here the raw means sit 1-2 "SE" low, as heavy
-    // tails make typical samples fall short of the mean).
-    EXPECT_TRUE(r.est.count("B_" + std::to_string(n) + "_0_raw"));
   }
   expect_identity(r, "B_1_1", "omega_over_omegaE_T", [](double x) { return x; }, 1e-12);
   expect_identity(r, "B_2_2", "pex_over_pexE", [](double x) { return x; }, 1e-9);
+
+  // Molecular chaos: the density of |v12.n| is linear near 0 (beta = 1), so every average of
+  // 1/|v12.n| converges and its error bar stands (the variance of 1/|v12.n| is log-divergent).
+  for (const char* name : {"B_0_0", "b_4_0", "chi_minus", "c1c2_dyn_minus", "c1c2_over_gcos_coll"}) {
+    ASSERT_TRUE(r.verdicts.contains(name)) << name;
+    const Verdict& v = r.verdicts.at(name);
+    EXPECT_EQ(v.status, "converged") << name << ": " << v.reason;
+    EXPECT_TRUE(v.stderr_meaningful) << name;
+  }
+  std::printf("  verdict: %s\n", r.verdicts.at("B_0_0").reason.c_str());
 
   // Static structure: Y, Y(-), Y(+) = g(sigma) = chi_E in equilibrium (Verlet-Levesque is accurate
   // to ~1e-5 at phi = 0.05, far below the error bar); <c1.c2>(r) = <c1.c2>_pairs = -d/(2N) at every r.
@@ -190,7 +200,7 @@ TEST(DrivenState, ExactIdentitiesAndEnergyBalance) {
   expect_identity(r, "B_2_2", "pex_over_pexE", [](double x) { return x; }, 1e-9);
   const double chiE = theory::chi_E(phi, 2);
   expect_identity(r, "chi_minus", "B_0_0", [&](double x) { return chiE * x; }, 1e-9);
-  expect_identity(r, "chi_minus_raw", "B_0_0_raw", [&](double x) { return chiE * x; }, 1e-9);
+  expect_identity(r, "chi_minus_cut0p01", "B_0_0_cut0p01", [&](double x) { return chiE * x; }, 1e-9);
   expect_within(r, "B_3_3", removed, 0.005);
   expect_within(r, "Gamma_over_GammaE", removed, 0.005);
 
@@ -216,4 +226,40 @@ TEST(DrivenState, ExactIdentitiesAndEnergyBalance) {
   EXPECT_LT(R0, 0.04);
   EXPECT_GT(R1, 0.07);
   EXPECT_LT(R1, 0.15);
+}
+
+// alpha = 0, phi = 0.05, K = 10 with the rotation-no-recollision guard: a quarter of the
+// collisions have |v12.n| < 0.1 v_E, and the density of |v12.n| near 0 is far from linear (its
+// local exponent beta is about -0.45 between 0.01 and 0.1 v_E and rises to about 0.1-0.2 below
+// 1e-3 v_E). So the averages of 1/|v12.n| are at best barely convergent with an infinite variance:
+// the verdict marks their error bars as not meaningful, and the cut values are finite and grow as
+// the cutoff falls, as they must where the density near 0 is less than linear.
+TEST(StronglyInelastic, AveragesOfTheInverseNormalSpeedHaveNoErrorBar) {
+  const Measured r = run_point(0.0, 0.05, 256, 300.0, 3, {"moments", "structure", "collisional"}, 10.0,
+                               GuardKind::RotationNoRecollision);
+  std::printf("alpha = 0, phi = 0.05, N = 256, K = 10, rotation-no-recollision\n");
+  for (const char* name : {"B_0_0", "b_0_0", "B_2_0", "chi_minus", "c1c2_dyn_minus", "c1c2_dyn", "c1c2_over_gcos_coll"}) {
+    ASSERT_TRUE(r.verdicts.contains(name)) << name;
+    const Verdict& v = r.verdicts.at(name);
+    EXPECT_TRUE(v.status == "divergent" || v.status == "infinite variance") << name << ": " << v.reason;
+    EXPECT_FALSE(v.stderr_meaningful) << name;
+  }
+  std::printf("  verdict: %s: %s\n", r.verdicts.at("B_0_0").status.c_str(), r.verdicts.at("B_0_0").reason.c_str());
+  ASSERT_TRUE(r.verdicts.contains("B_0_0_cut0p01"));
+  EXPECT_EQ(r.verdicts.at("B_0_0_cut0p01").status, "cutoff-dependent");
+  EXPECT_TRUE(r.verdicts.at("B_0_0_cut0p01").stderr_meaningful);
+  // The scan: each cut value several of its standard errors above the one at the next larger
+  // cutoff, and far below the plain mean.
+  const char* scan[] = {"B_0_0_cut0p1", "B_0_0_cut0p03", "B_0_0_cut0p01", "B_0_0_cut0p003"};
+  for (int j = 0; j < 4; ++j)
+    std::printf("  %-16s %8.3f +- %.3f  (frac below: %.4f)\n", scan[j], get(r, scan[j]).mean,
+                get(r, scan[j]).stderr_of_mean,
+                get(r, std::string("frac_gn_below_") + (std::string(scan[j]).substr(9))).mean);
+  std::printf("  B_0_0 (plain)    %8.3f\n", get(r, "B_0_0").mean);
+  for (int j = 1; j < 4; ++j) {
+    const Estimate &lo = get(r, scan[j - 1]), &hi = get(r, scan[j]);
+    EXPECT_GT(hi.mean - lo.mean, kSigmas * std::hypot(lo.stderr_of_mean, hi.stderr_of_mean)) << scan[j];
+  }
+  EXPECT_GT(get(r, "B_0_0").mean, get(r, "B_0_0_cut0p003").mean);
+  EXPECT_GT(get(r, "frac_gn_below_0p1").mean, 0.1);
 }

@@ -12,8 +12,8 @@
 //   c1sq_coll <(c1^2 + c2^2)/2>, c1c2_coll <c1.c2>, c1starc2star_coll <c1*.c2*>,
 //   cos_psi12_coll <c1.c2/(|c1||c2|)>, psi12_deg_coll <psi12> in degrees,
 //   b_coll <b>, sqrt1mb2_coll <sqrt(1 - b^2)> = <|cos theta|>,
-//   c1c2_over_g_coll <c1.c2/|g|>, c1c2_over_gcos_coll <c1.c2/g_n> (regularised, see moments.hpp;
-//   raw mean in c1c2_over_gcos_coll_raw),
+//   c1c2_over_g_coll <c1.c2/|g|>, c1c2_over_gcos_coll <c1.c2/g_n> (plain mean; heavy-tailed, with
+//   the cutoff scan c1c2_over_gcos_coll_cut0p1 ... _cut0p003, see moments.hpp),
 // and the histograms (counts; density = counts / (total * bin width))
 //   P_g |g| on [0, 6), 120 bins;  P_G |G| on [0, 3), 120 bins;
 //   P_v |c1| and |c2| (two entries per collision) on [0, 5), 100 bins;
@@ -35,13 +35,14 @@ template <int D>
 class CollisionalObserver : public SeriesObserver<D, CollisionalObserver<D>> {
  public:
   explicit CollisionalObserver(const ObserverContext& ctx)
-      : ctx_(ctx), tracker_(ctx.model.N), cut_(obs::kNormalSpeedCutoff * obs::reference_thermal_speed()),
+      : ctx_(ctx), tracker_(ctx.model.N), scan_(obs::reference_thermal_speed()),
         hist_{Histogram(0.0, 6.0, 120), Histogram(0.0, 3.0, 120), Histogram(0.0, 5.0, 100),
               Histogram(0.0, 1.0, 50), Histogram(-1.0, 1.0, 100), Histogram(-3.0, 3.0, 120)} {
     this->results_.notes["c1c2_over_gcos_coll"] =
-        "heavy tail: <c1.c2/|g.n|>_coll has infinite variance; main value regularises 1/|g.n| below "
-        "0.1 v_E, raw mean in c1c2_over_gcos_coll_raw (docs/observables.md, Heavy tails)";
-    this->results_.notes["c1c2_over_gcos_coll_raw"] = "raw mean of a heavy-tailed average: error bar unreliable";
+        "heavy tail: plain mean of c1.c2/|g.n|, which diverges unless the density of |g.n| vanishes at 0; "
+        "see its verdict and the cutoff scan c1c2_over_gcos_coll_cut0p1 ... _cut0p003 (docs/observables.md, "
+        "Heavy tails)";
+    for (int j = 0; j < obs::kCutoffs; ++j) cut_name_[static_cast<std::size_t>(j)] = "c1c2_over_gcos_coll" + obs::cutoff_suffix(j);
     this->results_.notes["P_v"] = "two entries per collision (both particles' reduced speeds)";
   }
   std::string name() const override { return "collisional"; }
@@ -52,6 +53,7 @@ class CollisionalObserver : public SeriesObserver<D, CollisionalObserver<D>> {
   void begin_batch(const StateView<D>& s) override {
     tracker_.begin(s);
     sums_.fill(0.0);
+    scan_.clear();
     collisions_ = angle_samples_ = 0;
   }
   void on_collision(const CollisionRecord<D>& c) override {
@@ -67,8 +69,6 @@ class CollisionalObserver : public SeriesObserver<D, CollisionalObserver<D>> {
     const double b = std::sqrt(std::max(0.0, 1.0 - cos_theta * cos_theta));
     const double n1 = c1.norm(), n2 = c2.norm();
     const double c1c2 = c1.dot(c2);
-    // v0 w(|v12.n|): the regularised 1/g_n in reduced units.
-    const double inv_gn = obs::regularised_inverse(gn / s, cut_) / s;
 
     sums_[kG2] += g2;
     sums_[kGCm2] += G2;
@@ -80,8 +80,7 @@ class CollisionalObserver : public SeriesObserver<D, CollisionalObserver<D>> {
     sums_[kB] += b;
     sums_[kCos] += cos_theta;
     sums_[kC1c2OverG] += c1c2 / gm;
-    sums_[kC1c2OverGn] += c1c2 * inv_gn;
-    sums_[kC1c2OverGnRaw] += c1c2 / gn;
+    scan_.add(gn / s, {c1c2 / s});  // c1.c2 / g_n = (c1.c2 v0) / |v12.n|
     ++collisions_;
     hist_[kHistG].add(gm);
     hist_[kHistGCm].add(std::sqrt(G2));
@@ -105,6 +104,8 @@ class CollisionalObserver : public SeriesObserver<D, CollisionalObserver<D>> {
     const double C = static_cast<double>(collisions_);
     for (int k = 0; k < kSums; ++k)
       if (k != kCosPsi && k != kPsi) this->push(kSeriesNames[k], sums_[k] / C);
+    this->push("c1c2_over_gcos_coll", scan_.sum(Scan::kPlain, 0) / C);
+    for (int j = 0; j < obs::kCutoffs; ++j) this->push(cut_name_[static_cast<std::size_t>(j)], scan_.sum(j, 0) / C);
     if (angle_samples_ > 0) {
       const double A = static_cast<double>(angle_samples_);
       this->push(kSeriesNames[kCosPsi], sums_[kCosPsi] / A);
@@ -143,19 +144,19 @@ class CollisionalObserver : public SeriesObserver<D, CollisionalObserver<D>> {
 
  private:
   using Base = SeriesObserver<D, CollisionalObserver<D>>;
-  enum Sum { kG2, kGCm2, kGstar2, kGn2, kC1sq, kC1c2, kC1sC2s, kB, kCos, kC1c2OverG, kC1c2OverGn,
-             kC1c2OverGnRaw, kCosPsi, kPsi, kSums };
+  using Scan = obs::InverseSpeedScan<1>;
+  enum Sum { kG2, kGCm2, kGstar2, kGn2, kC1sq, kC1c2, kC1sC2s, kB, kCos, kC1c2OverG, kCosPsi, kPsi, kSums };
   static constexpr std::array<const char*, kSums> kSeriesNames{
       "g2_coll",          "G2_coll",       "gstar2_coll",       "gn2_coll",
       "c1sq_coll",        "c1c2_coll",     "c1starc2star_coll", "b_coll",
-      "sqrt1mb2_coll",    "c1c2_over_g_coll", "c1c2_over_gcos_coll", "c1c2_over_gcos_coll_raw",
-      "cos_psi12_coll",   "psi12_deg_coll"};
+      "sqrt1mb2_coll",    "c1c2_over_g_coll", "cos_psi12_coll",   "psi12_deg_coll"};
   enum Hist { kHistG, kHistGCm, kHistV, kHistB, kHistCosPsi, kHistC1c2, kHists };
   static constexpr std::array<const char*, kHists> kHistNames{"P_g", "P_G", "P_v", "P_b", "P_cos_psi12", "P_c1c2"};
 
   ObserverContext ctx_;
   obs::KineticTracker<D> tracker_;
-  double cut_;
+  Scan scan_;  // sum c1.c2 / g_n and its regularised variants
+  std::array<std::string, obs::kCutoffs> cut_name_;
   std::array<Histogram, kHists> hist_;  // kept out of the map: on_collision does no lookups
   std::array<double, kSums> sums_{};
   std::uint64_t collisions_ = 0, angle_samples_ = 0;

@@ -1,9 +1,12 @@
 #pragma once
-#include <vector>
 // Pieces shared by the optional observers (docs/observables.md): what an observer knows about the
-// run, the exact instantaneous temperature that reduces velocities, and the regularised inverse
-// of the normal relative speed used for the heavy-tailed averages.
+// run, the exact instantaneous temperature that reduces velocities, and the cutoff scan of the
+// averages of 1/|v12.n| (the heavy-tailed ones).
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
 
 #include "kickgas/observer.hpp"
 #include "kickgas/params.hpp"
@@ -26,14 +29,70 @@ inline constexpr double kReferenceTemperature = 1.0;
 // v_E = sqrt(2 T_E / m).
 inline double reference_thermal_speed() { return std::sqrt(2.0 * kReferenceTemperature); }
 
-// Cutoff g_c of the regularised 1/|g.n|, in units of v_E (docs/observables.md, "Heavy tails").
-inline constexpr double kNormalSpeedCutoff = 0.1;
+// Cutoffs x_c of the scan of the averages of 1/|v12.n|, in units of v_E, descending, and the
+// suffixes of the series that use them (NAME_cut0p1 ...) and of the fractions below them
+// (frac_gn_below_0p1 ...). docs/observables.md, "Heavy tails".
+inline constexpr int kCutoffs = 4;
+inline constexpr std::array<double, kCutoffs> kNormalSpeedCutoffs{0.1, 0.03, 0.01, 0.003};
+inline constexpr std::array<const char*, kCutoffs> kCutoffLabels{"0p1", "0p03", "0p01", "0p003"};
 
-// Regularised inverse of x = |v12.n| >= 0: 1/x above the cutoff, 2/cut below it. The flux-weighted
-// density of x is linear near 0 (p(x) ~ c x), so E[1/x; x < cut] = c cut = 2 P(x < cut) / cut:
-// the replacement keeps the mean (bias O(cut^3) for a smooth even density at contact) and makes
-// the variance finite (the raw 1/x has a log-divergent second moment).
-inline double regularised_inverse(double x, double cut) { return x >= cut ? 1.0 / x : 2.0 / cut; }
+inline std::string cutoff_suffix(int j) { return std::string("_cut") + kCutoffLabels[static_cast<std::size_t>(j)]; }
+
+// Sums over a batch's collisions of A_k / x, x = |v12.n| > 0 (any units), for K quantities A_k,
+// and the same sums with 1/x replaced by 2/x_c below each cutoff x_c of the scan. The
+// replacement keeps the mean when the flux-weighted density of x is linear near 0 (p(x) ~ c x
+// gives E[1/x; x < x_c] = c x_c = 2 P(x < x_c)/x_c) and makes the variance finite.
+// Collisions are kept in bands between consecutive cutoffs (per band: the sums of A_k / x and of
+// A_k), so a collision costs one comparison when x is above the largest cutoff and every variant
+// is a sum of band totals at the end of the batch.
+template <std::size_t K>
+class InverseSpeedScan {
+ public:
+  static constexpr int kPlain = -1;  // variant: the plain 1/x
+
+  // unit: v_E in the units of x.
+  explicit InverseSpeedScan(double unit) {
+    for (int j = 0; j < kCutoffs; ++j) {
+      cut_[static_cast<std::size_t>(j)] = kNormalSpeedCutoffs[static_cast<std::size_t>(j)] * unit;
+      two_over_cut_[static_cast<std::size_t>(j)] = 2.0 / cut_[static_cast<std::size_t>(j)];
+    }
+  }
+  void clear() {
+    for (auto& b : inverse_) b.fill(0.0);
+    for (auto& b : plain_) b.fill(0.0);
+    count_.fill(0);
+  }
+  void add(double x, const std::array<double, K>& a) {
+    std::size_t band = 0;  // 0: x >= cut_0; b: cut_b <= x < cut_{b-1}; kCutoffs: x < the smallest
+    while (band < static_cast<std::size_t>(kCutoffs) && x < cut_[band]) ++band;
+    const double inv = 1.0 / x;
+    for (std::size_t k = 0; k < K; ++k) {
+      inverse_[band][k] += a[k] * inv;
+      plain_[band][k] += a[k];
+    }
+    ++count_[band];
+  }
+  // Sum of A_k w(x): w = 1/x (variant kPlain), or regularised at cutoff j (variant j).
+  double sum(int variant, std::size_t k) const {
+    double s = 0.0;
+    for (int b = 0; b <= kCutoffs; ++b) {
+      const auto u = static_cast<std::size_t>(b);
+      s += (variant == kPlain || b <= variant) ? inverse_[u][k] : two_over_cut_[static_cast<std::size_t>(variant)] * plain_[u][k];
+    }
+    return s;
+  }
+  // Collisions with x below cutoff j.
+  std::uint64_t below(int j) const {
+    std::uint64_t n = 0;
+    for (int b = j + 1; b <= kCutoffs; ++b) n += count_[static_cast<std::size_t>(b)];
+    return n;
+  }
+
+ private:
+  std::array<double, kCutoffs> cut_{}, two_over_cut_{};
+  std::array<std::array<double, K>, kCutoffs + 1> inverse_{}, plain_{};
+  std::array<std::uint64_t, kCutoffs + 1> count_{};
+};
 
 // The largest double below 1: values equal to a histogram's upper edge (b = 1, cos psi = 1) go to
 // the last bin instead of the overflow.

@@ -1,6 +1,7 @@
 #pragma once
 // "moments": the reduced moments B_nm and b_nm of the precollision pair distribution at contact,
-// n, m = 0..4 (eqs. Mnm, a4, a6, a25; docs/observables.md).
+// n, m = 0..4 (eqs. Mnm, a4, a6, a25; docs/observables.md), and the collisional density of
+// |v12.n| near 0 that decides whether the m = 0 moments exist.
 //
 // Per batch with C collisions in dt, omega = 2 C / (N dt), and v12 = |v_i - v_j|,
 // |cos theta| = |v12.n| / v12 of each collision (physical units, so no temperature is needed):
@@ -11,14 +12,16 @@
 // thermo's energy_balance with the mean kick removed), B_2_2 = p_ex / p_ex,E(T_E), and
 // chi_minus = chi_E B_0_0.
 //
-// Heavy tails: every m = 0 moment averages g^n / |g.n| (g^{n-1}/|cos theta| = g^n/|g_n|), whose
-// variance is infinite (log-divergent) even under molecular chaos, so batch error bars of the raw
-// mean mean little. B_n_0 uses the regularised 1/|g_n| (obs::regularised_inverse, cutoff
-// 0.1 v_E); the raw estimate is B_n_0_raw. frac_gn_below_cut is the fraction of collisions below
-// the cutoff.
+// Heavy tails: every m = 0 moment averages v12^n / |v12.n|, which exists only if the density of
+// x = |v12.n| / v_E vanishes at x = 0, and has an infinite variance even under molecular chaos.
+// B_n_0 is the plain mean; B_n_0_cut0p1 ... B_n_0_cut0p003 replace 1/|v12.n| below x_c v_E by
+// 2/(x_c v_E) (obs::InverseSpeedScan), frac_gn_below_0p1 ... the fractions below each x_c, and
+// the histogram P_log10_gn of log10(x) gives the density near 0 from which the verdicts
+// (diagnose_heavy_tails) tell converged from divergent.
 #include <array>
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "kickgas/observables/common.hpp"
@@ -31,26 +34,33 @@ template <int D>
 class MomentsObserver : public SeriesObserver<D, MomentsObserver<D>> {
  public:
   static constexpr int kOrders = 5;  // n, m = 0 .. 4
+  // P_log10_gn: log10(|v12.n| / v_E) on [-7, 1), 20 bins per decade.
+  static constexpr double kLogLo = -7.0, kLogHi = 1.0;
+  static constexpr int kLogBins = 160;
 
   explicit MomentsObserver(const ObserverContext& ctx)
-      : ctx_(ctx), tracker_(ctx.model.N), cut_(obs::kNormalSpeedCutoff * obs::reference_thermal_speed()) {
-    const double vE = obs::reference_thermal_speed();
+      : ctx_(ctx), tracker_(ctx.model.N), vE_(obs::reference_thermal_speed()), scan_(vE_),
+        log_gn_(kLogLo, kLogHi, kLogBins) {
     for (int n = 0; n < kOrders; ++n)
       for (int m = 0; m < kOrders; ++m) {
         const std::string nm = std::to_string(n) + "_" + std::to_string(m);
         B_name_[n][m] = "B_" + nm;
         b_name_[n][m] = "b_" + nm;
-        enskog_[n][m] = std::pow(vE, n - 1) * theory::coll_avg_E_gn_cosm(n - 1, m - 1, D);
+        enskog_[n][m] = std::pow(vE_, n - 1) * theory::coll_avg_E_gn_cosm(n - 1, m - 1, D);
       }
     for (int n = 0; n < kOrders; ++n) {
-      raw_name_[n] = B_name_[n][0] + "_raw";
-      this->results_.notes[B_name_[n][0]] =
-          "heavy tail: the average of v12^" + std::to_string(n) +
-          "/|v12.n| has infinite variance even under molecular chaos; main value replaces 1/|v12.n| "
-          "below 0.1 v_E by 2/(0.1 v_E) (flux-weighted density linear near 0), raw mean in " +
-          raw_name_[n] + " (docs/observables.md, Heavy tails)";
-      this->results_.notes[raw_name_[n]] = "raw mean of a heavy-tailed average: error bar unreliable";
+      for (int j = 0; j < obs::kCutoffs; ++j) cut_name_[n][j] = B_name_[n][0] + obs::cutoff_suffix(j);
+      const std::string note =
+          "heavy tail: plain mean of v12^" + std::to_string(n) +
+          "/|v12.n|, which diverges unless the density of |v12.n| vanishes at 0; see its verdict and the "
+          "cutoff scan " + B_name_[n][0] + "_cut0p1 ... _cut0p003 (docs/observables.md, Heavy tails)";
+      this->results_.notes[B_name_[n][0]] = note;
+      this->results_.notes[b_name_[n][0]] = note;
     }
+    for (int j = 0; j < obs::kCutoffs; ++j)
+      frac_name_[j] = std::string("frac_gn_below_") + obs::kCutoffLabels[static_cast<std::size_t>(j)];
+    this->results_.notes["P_log10_gn"] =
+        "counts of log10(|v12.n| / v_E) per collision, 20 bins per decade on [-7, 1); |v12.n| = 0 in the underflow";
   }
   std::string name() const override { return "moments"; }
   std::unique_ptr<Observer<D>> clone_empty() const override { return std::make_unique<MomentsObserver<D>>(ctx_); }
@@ -58,23 +68,21 @@ class MomentsObserver : public SeriesObserver<D, MomentsObserver<D>> {
   void begin_batch(const StateView<D>& s) override {
     tracker_.begin(s);
     for (auto& row : sums_) row.fill(0.0);
-    regularised_.fill(0.0);
-    collisions_ = below_cut_ = 0;
+    scan_.clear();
+    collisions_ = 0;
   }
   void on_collision(const CollisionRecord<D>& c) override {
     const Vec<D> v12 = c.vi_before - c.vj_before;
     const double g2 = v12.squaredNorm(), g = std::sqrt(g2);
     const double gn = std::abs(v12.dot(c.normal));
     const double cs = gn / g;
-    const std::array<double, kOrders> gp{1.0 / g, 1.0, g, g2, g2 * g};          // v12^{n-1}
-    const std::array<double, kOrders> cp{1.0 / cs, 1.0, cs, cs * cs, cs * cs * cs};  // |cos|^{m-1}
+    const std::array<double, kOrders> gp{1.0 / g, 1.0, g, g2, g2 * g};  // v12^{n-1}
+    const std::array<double, kOrders> cp{0.0, 1.0, cs, cs * cs, cs * cs * cs};  // |cos|^{m-1}, m >= 1
     for (int n = 0; n < kOrders; ++n)
-      for (int m = 0; m < kOrders; ++m) sums_[n][m] += gp[n] * cp[m];
-    const double w = obs::regularised_inverse(gn, cut_);
-    const std::array<double, kOrders> gq{1.0, g, g2, g2 * g, g2 * g2};  // v12^n
-    for (int n = 0; n < kOrders; ++n) regularised_[n] += gq[n] * w;
+      for (int m = 1; m < kOrders; ++m) sums_[n][m] += gp[n] * cp[m];
+    scan_.add(gn, {1.0, g, g2, g2 * g, g2 * g2});  // v12^n / |v12.n|: the m = 0 moments
+    log_gn_.add(std::log10(gn / vE_));
     ++collisions_;
-    if (gn < cut_) ++below_cut_;
     tracker_.collision(c);
   }
   void on_kick(const KickRecord<D>& k) override { tracker_.kick(k); }
@@ -84,27 +92,59 @@ class MomentsObserver : public SeriesObserver<D, MomentsObserver<D>> {
     const double C = static_cast<double>(collisions_);
     const double omega_ratio = obs::collision_frequency(C, ctx_.model.N, b.duration) / ctx_.units.omega_E;
     const double t_ratio = obs::kReferenceTemperature / tracker_.mean_temperature();  // T_E / T
-    for (int n = 0; n < kOrders; ++n)
+    for (int n = 0; n < kOrders; ++n) {
+      const auto u = static_cast<std::size_t>(n);
       for (int m = 0; m < kOrders; ++m) {
-        const double avg = (m == 0 ? regularised_[n] : sums_[n][m]) / C;
-        const double B = omega_ratio * avg / enskog_[n][m];
+        const double sum = m == 0 ? scan_.sum(Scan::kPlain, u) : sums_[n][m];
+        const double B = omega_ratio * sum / C / enskog_[n][m];
         this->push(B_name_[n][m], B);
         this->push(b_name_[n][m], std::pow(t_ratio, 0.5 * n) * B);
       }
-    for (int n = 0; n < kOrders; ++n) this->push(raw_name_[n], omega_ratio * sums_[n][0] / C / enskog_[n][0]);
-    this->push("frac_gn_below_cut", static_cast<double>(below_cut_) / C);
+      for (int j = 0; j < obs::kCutoffs; ++j)
+        this->push(cut_name_[n][j], omega_ratio * scan_.sum(j, u) / C / enskog_[n][0]);
+    }
+    for (int j = 0; j < obs::kCutoffs; ++j) this->push(frac_name_[j], static_cast<double>(scan_.below(j)) / C);
+  }
+  void report(Report& out) const override {
+    Report r = this->results_;
+    r.histograms["P_log10_gn"] = log_gn_;
+    out.merge(r);
+  }
+  void merge(const Observer<D>& other) override {
+    Base::merge(other);
+    log_gn_.merge(static_cast<const MomentsObserver<D>&>(other).log_gn_);  // kind checked by the base
+  }
+  // The histogram accumulates over batches, so a checkpoint carries it.
+  void save_state(ByteWriter& out) const override {
+    Base::save_state(out);
+    out.put_vector(log_gn_.counts);
+    out.put(log_gn_.underflow);
+    out.put(log_gn_.overflow);
+  }
+  void load_state(ByteReader& in) override {
+    Base::load_state(in);
+    auto counts = in.get_vector<std::uint64_t>();
+    if (counts.size() != log_gn_.counts.size()) throw std::runtime_error("moments: checkpoint histogram size");
+    log_gn_.counts = std::move(counts);
+    log_gn_.underflow = in.get<std::uint64_t>();
+    log_gn_.overflow = in.get<std::uint64_t>();
   }
 
  private:
+  using Base = SeriesObserver<D, MomentsObserver<D>>;
+  using Scan = obs::InverseSpeedScan<kOrders>;
+
   ObserverContext ctx_;
   obs::KineticTracker<D> tracker_;
-  double cut_;
+  double vE_;
+  Scan scan_;                // sum v12^n / |v12.n| and its regularised variants (m = 0)
+  Histogram log_gn_;         // P_log10_gn, over all batches
   std::array<std::array<std::string, kOrders>, kOrders> B_name_, b_name_;
-  std::array<std::string, kOrders> raw_name_;
+  std::array<std::array<std::string, obs::kCutoffs>, kOrders> cut_name_;
+  std::array<std::string, obs::kCutoffs> frac_name_;
   std::array<std::array<double, kOrders>, kOrders> enskog_{};
-  std::array<std::array<double, kOrders>, kOrders> sums_{};  // sum v12^{n-1} |cos|^{m-1}
-  std::array<double, kOrders> regularised_{};                // sum v12^n w(|v12.n|)
-  std::uint64_t collisions_ = 0, below_cut_ = 0;
+  std::array<std::array<double, kOrders>, kOrders> sums_{};  // sum v12^{n-1} |cos|^{m-1}, m >= 1
+  std::uint64_t collisions_ = 0;
 };
 
 }  // namespace kickgas

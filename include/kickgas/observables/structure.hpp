@@ -16,12 +16,13 @@
 // nearest image only, so in a box with L < 2 r_max the profile beyond r = L/2 is incomplete.
 //
 // Dynamic, per batch, from the collisions (g_n = |g.n|, reduced with the running T as in
-// "collisional"; w the regularised inverse, see moments.hpp):
-//   chi_minus       = (2 omega / (Omega_d n)) <w(|v12.n|)>_coll       (eq. g-min-coll; = chi_E B_0_0)
+// "collisional"; w = 1/g_n):
+//   chi_minus       = (2 omega / (Omega_d n)) <1/|v12.n|>_coll         (eq. g-min-coll; = chi_E B_0_0)
 //   c1c2_dyn_minus  = <c1.c2 w>_coll / <w>_coll                        (eq. a23, first line)
 //   c1c2_dyn        = c1c2_dyn_minus + ((1 - alpha)/4) <g_n>_coll / <w>_coll   (eq. a22, derived in
 //                     docs/observables.md from flux continuity, eq. fluxcont)
-// each also as *_raw with the plain 1/g_n.
+// plain means of heavy-tailed averages, each with its cutoff scan NAME_cut0p1 ... NAME_cut0p003
+// (1/|v12.n| replaced by 2/x_c below x_c, obs::InverseSpeedScan; see moments.hpp).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -84,7 +85,7 @@ class StructureObserver : public SeriesObserver<D, StructureObserver<D>> {
   static constexpr int kFitDegree = 2;
 
   explicit StructureObserver(const ObserverContext& ctx)
-      : ctx_(ctx), tracker_(ctx.model.N), cut_(obs::kNormalSpeedCutoff * obs::reference_thermal_speed()) {
+      : ctx_(ctx), tracker_(ctx.model.N), dyn_scan_(obs::reference_thermal_speed()) {
     std::vector<double> x(kFitBins);
     for (int k = 0; k < kFitBins; ++k) x[static_cast<std::size_t>(k)] = kDr * (k + 0.5);  // r_k - 1
     const auto w = obs::intercept_weights(x, kFitDegree);
@@ -95,13 +96,10 @@ class StructureObserver : public SeriesObserver<D, StructureObserver<D>> {
     notes["g_r_minus"] = "g(r) of approaching pairs, normalised so that g = (g_minus + g_plus)/2: " + rows;
     notes["g_r_plus"] = "g(r) of receding pairs: " + rows;
     notes["c1c2_r"] = "<c1.c2>(r) (eq. a21; NaN for an empty bin): " + rows;
-    notes["chi_minus"] =
-        "heavy tail: <1/|g.n|>_coll has infinite variance even under molecular chaos; main value "
-        "regularises 1/|v12.n| below 0.1 v_E, raw mean in chi_minus_raw (docs/observables.md)";
-    notes["c1c2_dyn_minus"] = "weighted by the heavy-tailed 1/|g.n| (regularised); raw in c1c2_dyn_minus_raw";
-    notes["c1c2_dyn"] = "weighted by the heavy-tailed 1/|g.n| (regularised); raw in c1c2_dyn_raw";
-    for (const char* raw : {"chi_minus_raw", "c1c2_dyn_minus_raw", "c1c2_dyn_raw"})
-      notes[raw] = "raw mean of a heavy-tailed average: error bar unreliable";
+    for (const char* name : {"chi_minus", "c1c2_dyn_minus", "c1c2_dyn"})
+      notes[name] = std::string("heavy tail: plain mean, weighted by 1/|g.n|, whose average diverges unless the "
+                                "density of |g.n| vanishes at 0; see its verdict and the cutoff scan ") +
+                    name + "_cut0p1 ... _cut0p003 (docs/observables.md, Heavy tails)";
   }
   std::string name() const override { return "structure"; }
   std::unique_ptr<Observer<D>> clone_empty() const override { return std::make_unique<StructureObserver<D>>(ctx_); }
@@ -113,7 +111,8 @@ class StructureObserver : public SeriesObserver<D, StructureObserver<D>> {
     plus_.fill(0);
     c1c2_.fill(0.0);
     samples_ = 0;
-    dyn_.fill(0.0);
+    dyn_scan_.clear();
+    gn_sum_ = 0.0;
     collisions_ = 0;
   }
 
@@ -162,15 +161,9 @@ class StructureObserver : public SeriesObserver<D, StructureObserver<D>> {
     const Vec<D> V = tracker_.mean_velocity();
     const double c1c2 = (c.vi_before - V).dot(c.vj_before - V) * s * s;
     const double gn_phys = std::abs((c.vi_before - c.vj_before).dot(c.normal));
-    const double w_phys = obs::regularised_inverse(gn_phys, cut_);
-    const double w = w_phys / s, w_raw = 1.0 / (gn_phys * s);  // reduced: v0 w, 1/g_n
-    dyn_[kWPhys] += w_phys;
-    dyn_[kWPhysRaw] += 1.0 / gn_phys;
-    dyn_[kW] += w;
-    dyn_[kWRaw] += w_raw;
-    dyn_[kC1c2W] += c1c2 * w;
-    dyn_[kC1c2WRaw] += c1c2 * w_raw;
-    dyn_[kGn] += gn_phys * s;
+    // The scan weights 1/|v12.n|; the reduced 1/g_n is v0/|v12.n|.
+    dyn_scan_.add(gn_phys, {1.0, 1.0 / s, c1c2 / s});
+    gn_sum_ += gn_phys * s;
     ++collisions_;
     tracker_.collision(c);
   }
@@ -183,19 +176,20 @@ class StructureObserver : public SeriesObserver<D, StructureObserver<D>> {
       const double C = static_cast<double>(collisions_);
       const double omega = obs::collision_frequency(C, ctx_.model.N, b.duration);
       const double pre = 2.0 * omega / (theory::omega_d(D) * ctx_.units.number_density);
-      this->push("chi_minus", pre * dyn_[kWPhys] / C);
-      this->push("chi_minus_raw", pre * dyn_[kWPhysRaw] / C);
       const double post = 0.25 * (1.0 - ctx_.model.alpha);
-      const double minus = dyn_[kC1c2W] / dyn_[kW], minus_raw = dyn_[kC1c2WRaw] / dyn_[kWRaw];
-      this->push("c1c2_dyn_minus", minus);
-      this->push("c1c2_dyn_minus_raw", minus_raw);
-      this->push("c1c2_dyn", minus + post * dyn_[kGn] / dyn_[kW]);
-      this->push("c1c2_dyn_raw", minus_raw + post * dyn_[kGn] / dyn_[kWRaw]);
+      for (int v = DynScan::kPlain; v < obs::kCutoffs; ++v) {
+        const std::string suffix = v == DynScan::kPlain ? "" : obs::cutoff_suffix(v);
+        const double w = dyn_scan_.sum(v, kW), minus = dyn_scan_.sum(v, kC1c2W) / w;
+        this->push("chi_minus" + suffix, pre * dyn_scan_.sum(v, kWPhys) / C);
+        this->push("c1c2_dyn_minus" + suffix, minus);
+        this->push("c1c2_dyn" + suffix, minus + post * gn_sum_ / w);
+      }
     }
   }
 
  private:
-  enum Dyn { kWPhys, kWPhysRaw, kW, kWRaw, kC1c2W, kC1c2WRaw, kGn, kDyn };
+  using DynScan = obs::InverseSpeedScan<3>;
+  enum Dyn : std::size_t { kWPhys, kW, kC1c2W };  // the scan's sums: 1/|v12.n|, w, c1.c2 w
 
   // Counting sort of the particles into cells^D cells (positions wrapped into [0, L)).
   void sort_into_cells(const StateView<D>& s, const Vec<D>& V, int cells) {
@@ -325,12 +319,12 @@ class StructureObserver : public SeriesObserver<D, StructureObserver<D>> {
 
   ObserverContext ctx_;
   obs::KineticTracker<D> tracker_;
-  double cut_;
+  DynScan dyn_scan_;
   std::array<double, kFitBins> fit_{};
   std::array<std::uint64_t, kBins> all_{}, minus_{}, plus_{};
   std::array<double, kBins> c1c2_{};
   std::uint64_t samples_ = 0;
-  std::array<double, kDyn> dyn_{};
+  double gn_sum_ = 0.0;  // sum of the reduced g_n
   std::uint64_t collisions_ = 0;
   // Cell sort of the static sample and the neighbour table, reused between samples.
   struct Neighbour {
