@@ -376,41 +376,120 @@ def _B_panel(ax, gp, names, title, label_fmt):
     return drawn
 
 
+CUTOFF_MARKERS = {"0p1": "v", "0p03": "<", "0p01": ">", "0p003": "^"}
+CUTOFF_SHIFT = 0.006  # alpha offset between the markers of consecutive cutoffs, so none hides another
+
+
+def _heavy_tailed(ax, gp, name, color, label):
+    """An average of 1/|v12.n| (B_n_0, chi_minus, ...): the plain mean, with its error bar only
+    where the point's verdict says it is meaningful (open circles without one), and the cutoff
+    scan NAME_cut0p1 ... NAME_cut0p003 as small markers of the same colour. Returns whether any
+    point was drawn."""
+    drawn = False
+    for meaningful in (True, False):
+        a, m, e = [], [], []
+        for p in gp:
+            o = p["observables"].get(name)
+            if o is None or not np.isfinite(o["mean"]) or o.get("stderr_meaningful", True) != meaningful:
+                continue
+            a.append(p["alpha"])
+            m.append(o["mean"])
+            e.append(o["stderr"] if np.isfinite(o["stderr"]) else 0.0)
+        if not a:
+            continue
+        if meaningful:
+            _errorbar(ax, np.array(a), np.array(m), np.array(e), fmt="o", color=color, label=label)
+        else:
+            ax.plot(a, m, "o", mfc="none", color=color, ms=6, label=None if a_labelled(ax, label) else label)
+        drawn = True
+    for j, (cut, marker) in enumerate(CUTOFF_MARKERS.items()):
+        a, m, e = vs_alpha(gp, f"{name}_cut{cut}")
+        if a.size:
+            _errorbar(ax, a + CUTOFF_SHIFT * (j + 1), m, e, fmt=marker, color=color, ms=3.5, alpha=0.7)
+            drawn = True
+    return drawn
+
+
+def a_labelled(ax, label):
+    return label in ax.get_legend_handles_labels()[1]
+
+
+def _cutoff_legend(ax):
+    """Legend entries for the open circles and the cutoff markers (grey)."""
+    ax.plot([], [], "o", mfc="none", color="0.4", ms=6, ls="none", label="open: no error bar (verdict)")
+    for cut, marker in CUTOFF_MARKERS.items():
+        ax.plot([], [], marker, color="0.4", ms=3.5, ls="none", label=f"cut {cut.replace('p', '.')} v_E")
+
+
+def _verdict_notes(gp, names):
+    """The verdicts that say an error bar is not meaningful, one line per (point, status)."""
+    out = []
+    for p in gp:
+        bad = sorted(n for n in names if not p["observables"].get(n, {}).get("stderr_meaningful", True))
+        if bad:
+            o = p["observables"][bad[0]]
+            out.append(f"alpha = {p['alpha']:g}: {', '.join(bad)}: {o['status']} ({o.get('reason', '')})")
+    return out
+
+
 def fig_B_nn(key, gp, tag):
     k = f"fig06_B_nn_{tag}"
     cap = (f"Fig. 6 ({kr.group_label(key)}). Reduced moments B_nn = M_nn(T)/M^E_nn(T_E) (eqs. Mnm, a4, a6) "
-           "for n = 1..4 against alpha; Enskog theory gives 1 (dashed). Exact checks: B_11 = omega/omega_E "
-           "(crosses, eq. a5) and B_33 = 1 (eq. B33).")
+           "for n = 0..4 against alpha; Enskog theory gives 1 (dashed). Exact checks: B_11 = omega/omega_E "
+           "(crosses, eq. a5) and B_33 = 1 (eq. B33). B_00 = chi(-)/chi_E (eq. B00) averages 1/|v12.n|: the "
+           "plain mean (circles; open, without error bar, where the verdict says the error bar is not "
+           "meaningful) and its cutoff scan (triangles: 1/|v12.n| replaced by 2/x_c below x_c = 0.1, 0.03, "
+           "0.01, 0.003 v_E).")
     names = [f"B_{n}_{n}" for n in range(1, 5)]
-    if not kr.has_any(gp, names):
+    if not kr.has_any(gp, names + ["B_0_0"]):
         return FigureResult(k, "B_nn", cap, skipped="no B_n_n observables")
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     _B_panel(ax, gp, names, r"$B_{nn}$", lambda n: f"B_{n[2]}{n[4]}")
+    if _heavy_tailed(ax, gp, "B_0_0", COLORS[len(names) % len(COLORS)], "B_00"):
+        _cutoff_legend(ax)
+        if max((p["observables"].get("B_0_0", {}).get("mean", 0.0) for p in gp), default=0.0) > 20:
+            ax.set_yscale("log")
     a, m, _ = vs_alpha(gp, "omega_over_omegaE")
     if a.size:
         ax.plot(a, m, "kx", label=r"$\omega/\omega_E$")
     _finish(ax, ylabel=r"$B_{nn}$")
     fig.tight_layout()
-    return FigureResult(k, f"Reduced moments B_nn, {kr.group_label(key)}", cap, fig)
+    return FigureResult(k, f"Reduced moments B_nn, {kr.group_label(key)}", cap, fig,
+                        notes=_verdict_notes(gp, ["B_0_0"]))
 
 
 def fig_B_0m_n0(key, gp, tag):
     k = f"fig07_B_0m_B_n0_{tag}"
     cap = (f"Fig. 7 ({kr.group_label(key)}). Left: B_0m (m = 0..4), weights |cos theta|^m; right: B_n0 "
            "(n = 0..4), weights g^n (eqs. Mnm, a4, a6). Enskog theory: 1 (dashed). B_00 = chi(-)/chi_E "
-           "(eq. B00, corrected) is heavy-tailed: its error bar is what the file gives (see the notes).")
+           "(eq. B00, corrected) and every B_n0 average g^n/|v12.n|: the plain mean (circles; open, without "
+           "error bar, where the verdict says the error bar is not meaningful) and its cutoff scan "
+           "(triangles: 1/|v12.n| replaced by 2/x_c below x_c = 0.1, 0.03, 0.01, 0.003 v_E).")
     left = [f"B_0_{m}" for m in range(5)]
     right = [f"B_{n}_0" for n in range(5)]
     if not kr.has_any(gp, left + right):
         return FigureResult(k, "B_0m, B_n0", cap, skipped="no B_0_m / B_n_0 observables")
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    _B_panel(a1, gp, left, r"$B_{0m}$", lambda n: f"B_0{n[4]}")
-    _B_panel(a2, gp, right, r"$B_{n0}$", lambda n: f"B_{n[2]}0")
+    _B_panel(a1, gp, left[1:], r"$B_{0m}$", lambda n: f"B_0{n[4]}")
+    _heavy_tailed(a1, gp, "B_0_0", COLORS[4 % len(COLORS)], "B_00")
+    if max((p["observables"].get("B_0_0", {}).get("mean", 0.0) for p in gp), default=0.0) > 20:
+        a1.set_yscale("log")
+    vmax = 0.0
+    for i, n in enumerate(right):
+        _heavy_tailed(a2, gp, n, COLORS[i % len(COLORS)], f"B_{n[2]}0")
+        vmax = max([vmax] + [p["observables"][n]["mean"] for p in gp if n in p["observables"]])
+    if kr.has_any(gp, [f"{n}_cut0p1" for n in right]):
+        _cutoff_legend(a2)
+    a2.axhline(1.0, color="k", ls="--", lw=1, label="Enskog: 1")
+    if vmax > 20:
+        a2.set_yscale("log")
+    a2.set_title(r"$B_{n0}$")
     _finish(a1, ylabel=r"$B_{0m}$")
     _finish(a2, ylabel=r"$B_{n0}$")
     fig.tight_layout()
-    notes = sorted({p["observables"][n]["note"] for p in gp for n in left + right
+    notes = sorted({p["observables"][n]["note"] for p in gp for n in left
                     if n in p["observables"] and p["observables"][n]["note"]})
+    notes += _verdict_notes(gp, right)
     return FigureResult(k, f"Reduced moments B_0m and B_n0, {kr.group_label(key)}", cap, fig, notes=notes)
 
 

@@ -5,7 +5,8 @@
     res["parameters"]["N"]                       # run options, as strings
     p = res["points"][0]                         # one dict per (alpha, phi) point
     p["alpha"], p["phi"], p["N"], p["K"]
-    p["observables"]["T_over_TE"]                # {"mean", "stderr", "samples", "note"}
+    p["observables"]["T_over_TE"]                # {"mean", "stderr", "samples", "note"[, "status",
+                                                 #  "reason", "stderr_meaningful"]}
     p["series"]["T_over_TE"]                     # [R, B] per-replica batch values (NaN-padded)
     p["arrays"]["g_r"]                           # [R, W] per-replica non-estimate rows (NaN-padded)
     p["histograms"]["P_b"]                       # Histogram: edges, counts, density, density_err
@@ -442,6 +443,10 @@ def read_point(grp, name=None):
                      "stderr": float(v[1]) if v.size > 1 else math.nan,
                      "samples": float(v[2]) if v.size > 2 else math.nan,
                      "note": _text(ds.attrs["note"]) if "note" in ds.attrs else ""}
+            if "status" in ds.attrs:  # the point's verdict on this statistic (docs/observables.md)
+                entry["status"] = _text(ds.attrs["status"])
+                entry["reason"] = _text(ds.attrs.get("reason", ""))
+                entry["stderr_meaningful"] = bool(_scalar(ds.attrs.get("stderr_meaningful", 1)))
             p["observables"][canonical_observable(key)] = entry
     # Observables present only as series get their mean and standard error from the series.
     for key, s in p["series"].items():

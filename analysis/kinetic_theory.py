@@ -459,6 +459,11 @@ PAPER_RECOLLISIONS = {  # alpha: (R0 %, R1 %)
 
 # ---- The kinetic-theory reference of each observable in the result file ----------------------
 
+# The cutoff scan of the averages of 1/|v12.n| (suffix _cutLABEL, cutoff in units of v_E;
+# include/kickgas/observables/common.hpp).
+CUTOFF_SCAN = (("0p1", 0.1), ("0p03", 0.03), ("0p01", 0.01), ("0p003", 0.003))
+
+
 def reference_value(name, alpha, phi, d, xi0_squared=None, T_over_TE=None, injection_factor=1.0):
     """(value, basis) of the kinetic-theory reference for the result-file observable `name` at
     (alpha, phi), or None when there is none. `basis` names the approximation and equation.
@@ -502,19 +507,22 @@ def reference_value(name, alpha, phi, d, xi0_squared=None, T_over_TE=None, injec
         "Gamma_over_GammaE": (float(injection_factor), "exact steady state: Gamma(T) = Gamma_E(T_E) (eq. B33), times the injection factor"),
         "p_over_pE": (1.0, "Enskog: p = p_E(T_E) (eqs. pressmc, T-Ensk)"),
         "pex_over_pexE": (1.0, "Enskog: B_22 = 1 (eq. B22, corrected)"),
-        "frac_gn_below_cut": (1.0 - math.exp(-0.005),
-                              "Enskog: P(|v12.n| < 0.1 v_E) = 1 - exp(-0.1^2/2) (flux-weighted normal component)"),
     }
+    for label, cut in CUTOFF_SCAN:
+        refs["frac_gn_below_" + label] = (1.0 - math.exp(-0.5 * cut * cut),
+                                          f"Enskog: P(|v12.n| < {cut:g} v_E) = 1 - exp(-x_c^2/2) "
+                                          "(flux-weighted normal component)")
     if driven and T_over_TE is not None and T_over_TE > 0:
         refs["Gamma_over_GammaE_T"] = (float(injection_factor) * float(T_over_TE) ** -1.5,
                                        "exact steady state: (T_E/T)^{3/2} at the measured T (eq. ratio-gamma)")
     if not driven:
         for key in ("T_over_TE", "omega_over_omegaE", "energy_balance", "Gamma_over_GammaE", "p_over_pE",
-                    "pex_over_pexE", "frac_gn_below_cut"):
+                    "pex_over_pexE") + tuple("frac_gn_below_" + label for label, _ in CUTOFF_SCAN):
             refs.pop(key)
-    if name.endswith("_raw"):
-        ref = reference_value(name[:-4], alpha, phi, d, xi0_squared, T_over_TE, injection_factor)
-        return None if ref is None else (ref[0], ref[1] + "; raw estimator")
+    for label, cut in CUTOFF_SCAN:
+        if name.endswith("_cut" + label):
+            ref = reference_value(name[:-len("_cut" + label)], alpha, phi, d, xi0_squared, T_over_TE, injection_factor)
+            return None if ref is None else (ref[0], ref[1] + f"; 1/|v12.n| regularised below {cut:g} v_E")
     if driven and xi0_squared is not None:
         refs["Gamma"] = (float(injection_factor) * float(xi0_squared),
                          "exact steady state: Gamma = m xi0^2 (eq. gammadef), times the injection factor")
