@@ -22,7 +22,7 @@ struct Cells {
   std::vector<double> counts;
 };
 
-// Log-likelihood of the multinomial counts with P(u < e) = e^gamma, and the Fisher information.
+// Log-likelihood of the multinomial counts of the cells when P(u < e) = e^gamma.
 double log_likelihood(const Cells& c, double gamma) {
   double L = 0.0, below = 0.0;  // below: e^gamma at the cell's lower edge
   for (std::size_t k = 0; k < c.upper.size(); ++k) {
@@ -33,6 +33,7 @@ double log_likelihood(const Cells& c, double gamma) {
   return L;
 }
 
+// Fisher information of n counts about gamma: n sum_k q_k'^2 / q_k, q_k the cell probabilities.
 double fisher_information(const Cells& c, double gamma, double n) {
   double info = 0.0, below = 0.0, dbelow = 0.0;
   for (std::size_t k = 0; k < c.upper.size(); ++k) {
@@ -51,6 +52,7 @@ SmallSpeedExponent fit_small_speed_exponent(const Histogram& h) {
   SmallSpeedExponent out;
   out.total = h.total();
   const int bins = static_cast<int>(h.counts.size());
+  if (bins == 0) return out;
   const double width = (h.hi - h.lo) / bins;  // in log10(x)
   // The bin whose upper edge is x = 10^-j, or -1 if 10^-j is not a bin edge inside the range.
   auto edge_bin = [&](int j) {
@@ -102,8 +104,19 @@ SmallSpeedExponent fit_small_speed_exponent(const Histogram& h) {
   double x1 = b - r * (b - a), x2 = a + r * (b - a);
   double f1 = log_likelihood(cells, std::exp(x1)), f2 = log_likelihood(cells, std::exp(x2));
   for (int it = 0; it < 100; ++it) {
-    if (f1 > f2) { b = x2; x2 = x1; f2 = f1; x1 = b - r * (b - a); f1 = log_likelihood(cells, std::exp(x1)); }
-    else { a = x1; x1 = x2; f1 = f2; x2 = a + r * (b - a); f2 = log_likelihood(cells, std::exp(x2)); }
+    if (f1 > f2) {  // the maximum is in [a, x2]
+      b = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = b - r * (b - a);
+      f1 = log_likelihood(cells, std::exp(x1));
+    } else {  // in [x1, b]
+      a = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = a + r * (b - a);
+      f2 = log_likelihood(cells, std::exp(x2));
+    }
   }
   const double gamma = std::exp(0.5 * (a + b));
   out.beta = gamma - 1.0;
@@ -111,6 +124,7 @@ SmallSpeedExponent fit_small_speed_exponent(const Histogram& h) {
   out.fitted = true;
   return out;
 }
+
 namespace {
 
 std::string fixed(double v, int digits) {
