@@ -50,7 +50,7 @@ def main():
                     obs = p["observables"]
                     status = "collapse (error)" if p.get("errors") else "ran"
                     rows.append((p["alpha"], p["phi"], guard, status, fmt(obs, "omega_over_omegaE"),
-                                 fmt(obs, "B_0_0"), fmt(obs, "b_coll"), fmt(obs, "R0")))
+                                 fmt(obs, "B_0_0_cut0p1"), fmt(obs, "b_coll"), fmt(obs, "R0")))
     print(f"N = {args.N}, K = {args.K} kicks per Enskog mean free time, production {args.production} "
           f"collisions per particle, 1 replica, 10 batches (errors: batch means).\n")
     print("| alpha | phi | guard | outcome | omega/omega_E | B00 | <b> | R0 |")
