@@ -7,7 +7,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <sstream>
+#include <utility>
 #include <stdexcept>
 #include <unistd.h>
 
@@ -144,8 +146,15 @@ std::string summary_table(const std::vector<PointResult>& points) {
     s << std::setw(14) << rate.str() << "\n";
     for (const auto& r : pt.replicas)
       if (r.outcome.failed) s << "  replica " << r.replica << " stopped: " << r.outcome.error << "\n";
-    for (const auto& [name, v] : verdicts)
-      if (!v.stderr_meaningful) s << "  " << name << ": " << v.status << " (" << v.reason << ")\n";
+    // Statistics without a meaningful error bar, one line per (status, reason): the heavy-tailed
+    // averages of a point share one diagnosis.
+    std::map<std::pair<std::string, std::string>, std::string> flagged;
+    for (const auto& [name, v] : verdicts) {
+      if (v.stderr_meaningful) continue;
+      std::string& names = flagged[{v.status, v.reason}];
+      names += (names.empty() ? "" : ", ") + name;
+    }
+    for (const auto& [why, names] : flagged) s << "  " << names << ": " << why.first << " (" << why.second << ")\n";
   }
   return s.str();
 }
