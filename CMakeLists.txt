@@ -39,6 +39,7 @@ add_library(kickgas_core
   src/commands.cpp
   src/checkpoint.cpp
   src/verdicts.cpp
+  src/target.cpp
   src/diagnose_heavy_tails.cpp
   src/diagnose_contact.cpp
   src/diagnose_batches.cpp

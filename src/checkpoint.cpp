@@ -25,7 +25,9 @@ std::uint64_t fnv1a(const std::string& s, std::uint64_t h = 0xcbf29ce484222325ul
 }  // namespace
 
 std::uint64_t config_fingerprint(const RunConfig& cfg) {
-  static const char* const ignored[] = {"output", "summary-json", "resume", "checkpoint-interval",
+  // target-stderr and max-walltime decide how many replicas run, never what a replica computes.
+  static const char* const ignored[] = {"output", "summary-json", "resume", "checkpoint-interval", "overwrite",
+                                        "target-stderr", "max-walltime",
                                         "progress-interval", "quiet", "config", "help"};
   std::uint64_t h = fnv1a(KICKGAS_VERSION);
   for (const auto& [key, value] : cfg.as_text) {

@@ -7,7 +7,10 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
+#include <cmath>
+#include <iomanip>
 #include <map>
+#include <sstream>
 #include <set>
 #include <tuple>
 #include <utility>
@@ -15,6 +18,7 @@
 #include "kickgas/config.hpp"
 #include "kickgas/result_file.hpp"
 #include "kickgas/results.hpp"
+#include "kickgas/target.hpp"
 
 namespace kickgas {
 
@@ -121,16 +125,20 @@ std::vector<std::string> shared_stream_warnings(const std::vector<PointResult>& 
 const std::vector<std::string>& merge_ignored_options() {
   static const std::vector<std::string> names{"alpha",       "phi",   "replicas",  "first-replica",
                                               "output",      "summary-json", "checkpoint-interval",
-                                              "resume",      "progress-interval", "quiet", "config"};
+                                              "resume",      "progress-interval", "quiet", "config",
+                                              "overwrite",   "target-stderr", "max-walltime"};
   return names;
 }
 
-std::vector<std::string> merge_result_files(const std::vector<std::string>& paths, const std::string& output) {
+std::vector<std::string> merge_result_files(const std::vector<std::string>& paths, const std::string& output,
+                                            bool overwrite) {
   if (paths.empty()) throw UsageError("no input files");
   {
+    std::error_code ec;
+    if (!overwrite && std::filesystem::exists(output, ec))
+      throw UsageError("-o " + output + ": the file exists; pass --overwrite to replace it");
     const std::filesystem::path p(output);
     const auto dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
-    std::error_code ec;
     if (!std::filesystem::is_directory(dir, ec))
       throw UsageError("-o " + output + ": directory '" + dir.string() + "' does not exist");
   }
@@ -272,14 +280,20 @@ int summary_command(int argc, const char* const* argv) {
 }
 
 int merge_command(int argc, const char* const* argv) {
-  const char* usage = "usage: kickgas merge -o OUT.h5 IN.h5 [IN.h5 ...]";
+  const char* usage = "usage: kickgas merge [--overwrite] -o OUT.h5 IN.h5 [IN.h5 ...]";
   std::string output;
+  bool overwrite = false;
   std::vector<std::string> inputs;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     if (a == "--help" || a == "-h") {
-      std::cout << usage << "\n  merges result files of separate jobs (disjoint replicas of the same configuration)\n";
+      std::cout << usage << "\n  merges result files of separate jobs (disjoint replicas of the same configuration);\n"
+                            "  an existing OUT.h5 is refused unless --overwrite is given\n";
       return 0;
+    }
+    if (a == "--overwrite") {
+      overwrite = true;
+      continue;
     }
     if (a == "-o" || a == "--output") {
       if (k + 1 >= argc) {
@@ -302,7 +316,7 @@ int merge_command(int argc, const char* const* argv) {
     return 2;
   }
   try {
-    for (const auto& w : merge_result_files(inputs, output)) std::cerr << "kickgas merge: warning: " << w << "\n";
+    for (const auto& w : merge_result_files(inputs, output, overwrite)) std::cerr << "kickgas merge: warning: " << w << "\n";
   } catch (const UsageError& e) {
     std::cerr << "kickgas merge: error: " << e.what() << "\n";
     return 2;
@@ -311,6 +325,123 @@ int merge_command(int argc, const char* const* argv) {
     return 4;
   }
   return 0;
+}
+
+int plan_command(int argc, const char* const* argv) {
+  const char* usage = "usage: kickgas plan PILOT.h5 --target-stderr NAME=REL[,...] [--replicas R] [--ranks P] [--json]";
+  std::string pilot, targets_text;
+  int first_round = 0, ranks = 1;
+  bool json = false;
+  const auto positive_int = [&](const std::string& option, const char* text, int& out) {
+    int v = 0;
+    const std::string t = text;
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (r.ec != std::errc() || r.ptr != t.data() + t.size() || v < 1 || v > kTargetMaxReplicas)
+      throw UsageError(option + " " + t + ": allowed an integer 1 <= n <= " + std::to_string(kTargetMaxReplicas));
+    out = v;
+  };
+  std::vector<TargetStderr> targets;
+  try {
+    for (int k = 1; k < argc; ++k) {
+      const std::string a = argv[k];
+      if (a == "--help" || a == "-h") {
+        std::cout << usage << "\n"
+                     "  predicts the replicas and core-hours `kickgas run --target-stderr` needs, from a pilot run's\n"
+                     "  result file of the same configuration: per point, the SE scales as 1/sqrt(replicas) and a\n"
+                     "  replica costs what it cost in the pilot (its wall_seconds). --replicas: the target run's\n"
+                     "  first round (default: the pilot's replicas); --ranks: for the wall-time estimate.\n";
+        return 0;
+      }
+      const bool has_value = k + 1 < argc;
+      if (a == "--target-stderr" || a == "--replicas" || a == "--ranks") {
+        if (!has_value) throw UsageError(a + " needs a value");
+        const char* v = argv[++k];
+        if (a == "--target-stderr") targets_text = v;
+        else if (a == "--replicas") positive_int(a, v, first_round);
+        else positive_int(a, v, ranks);
+      } else if (a == "--json") {
+        json = true;
+      } else if (!a.empty() && a[0] == '-') {
+        throw UsageError("unknown option '" + a + "'");
+      } else if (pilot.empty()) {
+        pilot = a;
+      } else {
+        throw UsageError("one pilot file expected, got " + pilot + " and " + a);
+      }
+    }
+    if (pilot.empty()) throw UsageError("no pilot result file");
+    if (targets_text.empty()) throw UsageError("--target-stderr is required");
+    targets = parse_target_stderr(targets_text);
+  } catch (const UsageError& e) {
+    std::cerr << "kickgas plan: error: " << e.what() << " (" << usage << ")\n";
+    return 2;
+  }
+  std::vector<PointResult> points;
+  RunConfigParams params;
+  try {
+    points = read_result_file(pilot, params);
+  } catch (const std::exception& e) {
+    std::cerr << "kickgas plan: error: cannot read " << e.what() << "\n";
+    return 2;
+  }
+  double total_core_seconds = 0.0;
+  std::ostringstream text, js;
+  js.precision(6);
+  js << "{\"pilot\": \"" << pilot << "\", \"points\": [";
+  text << std::left << std::setw(7) << "alpha" << std::setw(7) << "phi" << std::setw(8) << "pilot_R" << std::setw(9)
+       << "plan_R" << std::setw(14) << "core-s/repl" << std::setw(12) << "core-hours" << "targets (relative stderr now -> target)\n";
+  int status = 0;
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    const PointResult& pt = points[p];
+    const int n0 = static_cast<int>(pt.replicas.size());
+    const PointTarget a = assess_target(pt, targets);
+    double wall = 0.0;
+    std::uint64_t production = 0;
+    for (const auto& r : pt.replicas) {
+      wall += r.outcome.wall_seconds;
+      production += r.outcome.collisions;
+    }
+    const double per_replica = n0 > 0 ? wall / n0 : 0.0;
+    const int start = first_round > 0 ? first_round : std::max(n0, 1);
+    const int replicas = std::max(start, a.replicas_needed);
+    const double core_seconds = replicas * per_replica;
+    total_core_seconds += core_seconds;
+    text << std::left << std::setw(7) << pt.model.alpha << std::setw(7) << pt.model.phi << std::setw(8) << n0
+         << std::setw(9) << replicas << std::setw(14) << std::setprecision(3) << per_replica << std::setw(12)
+         << core_seconds / 3600.0;
+    js << (p ? ",\n  " : "\n  ") << "{\"alpha\": " << pt.model.alpha << ", \"phi\": " << pt.model.phi
+       << ", \"pilot_replicas\": " << n0 << ", \"replicas\": " << replicas << ", \"core_seconds_per_replica\": "
+       << per_replica << ", \"core_seconds\": " << core_seconds << ", \"resolved\": " << (a.resolved ? "true" : "false")
+       << ", \"targets\": {";
+    for (std::size_t k = 0; k < a.checks.size(); ++k) {
+      const auto& c = a.checks[k];
+      // The figure of merit: SE sqrt(production collisions), constant when the SE is set by statistics.
+      const double merit = c.stderr_of_mean * std::sqrt(static_cast<double>(production));
+      text << (k ? ", " : "") << c.name << " " << std::setprecision(3) << c.relative << " -> " << c.target;
+      if (!c.resolved) text << " (not resolved by the pilot)";
+      js << (k ? ", " : "") << "\"" << c.name << "\": {\"target\": " << c.target << ", \"relative_stderr\": "
+         << (std::isfinite(c.relative) ? shortest(c.relative) : "null") << ", \"stderr_sqrt_collisions\": "
+         << (std::isfinite(merit) ? shortest(merit) : "null") << ", \"replicas_needed\": " << c.replicas_needed << "}";
+    }
+    text << "\n";
+    js << "}}";
+    if (!a.resolved) {
+      std::cerr << "kickgas plan: error: at alpha=" << shortest(pt.model.alpha) << " phi=" << shortest(pt.model.phi)
+                << " the pilot does not resolve every target (absent, or mean within " << kResolvedMeanStderrs
+                << " standard errors of 0): a longer pilot or another observable is needed\n";
+      status = 2;
+    }
+  }
+  js << "\n], \"core_seconds\": " << total_core_seconds << ", \"core_hours\": " << total_core_seconds / 3600.0
+     << ", \"ranks\": " << ranks << ", \"wall_seconds\": " << total_core_seconds / ranks << "}\n";
+  if (json) {
+    std::cout << js.str();
+  } else {
+    std::cout << text.str() << "total: " << std::setprecision(3) << total_core_seconds / 3600.0 << " core-hours ("
+              << total_core_seconds << " core-seconds); on " << ranks << " rank(s) about " << total_core_seconds / ranks
+              << " s of wall time (plus the rounds' waits)\n";
+  }
+  return status;
 }
 
 }  // namespace kickgas

@@ -8,6 +8,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "kickgas/checkpoint.hpp"
 #include "kickgas/observables/registry.hpp"
 
 namespace po = boost::program_options;
@@ -74,7 +75,7 @@ ModelParams RunConfig::point_model(int p) const {
 
 bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
   std::string alphas = "0.9", phis = "0.2", observables, drive = "auto", kick_scheme = "synchronous",
-              lattice = "hexagonal", config_file, guard = "none", snapshot_times;
+              lattice = "hexagonal", config_file, guard = "none", snapshot_times, target_stderr;
   bool keep_mean_kick = false;
   po::options_description opts("kickgas run options (units: sigma = m = T_E = 1)");
   // clang-format off
@@ -109,7 +110,10 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
     ("tc-time", po::value(&cfg.control.guard.tc_time)->default_value(0.0), "tc: elastic when either particle collided within this time (sigma sqrt(m/T_E)); > 0 for tc")
     ("collapse-burst-limit", po::value(&cfg.control.collapse_burst_limit)->default_value(20000), "watchdog: this many collisions within 1e-9 time units is inelastic collapse (an error); 100 <= n <= 1e9")
     ("summary-json", po::value(&cfg.summary_json), "write the summary JSON here")
-    ("output", po::value(&cfg.output), "write the HDF5 result file here")
+    ("output", po::value(&cfg.output), "write the HDF5 result file here (an existing file is refused without --overwrite)")
+    ("overwrite", po::bool_switch(&cfg.overwrite), "--output may replace an existing file")
+    ("target-stderr", po::value(&target_stderr), "NAME=REL[,NAME=REL...]: add replicas, in rounds, until the standard error of each named series' mean is at most REL |mean| at every point (--replicas: the first round); REL > 0")
+    ("max-walltime", po::value(&cfg.max_walltime)->default_value(0.0), "seconds: replicas stop at this wall time, the finished ones are written and the exit status is 6 (0: no limit); >= 0")
     ("checkpoint-interval", po::value(&cfg.checkpoint_interval)->default_value(0.0), "seconds between checkpoints (0: only on SIGTERM/SIGUSR1); >= 0")
     ("resume", po::bool_switch(&cfg.resume), "continue from the checkpoints of an interrupted run with the same configuration")
     ("progress-interval", po::value(&cfg.progress_interval)->default_value(10.0), "seconds between progress reports on rank 0; > 0")
@@ -119,7 +123,12 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
   try {
     po::store(po::parse_command_line(argc, argv, opts), vm);
     if (vm.count("help")) {
-      std::cout << "usage: kickgas run [options]\n\n" << opts << "\n";
+      std::cout << "usage: kickgas run [options]\n\n" << opts << "\n"
+                << "exit status: 0 done (with --target-stderr: every target reached); 2 bad input (nothing written);\n"
+                   "  3 a replica stopped with an error (the other results are written); 4 I/O error;\n"
+                   "  5 interrupted by SIGTERM/SIGUSR1 (checkpoints written: rerun with --resume);\n"
+                   "  6 --max-walltime reached first (the finished replicas are written, the others checkpointed:\n"
+                   "    rerun with --resume and a larger --max-walltime to continue)\n";
       return false;
     }
     if (vm.count("config")) {
@@ -168,6 +177,9 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
   require("pair-list-skin", c.pair_list_skin, c.pair_list_skin >= 0.0 && c.pair_list_skin <= 2.0, "0 (off) <= x <= 2");
   require("checkpoint-interval", cfg.checkpoint_interval, cfg.checkpoint_interval >= 0.0, ">= 0");
   require("progress-interval", cfg.progress_interval, cfg.progress_interval > 0.0, "> 0");
+  require("max-walltime", cfg.max_walltime, cfg.max_walltime >= 0.0 && std::isfinite(cfg.max_walltime),
+          ">= 0 seconds (0: no limit)");
+  if (vm.count("target-stderr")) cfg.target_stderr = parse_target_stderr(target_stderr);
 
   if (kick_scheme == "synchronous") m.kick_scheme = KickScheme::Synchronous;
   else if (kick_scheme == "poisson") m.kick_scheme = KickScheme::Poisson;
@@ -227,6 +239,12 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
   require_writable_parent("output", cfg.output);
   if (cfg.resume && cfg.output.empty())
     throw UsageError("--resume needs --output (checkpoints live beside the result file)");
+  // A repeated command must not destroy a finished run. --resume continues a run whose result
+  // file exists only when that run left checkpoints (it ran out of wall time).
+  std::error_code ec;
+  if (!cfg.output.empty() && !cfg.overwrite && std::filesystem::exists(cfg.output, ec) &&
+      !(cfg.resume && std::filesystem::is_directory(checkpoint_dir(cfg.output), ec)))
+    throw UsageError("--output " + cfg.output + ": the file exists; pass --overwrite to replace it");
   return true;
 }
 

@@ -7,7 +7,9 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -19,6 +21,7 @@
 #include "kickgas/results.hpp"
 #include "kickgas/run.hpp"
 #include "kickgas/serialize.hpp"
+#include "kickgas/target.hpp"
 
 namespace kickgas {
 
@@ -33,7 +36,7 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 constexpr int kProgressTag = 71;
-enum ExitStatus { kDone = 0, kBadInput = 2, kReplicaFailed = 3, kIoError = 4, kInterrupted = 5 };
+enum ExitStatus { kDone = 0, kBadInput = 2, kReplicaFailed = 3, kIoError = 4, kInterrupted = 5, kOutOfTime = 6 };
 
 struct Task {
   int point;
@@ -85,6 +88,11 @@ class ProgressBoard {
  public:
   ProgressBoard(int ranks, double total, bool quiet) : per_rank_(ranks), total_(total), quiet_(quiet) {}
   void set(int rank, const Progress& p) { per_rank_[rank] = p; }
+  // A new round of tasks: its collisions count towards the total; no rank has finished it.
+  void start_round(double collisions) {
+    total_ += collisions;
+    for (auto& p : per_rank_) p.finished = 0.0;
+  }
   // Rank 0: takes in every progress message that has arrived.
   void drain() {
     int flag = 1;
@@ -121,6 +129,13 @@ class ProgressBoard {
 
 }  // namespace
 
+// The ensemble is run in rounds. Round 1 runs the configured replicas of every point; in target
+// mode (--target-stderr), at the end of each round every rank has every outcome, assesses every
+// point from its merged statistics alone and adds replicas (numbered on from the last) to the
+// points short of their target. Replica k of point p always has the streams (seed, p, k), and the
+// decisions read only the merged statistics, so the rounds, and the numbers, never depend on the
+// number of ranks. --max-walltime stops the replicas that are running (at a window boundary, with
+// a checkpoint) and writes the finished ones.
 int run_command(int argc, const char* const* argv) {
   int rank = 0, ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
@@ -137,27 +152,30 @@ int run_command(int argc, const char* const* argv) {
   std::signal(SIGUSR1, request_stop);
   const auto wall0 = Clock::now();
   const bool checkpointing = !cfg.output.empty();
+  const bool target_mode = !cfg.target_stderr.empty();
   const std::uint64_t fingerprint = config_fingerprint(cfg);
   if (checkpointing && rank == 0) std::filesystem::create_directories(checkpoint_dir(cfg.output));
   MPI_Barrier(MPI_COMM_WORLD);
+  const auto out_of_time = [&] { return cfg.max_walltime > 0 && seconds_since(wall0) >= cfg.max_walltime; };
 
-  // Tasks in (point, replica) order; rank r runs tasks r, r + P, r + 2P, ... The result never
-  // depends on this assignment: every replica has its own random streams.
-  std::vector<Task> tasks;
-  double total = 0.0;
+  std::vector<std::uint64_t> task_collisions(cfg.points());  // equilibration + production, per replica
+  std::vector<PointResult> points(cfg.points());
   for (int p = 0; p < cfg.points(); ++p) {
     const ModelParams m = cfg.point_model(p);
-    const auto target = static_cast<std::uint64_t>(cfg.control.equilibration * m.N) +
-                        static_cast<std::uint64_t>(cfg.control.production * m.N / cfg.control.batches) *
-                            static_cast<std::uint64_t>(cfg.control.batches);
-    for (int r = 0; r < cfg.replicas; ++r) {
-      tasks.push_back({p, cfg.first_replica + r, target});
-      total += static_cast<double>(target);
-    }
+    task_collisions[p] = static_cast<std::uint64_t>(cfg.control.equilibration * m.N) +
+                         static_cast<std::uint64_t>(cfg.control.production * m.N / cfg.control.batches) *
+                             static_cast<std::uint64_t>(cfg.control.batches);
+    points[p].index = p;
+    points[p].model = m;
+    points[p].units = derive_units(m);
   }
-  ProgressBoard board(ranks, total, cfg.quiet);
+  std::vector<int> planned(cfg.points(), cfg.replicas);  // replicas each point is to have
+  std::vector<int> started(cfg.points(), 0);             // replicas given to a round so far
+
+  ProgressBoard board(ranks, 0.0, cfg.quiet);
   Progress mine;
   auto last_report = Clock::now(), last_checkpoint = Clock::now();
+  double done_before = 0.0;  // collisions of this rank's finished tasks, all rounds
   const auto report_progress = [&](double done_now, bool final_message) {
     Progress p = mine;
     p.done = done_now;
@@ -172,117 +190,221 @@ int run_command(int argc, const char* const* argv) {
     }
   };
 
-  ByteWriter outcomes;
-  int exit_status = kDone;
-  double done_before = 0.0;  // collisions of this rank's finished tasks
-  try {
-    for (std::size_t t = rank; t < tasks.size() && !g_stop_requested; t += ranks) {
-      const Task& task = tasks[t];
-      const ModelParams m = cfg.point_model(task.point);
-      const StreamKey key{cfg.seed, static_cast<std::uint32_t>(task.point), static_cast<std::uint32_t>(task.replica)};
-      Replica replica(m, cfg.control, key);
-      const std::string ckpt = checkpointing ? checkpoint_path(cfg.output, task.point, task.replica) : "";
-      if (checkpointing && cfg.resume) {
-        if (auto payload = read_checkpoint(ckpt, fingerprint)) {
-          ByteReader rd(payload->data(), payload->size());
-          replica.load_checkpoint(rd);
-        }
+  int rounds = 0;
+  double reduce_seconds = 0.0;
+  bool stopped_by_walltime = false;
+  std::vector<PointTarget> assessment(cfg.points());
+  while (true) {
+    // Tasks in (point, replica) order; rank r runs tasks r, r + P, r + 2P, ... of the round.
+    std::vector<Task> tasks;
+    double round_total = 0.0;
+    for (int p = 0; p < cfg.points(); ++p)
+      for (int k = started[p]; k < planned[p]; ++k) {
+        tasks.push_back({p, cfg.first_replica + k, task_collisions[p]});
+        round_total += static_cast<double>(task_collisions[p]);
       }
-      const auto save = [&] {
-        if (!checkpointing) return;
-        ByteWriter w;
-        replica.save_checkpoint(w);
-        write_checkpoint(ckpt, fingerprint, w.bytes);
-        last_checkpoint = Clock::now();
-      };
-      while (!replica.advance([&] {
-        return g_stop_requested || seconds_since(last_report) >= cfg.progress_interval ||
-               (cfg.checkpoint_interval > 0 && seconds_since(last_checkpoint) >= cfg.checkpoint_interval);
-      })) {
-        if (g_stop_requested) break;
-        if (cfg.checkpoint_interval > 0 && seconds_since(last_checkpoint) >= cfg.checkpoint_interval) save();
-        if (seconds_since(last_report) >= cfg.progress_interval) {
-          report_progress(done_before + static_cast<double>(replica.collisions_done()), false);
-          last_report = Clock::now();
+    if (tasks.empty()) break;
+    started = planned;
+    ++rounds;
+    board.start_round(round_total);
+
+    ByteWriter outcomes;
+    int exit_status = kDone;
+    bool timed_out = false;
+    try {
+      for (std::size_t t = rank; t < tasks.size() && !g_stop_requested; t += ranks) {
+        if (out_of_time()) {
+          timed_out = true;
+          break;
         }
+        const Task& task = tasks[t];
+        const ModelParams m = cfg.point_model(task.point);
+        const StreamKey key{cfg.seed, static_cast<std::uint32_t>(task.point), static_cast<std::uint32_t>(task.replica)};
+        Replica replica(m, cfg.control, key);
+        const std::string ckpt = checkpointing ? checkpoint_path(cfg.output, task.point, task.replica) : "";
+        if (checkpointing && cfg.resume) {
+          if (auto payload = read_checkpoint(ckpt, fingerprint)) {
+            ByteReader rd(payload->data(), payload->size());
+            replica.load_checkpoint(rd);
+          }
+        }
+        const auto save = [&] {
+          if (!checkpointing) return;
+          ByteWriter w;
+          replica.save_checkpoint(w);
+          write_checkpoint(ckpt, fingerprint, w.bytes);
+          last_checkpoint = Clock::now();
+        };
+        while (!replica.advance([&] {
+          return g_stop_requested || out_of_time() || seconds_since(last_report) >= cfg.progress_interval ||
+                 (cfg.checkpoint_interval > 0 && seconds_since(last_checkpoint) >= cfg.checkpoint_interval);
+        })) {
+          if (g_stop_requested || out_of_time()) break;
+          if (cfg.checkpoint_interval > 0 && seconds_since(last_checkpoint) >= cfg.checkpoint_interval) save();
+          if (seconds_since(last_report) >= cfg.progress_interval) {
+            report_progress(done_before + static_cast<double>(replica.collisions_done()), false);
+            last_report = Clock::now();
+          }
+        }
+        save();  // finished: the outcome, so a resumption skips this task; stopped: where it is
+        if (!replica.finished()) {
+          timed_out = !g_stop_requested;
+          break;
+        }
+        done_before += static_cast<double>(task.target);
+        outcomes.put<std::uint64_t>(t);
+        write_outcome(outcomes, replica.outcome());
       }
-      save();  // finished: the outcome, so a resumption skips this task; stopped: where it is
-      if (!replica.finished()) break;
-      done_before += static_cast<double>(task.target);
-      outcomes.put<std::uint64_t>(t);
-      write_outcome(outcomes, replica.outcome());
+    } catch (const UsageError& e) {
+      std::cerr << "kickgas run: error: " << e.what() << "\n";
+      exit_status = kBadInput;
+    } catch (const std::exception& e) {
+      std::cerr << "kickgas run: error on rank " << rank << ": " << e.what() << "\n";
+      exit_status = kIoError;
     }
-  } catch (const UsageError& e) {
-    std::cerr << "kickgas run: error: " << e.what() << "\n";
-    exit_status = kBadInput;
-  } catch (const std::exception& e) {
-    std::cerr << "kickgas run: error on rank " << rank << ": " << e.what() << "\n";
-    exit_status = kIoError;
-  }
-  mine.stopped = (g_stop_requested || exit_status != kDone) ? 1.0 : 0.0;
-  report_progress(done_before, true);
-  if (rank == 0) {
-    while (!board.all_finished()) {
-      board.drain();
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    mine.stopped = (g_stop_requested || timed_out || exit_status != kDone) ? 1.0 : 0.0;
+    report_progress(done_before, true);
+    if (rank == 0) {
+      while (!board.all_finished()) {
+        board.drain();
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    }
+    int status = exit_status, worst = 0;
+    if (status == kDone && g_stop_requested) status = kInterrupted;
+    MPI_Allreduce(&status, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    if (worst != kDone) {
+      if (rank == 0 && worst == kInterrupted)
+        std::cerr << "kickgas run: interrupted; checkpoints are in " << checkpoint_dir(cfg.output)
+                  << " - run the same command with --resume to continue\n";
+      return worst;
+    }
+    int any_timed_out = 0, mine_timed_out = timed_out ? 1 : 0;
+    MPI_Allreduce(&mine_timed_out, &any_timed_out, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+
+    // Reduction: every rank gets every outcome of the round; each point's rows in replica order.
+    const auto reduce0 = Clock::now();
+    const std::vector<char> all = allgather_bytes(outcomes.bytes, ranks);
+    std::map<std::size_t, ReplicaRow> rows;  // by task index, i.e. in (point, replica) order
+    ByteReader rd(all.data(), all.size());
+    while (!rd.done()) {
+      const auto t = rd.get<std::uint64_t>();
+      ReplicaRow& row = rows[t];
+      row.replica = tasks[t].replica;
+      row.rank = static_cast<int>(t % static_cast<std::size_t>(ranks));
+      row.outcome = read_outcome(rd);
+    }
+    for (auto& [t, row] : rows) points[tasks[t].point].replicas.push_back(std::move(row));
+    bool any_failed = false;
+    for (auto& pt : points) {
+      merge_replicas(pt);
+      for (const auto& r : pt.replicas) any_failed = any_failed || r.outcome.failed;
+    }
+    reduce_seconds += seconds_since(reduce0);
+    if (any_timed_out) {
+      stopped_by_walltime = true;
+      break;
+    }
+    if (!target_mode || any_failed) break;
+
+    // The sync point: the same decisions on every rank, from the merged statistics alone.
+    std::string refusal;
+    for (const auto& t : cfg.target_stderr) {
+      bool known = false;
+      for (const auto& pt : points) known = known || pt.merged.series.count(t.name) > 0;
+      if (!known) {
+        std::string names;
+        for (const auto& [name, values] : points.front().merged.series)
+          if (!is_performance_series(name)) names += (names.empty() ? "" : ", ") + name;
+        refusal = "--target-stderr: unknown observable '" + t.name + "' (the series of this run: " + names +
+                  "; --observables switches more on)";
+        break;
+      }
+    }
+    for (int p = 0; p < cfg.points() && refusal.empty(); ++p) {
+      assessment[p] = assess_target(points[p], cfg.target_stderr);
+      for (const auto& c : assessment[p].checks)
+        if (!c.resolved) {
+          refusal = "--target-stderr " + c.name + "=" + number(c.target) + ": at alpha=" + number(points[p].model.alpha) +
+                    " phi=" + number(points[p].model.phi) + " the mean " + number(c.mean) + " is within " +
+                    number(kResolvedMeanStderrs) + " standard errors (" + number(c.stderr_of_mean) +
+                    ") of 0, so a relative standard error is undefined; drop it, or raise --replicas so that the "
+                    "first round resolves it";
+          break;
+        }
+      planned[p] = next_round_replicas(static_cast<int>(points[p].replicas.size()), assessment[p]);
+    }
+    if (!refusal.empty()) {
+      if (rank == 0) {
+        std::cerr << "kickgas run: error: " << refusal << "\n";
+        if (checkpointing)
+          std::cerr << "kickgas run: the finished replicas are kept in " << checkpoint_dir(cfg.output)
+                    << ": correct --target-stderr and add --resume to reuse them\n";
+      }
+      return kBadInput;
     }
   }
   const double compute_seconds = seconds_since(wall0);
-  int status = exit_status, worst = 0;
-  if (status == kDone && g_stop_requested) status = kInterrupted;
-  MPI_Allreduce(&status, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-  if (worst != kDone) {
-    if (rank == 0 && worst == kInterrupted)
-      std::cerr << "kickgas run: interrupted; checkpoints are in " << checkpoint_dir(cfg.output)
-                << " - run the same command with --resume to continue\n";
-    return worst;
-  }
-
-  // Reduction: every rank gets every outcome, merged per point in replica order.
-  const auto reduce0 = Clock::now();
-  const std::vector<char> all = allgather_bytes(outcomes.bytes, ranks);
-  std::vector<PointResult> points(cfg.points());
-  for (int p = 0; p < cfg.points(); ++p) {
-    points[p].index = p;
-    points[p].model = cfg.point_model(p);
-    points[p].units = derive_units(points[p].model);
-    points[p].replicas.resize(cfg.replicas);
-  }
-  ByteReader rd(all.data(), all.size());
-  while (!rd.done()) {
-    const auto t = rd.get<std::uint64_t>();
-    auto& row = points[tasks[t].point].replicas[tasks[t].replica - cfg.first_replica];
-    row.replica = tasks[t].replica;
-    row.rank = static_cast<int>(t % static_cast<std::size_t>(ranks));
-    row.outcome = read_outcome(rd);
-  }
   bool any_failed = false;
-  for (auto& pt : points) {
-    merge_replicas(pt);
+  for (const auto& pt : points)
     for (const auto& r : pt.replicas) any_failed = any_failed || r.outcome.failed;
-  }
-  const double reduce_seconds = seconds_since(reduce0);
+  if (target_mode)
+    for (int p = 0; p < cfg.points(); ++p) assessment[p] = assess_target(points[p], cfg.target_stderr);
 
   ResultFileStats io;
   int io_failed = 0;
   if (!cfg.output.empty()) {
     try {
-      io = write_result_file(MPI_COMM_WORLD, cfg.output, cfg, points);
+      RunConfigParams params = run_config_params(cfg);
+      for (const auto& pt : points)
+        if (static_cast<std::int64_t>(pt.replicas.size()) != params.replicas_per_point) params.replicas_per_point = 0;
+      io = write_result_file(MPI_COMM_WORLD, cfg.output, params, points);
     } catch (const std::exception& e) {
       if (rank == 0) std::cerr << "kickgas run: error writing " << cfg.output << ": " << e.what() << "\n";
       io_failed = 1;
     }
   }
-  if (rank != 0) return io_failed ? kIoError : (any_failed ? kReplicaFailed : kDone);
+  const auto final_status = [&] {
+    if (io_failed) return kIoError;
+    if (any_failed) return kReplicaFailed;
+    return stopped_by_walltime ? kOutOfTime : kDone;
+  };
+  if (rank != 0) return final_status();
 
   std::cout << summary_table(points);
+  if (target_mode) {
+    for (int p = 0; p < cfg.points(); ++p)
+      for (const auto& c : assessment[p].checks)
+        std::cout << "  target " << c.name << " at alpha=" << points[p].model.alpha << " phi=" << points[p].model.phi
+                  << ": relative stderr " << std::setprecision(3) << c.relative << " (target " << c.target << ", "
+                  << points[p].replicas.size() << " replicas) " << (c.reached ? "reached" : "NOT reached") << "\n";
+  }
+  std::vector<std::string> point_members(cfg.points());
+  for (int p = 0; p < cfg.points(); ++p) {
+    double core_seconds = 0.0;
+    for (const auto& r : points[p].replicas) core_seconds += r.outcome.wall_seconds;
+    std::ostringstream m;
+    m.precision(17);
+    m << "\"core_seconds\": " << core_seconds << ", \"collisions_with_equilibration\": "
+      << task_collisions[p] * points[p].replicas.size();
+    if (target_mode) m << ", " << target_json(assessment[p]);
+    point_members[p] = m.str();
+  }
+  std::ostringstream run_member;
+  run_member << "\"mode\": \"" << (target_mode ? "target" : "fixed") << "\", \"rounds\": " << rounds
+             << ", \"stopped_by_walltime\": " << (stopped_by_walltime ? "true" : "false")
+             << ", \"machine_dependent\": " << (stopped_by_walltime ? "true" : "false");
+  if (stopped_by_walltime)
+    run_member << ", \"note\": \"cut by --max-walltime " << number(cfg.max_walltime)
+               << " s: which replicas finished depends on the machine's speed and load, so these numbers are not "
+                  "reproducible; rerun with --resume and a larger --max-walltime to continue\"";
   try {
-    if (!cfg.summary_json.empty()) write_file_atomically(cfg.summary_json, summary_json(points));
+    if (!cfg.summary_json.empty()) write_file_atomically(cfg.summary_json, summary_json(points, point_members, run_member.str()));
   } catch (const std::exception& e) {
     std::cerr << "kickgas run: error: " << e.what() << "\n";
     return kIoError;
   }
-  // The run summary: cost per rank, imbalance, and the share of reduction and I/O.
+  // The run summary: cost per rank, imbalance, and the share of I/O.
   const double wall = seconds_since(wall0);
   double busy_max = 0.0, busy_sum = 0.0;
   for (const auto& p : board.ranks()) {
@@ -291,8 +413,8 @@ int run_command(int argc, const char* const* argv) {
   }
   const double imbalance = busy_sum > 0 ? busy_max / (busy_sum / ranks) - 1.0 : 0.0;
   if (!cfg.quiet) {
-    std::fprintf(stderr, "kickgas: run summary: %d rank(s), wall %.2f s (compute %.2f s)\n", ranks, wall,
-                 compute_seconds);
+    std::fprintf(stderr, "kickgas: run summary: %d rank(s), %d round(s), wall %.2f s (compute %.2f s)\n", ranks,
+                 rounds, wall, compute_seconds);
     for (int r = 0; r < ranks; ++r) {
       const auto& p = board.ranks()[r];
       std::fprintf(stderr, "  rank %d: %.3g collisions in %.2f s = %.3g collisions/s\n", r, p.done, p.busy,
@@ -303,12 +425,18 @@ int run_command(int argc, const char* const* argv) {
                  reduce_seconds, io.seconds, 100.0 * (reduce_seconds + io.seconds) / wall,
                  static_cast<unsigned long long>(io.noncollective_transfers));
   }
-  if (checkpointing && !io_failed) {
+  if (stopped_by_walltime) {
+    std::cerr << "kickgas run: --max-walltime " << cfg.max_walltime << " s reached after " << rounds
+              << " round(s); the finished replicas are written"
+              << (checkpointing ? "; the others are checkpointed in " + checkpoint_dir(cfg.output) +
+                                      ": rerun with --resume (and a larger --max-walltime) to continue"
+                                : "")
+              << "\n";
+  } else if (checkpointing && !io_failed) {
     std::error_code ec;
     std::filesystem::remove_all(checkpoint_dir(cfg.output), ec);
   }
-  if (io_failed) return kIoError;
-  return any_failed ? kReplicaFailed : kDone;
+  return final_status();
 }
 
 }  // namespace kickgas

@@ -11,7 +11,8 @@ namespace {
 void usage(std::ostream& out) {
   out << "usage: kickgas run [options]              simulate (kickgas run --help lists the options)\n"
          "       kickgas summary RESULT.h5 [--json]  print the summary of a result file\n"
-         "       kickgas merge -o OUT.h5 IN.h5 ...   combine the results of separate jobs\n";
+         "       kickgas merge -o OUT.h5 IN.h5 ...   combine the results of separate jobs\n"
+         "       kickgas plan PILOT.h5 --target-stderr NAME=REL,...  core-hours a target run needs\n";
 }
 }  // namespace
 
@@ -30,6 +31,8 @@ int main(int argc, char** argv) {
     status = kickgas::summary_command(argc - 1, argv + 1);
   } else if (std::strcmp(command, "merge") == 0) {
     status = kickgas::merge_command(argc - 1, argv + 1);
+  } else if (std::strcmp(command, "plan") == 0) {
+    status = kickgas::plan_command(argc - 1, argv + 1);
   } else {
     std::cerr << "kickgas: unknown command '" << command << "'\n";
     usage(std::cerr);

@@ -57,9 +57,12 @@ std::string json_string(const std::string& s) {
 
 }  // namespace
 
-std::string summary_json(const std::vector<PointResult>& points) {
+std::string summary_json(const std::vector<PointResult>& points, const std::vector<std::string>& point_members,
+                         const std::string& run_members) {
   std::ostringstream s;
-  s << "{\"points\": [";
+  s << "{";
+  if (!run_members.empty()) s << "\"run\": {" << run_members << "},\n ";
+  s << "\"points\": [";
   for (std::size_t p = 0; p < points.size(); ++p) {
     const auto& pt = points[p];
     s << (p ? ",\n  " : "\n  ") << "{\"alpha\": " << json_number(pt.model.alpha)
@@ -96,6 +99,7 @@ std::string summary_json(const std::vector<PointResult>& points) {
       }
       s << "}";
     }
+    if (p < point_members.size() && !point_members[p].empty()) s << ", " << point_members[p];
     s << "}";
   }
   s << "\n]}\n";

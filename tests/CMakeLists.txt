@@ -56,3 +56,10 @@ add_test(NAME result_file_2ranks
                  $<TARGET_FILE:test_result_file> --gtest_filter=Parallel.*)
 set_tests_properties(result_file_2ranks PROPERTIES LABELS unit TIMEOUT 120
                      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# Target precision (--target-stderr, --max-walltime, kickgas plan) and the refusal to overwrite a
+# result file: one ctest per part of tests/target_test.sh, each a few seconds.
+foreach(part reach walltime ranks resume badinput overwrite plan)
+  add_test(NAME target_${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/target_test.sh $<TARGET_FILE:kickgas> ${part})
+  set_tests_properties(target_${part} PROPERTIES LABELS "unit" TIMEOUT 120)
+endforeach()

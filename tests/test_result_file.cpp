@@ -439,7 +439,8 @@ TEST(Merge, DisjointReplicasEqualOneRun) {
 
   for (const auto& order : {std::vector<std::string>{"a.h5", "b.h5"}, std::vector<std::string>{"b.h5", "a.h5"}}) {
     std::string err;
-    ASSERT_EQ(merge({"-o", tmp.file("merged.h5"), tmp.file(order[0]), tmp.file(order[1])}, &err), 0) << err;
+    ASSERT_EQ(merge({"--overwrite", "-o", tmp.file("merged.h5"), tmp.file(order[0]), tmp.file(order[1])}, &err), 0)
+        << err;
     RunConfigParams params;
     std::vector<PointStreams> streams;
     const auto merged = read_result_file(tmp.file("merged.h5"), params, &streams);

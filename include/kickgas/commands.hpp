@@ -23,7 +23,14 @@ int merge_command(int argc, const char* const* argv);
 // one point has different seeds in two inputs, when a (point, replica, seed) is in two inputs, or
 // when an input is unreadable; std::runtime_error when the output cannot be written. Returns
 // warnings: different points whose replicas share random streams (correlated fluctuations).
-std::vector<std::string> merge_result_files(const std::vector<std::string>& inputs, const std::string& output);
+// An existing output is refused (UsageError) unless overwrite.
+std::vector<std::string> merge_result_files(const std::vector<std::string>& inputs, const std::string& output,
+                                            bool overwrite = false);
+
+// kickgas plan PILOT.h5 --target-stderr NAME=REL,... [--replicas R] [--ranks P] [--json]: the replicas
+// and core-hours a target run of the pilot's configuration needs (docs/jobs.md, "Target precision").
+// Exit status 0, or 2 for bad input or a pilot that does not resolve a target.
+int plan_command(int argc, const char* const* argv);
 
 // The options that may differ between the inputs of a merge (besides the seed, which may differ
 // between different points only).

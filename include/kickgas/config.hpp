@@ -10,6 +10,7 @@
 
 #include "kickgas/params.hpp"
 #include "kickgas/run.hpp"
+#include "kickgas/target.hpp"
 
 namespace kickgas {
 
@@ -36,6 +37,11 @@ struct RunConfig {
   bool resume = false;
   bool quiet = false;
   double progress_interval = 10.0;
+  bool overwrite = false;  // --overwrite: an existing --output may be replaced
+  // Target mode (--target-stderr): more replicas per point, in rounds, until each named
+  // observable's relative standard error is at most its target (docs/architecture.md).
+  std::vector<TargetStderr> target_stderr;
+  double max_walltime = 0.0;  // seconds; 0: no limit
   // Every option as given (after defaults), for the result file's parameters group.
   std::map<std::string, std::string> as_text;
 

@@ -2,8 +2,9 @@
 // The MPI replica-ensemble driver: the only part of kickgas that knows about MPI.
 namespace kickgas {
 
-// `kickgas run ...`: returns the process exit status (0 done, 2 bad input, 3 a replica stopped
-// with an error such as inelastic collapse, 4 I/O error).
+// `kickgas run ...`: returns the process exit status (0 done, every --target-stderr target
+// reached; 2 bad input; 3 a replica stopped with an error such as inelastic collapse; 4 I/O error;
+// 5 interrupted by a signal; 6 --max-walltime reached first, the finished replicas written).
 int run_command(int argc, const char* const* argv);
 
 }  // namespace kickgas

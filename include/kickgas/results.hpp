@@ -43,7 +43,10 @@ Verdicts point_verdicts(const PointResult& point);
 
 // {"points": [{"alpha", "phi", "N", "K", "replicas", "collisions", "observables": {NAME: {"mean",
 // "stderr"[, "status", "reason", "stderr_meaningful"]}}}]}, written to a temporary file and renamed.
-std::string summary_json(const std::vector<PointResult>& points);
+// point_members[p], when given, is added to point p's object and run_members, when not empty, as
+// a top-level "run" object (JSON member lists, "key": value, ...: the driver's target-mode report).
+std::string summary_json(const std::vector<PointResult>& points, const std::vector<std::string>& point_members = {},
+                         const std::string& run_members = "");
 void write_file_atomically(const std::string& path, const std::string& contents);
 std::string summary_table(const std::vector<PointResult>& points);
 
