@@ -48,7 +48,8 @@ if [ ${#inputs[@]} -eq 0 ]; then
   echo "merge: nothing to merge" >&2
   exit 1
 fi
-"$bin" merge -o merged.h5 "${inputs[@]}" || { echo "merge: kickgas merge failed" >&2; exit 1; }
+# --overwrite: after rerunning failed tasks the merge job runs again over all task files.
+"$bin" merge --overwrite -o merged.h5 "${inputs[@]}" || { echo "merge: kickgas merge failed" >&2; exit 1; }
 echo "merge: wrote $outdir/merged.h5"
 if [ "${KICKGAS_ANALYSIS:-1}" != 0 ] && [ -n "$analysis" ]; then
   if /usr/bin/python3 "$analysis/figures.py" merged.h5 --out figures &&

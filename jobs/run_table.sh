@@ -85,7 +85,7 @@ done < <(scan_table_rows "$table")
 shopt -s nullglob
 inputs=("$out"/task_local_*.h5)
 [ ${#inputs[@]} -gt 0 ] || { echo "run_table: no results to merge" >&2; exit 1; }
-"$bin" merge -o "$out/merged.h5" "${inputs[@]}"
+"$bin" merge --overwrite -o "$out/merged.h5" "${inputs[@]}"   # a rerun merges again
 echo "run_table: wrote $out/merged.h5 (${#inputs[@]} of $row rows)"
 "$bin" summary "$out/merged.h5" || true
 if [ "$analysis" = 1 ]; then

@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 mkdir -p results
 mpirun -np 2 --oversubscribe build/kickgas run --config configs/default.ini \
-  --output results/main.h5 --summary-json results/main.json
+  --output results/main.h5 --overwrite --summary-json results/main.json
 if [ -x analysis/figures.py ] && [ -f results/main.h5 ]; then
   /usr/bin/python3 analysis/figures.py results/main.h5 --out results/figures
   /usr/bin/python3 analysis/report.py results/main.h5 --out results/report.html

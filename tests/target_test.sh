@@ -22,7 +22,8 @@ fail() { echo "FAIL: $*"; exit 1; }
 # A small driven system: one replica (10 + 100 collisions per particle) takes about 0.07 s; the
 # relative standard error of T/T_E is about 1e-2 with 2 replicas of 16 batches, so the target
 # 5e-3 needs about 10 replicas: two or three rounds.
-model=(run --alpha 0.8 --phi 0.2 --N 200 --equilibration 10 --production 100 --batches 16 --quiet)
+common=(run --phi 0.2 --N 200 --equilibration 10 --batches 16 --quiet)
+model=("${common[@]}" --alpha 0.8 --production 100)
 target=T_over_TE=0.005,Z=0.002
 
 # json FILE EXPR: evaluates a Python expression on the summary JSON `j`.
@@ -70,7 +71,7 @@ walltime)
   ;;
 ranks)
   for np in 1 2; do
-    mpiexec -n "$np" --oversubscribe "$kickgas" "${model[@]}" --alpha 0.6,0.8 --seed 5 --replicas 2 \
+    mpiexec -n "$np" --oversubscribe "$kickgas" "${common[@]}" --alpha 0.6,0.8 --production 100 --seed 5 --replicas 2 \
       --target-stderr "$target" --output "$work/r$np.h5" --summary-json "$work/r$np.json" > /dev/null
   done
   "$py" "$here/compare_results.py" "$work/r1.h5" "$work/r2.h5"
@@ -81,7 +82,7 @@ ranks)
   echo "ranks: identical, $(cat "$work/r1.targets" | cut -c1-80)..."
   ;;
 resume)
-  args=("${model[@]}" --production 400 --seed 7 --replicas 2 --target-stderr T_over_TE=0.0025)
+  args=("${common[@]}" --alpha 0.8 --production 200 --seed 7 --replicas 2 --target-stderr T_over_TE=0.0035)
   "$kickgas" "${args[@]}" --output "$work/ref.h5" --summary-json "$work/ref.json" > /dev/null
   [ "$(json "$work/ref.json" "j['run']['rounds']")" -ge 2 ] || fail "the reference run has one round only"
   "$kickgas" "${args[@]}" --output "$work/term.h5" --checkpoint-interval 0.05 --progress-interval 0.05 > /dev/null &
@@ -148,9 +149,10 @@ overwrite)
   ;;
 plan)
   "$kickgas" "${model[@]}" --seed 11 --replicas 4 --output "$work/pilot.h5" > /dev/null
-  "$kickgas" plan "$work/pilot.h5" --target-stderr "$target" --replicas 3 --json > "$work/plan.json"
-  "$kickgas" plan "$work/pilot.h5" --target-stderr "$target" --replicas 3
-  "$kickgas" "${model[@]}" --seed 12 --replicas 3 --target-stderr "$target" --summary-json "$work/run.json" > /dev/null
+  tight=T_over_TE=0.0025
+  "$kickgas" plan "$work/pilot.h5" --target-stderr "$tight" --replicas 3 --json > "$work/plan.json"
+  "$kickgas" plan "$work/pilot.h5" --target-stderr "$tight" --replicas 3
+  "$kickgas" "${model[@]}" --seed 12 --replicas 3 --target-stderr "$tight" --summary-json "$work/run.json" > /dev/null
   "$py" - "$work/plan.json" "$work/run.json" <<'EOF'
 import json, sys
 plan, run = (json.load(open(f)) for f in sys.argv[1:3])

@@ -112,6 +112,7 @@ def _pad(a, width):
 
 
 def merge(argv):
+    argv = [a for a in argv if a != "--overwrite"]  # the stand-in always replaces OUT.h5
     if len(argv) < 3 or argv[0] != "-o":
         print("usage: fake_kickgas.py merge -o OUT.h5 IN.h5 ...", file=sys.stderr)
         return 2
