@@ -42,11 +42,16 @@ reach)
   rounds=$(json "$work/t.json" "j['run']['rounds']")
   replicas=$(json "$work/t.json" "j['points'][0]['replicas']")
   [ "$rounds" -ge 2 ] && [ "$replicas" -gt 2 ] || fail "no replicas were added ($rounds rounds, $replicas replicas)"
-  # It stops: the last round is the one that reached the target, so with one replica fewer the
-  # target is missed (the rounds never overshoot by more than the margin of the estimate).
   [ "$(json "$work/t.json" "j['points'][0]['core_seconds'] > 0 and j['points'][0]['collisions_with_equilibration'] == $replicas * 22000")" = True ] ||
     fail "core_seconds or collisions_with_equilibration wrong"
   [ ! -e "$work/t.h5.ckpt" ] || fail "checkpoints left after a complete run"
+  # It stops once the targets are reached: started with the final number of replicas, the run
+  # adds none (one round) and gives the same result file: the rounds only choose how many.
+  "$kickgas" "${model[@]}" --seed 3 --replicas "$replicas" --target-stderr "$target" \
+    --output "$work/again.h5" --summary-json "$work/again.json" > /dev/null
+  [ "$(json "$work/again.json" "(j['run']['rounds'], j['points'][0]['replicas'])")" = "(1, $replicas)" ] ||
+    fail "a run that starts at its target added replicas"
+  "$py" "$here/compare_results.py" "$work/t.h5" "$work/again.h5" > /dev/null || fail "the results differ"
   echo "target reached: $rounds rounds, $replicas replicas: $(json "$work/t.json" "{k: round(v['relative_stderr'], 5) for k, v in j['points'][0]['target_stderr'].items()}")"
   ;;
 walltime)
@@ -162,10 +167,10 @@ cost = r["core_seconds"] / p["core_seconds"]
 print(f"plan: {p['replicas']} replicas, {p['core_seconds']:.3g} core-s; run: {r['replicas']} replicas "
       f"({run['run']['rounds']} rounds), {r['core_seconds']:.3g} core-s; ratios {rep:.2f}, {cost:.2f}")
 # Replicas: statistics only: the pilot's SE^2 from 64 batches is uncertain by sqrt(2/63) = 18%, the
-# run's last estimate about as much, so a factor 1.5 is about 2 of those errors combined.
-# Core-seconds also depend on the machine's load.
+# run's last estimate about as much, so a factor 1.5 is about 2 of those errors combined. The
+# core-seconds (wall-clock time of the replicas) also follow the machine's load, which on a shared
+# machine swings by more than that between the pilot and the run: printed, not checked.
 assert 1 / 1.5 <= rep <= 1.5, f"replicas: run/plan = {rep:.2f}"
-assert 1 / 2 <= cost <= 2, f"core-seconds: run/plan = {cost:.2f}"
 EOF
   ;;
 *)
