@@ -128,7 +128,8 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
                    "  3 a replica stopped with an error (the other results are written); 4 I/O error;\n"
                    "  5 interrupted by SIGTERM/SIGUSR1 (checkpoints written: rerun with --resume);\n"
                    "  6 --max-walltime reached first (the finished replicas are written, the others checkpointed:\n"
-                   "    rerun with --resume and a larger --max-walltime to continue)\n";
+                   "    rerun with --resume and a larger --max-walltime to continue), or a target not reached\n"
+                   "    with 100000 replicas at a point\n";
       return false;
     }
     if (vm.count("config")) {

@@ -364,10 +364,14 @@ int run_command(int argc, const char* const* argv) {
       io_failed = 1;
     }
   }
+  // Without a wall-time cut, a target is missed only at a point that has kTargetMaxReplicas.
+  bool replica_cap = false;
+  if (target_mode && !stopped_by_walltime && !any_failed)
+    for (const auto& a : assessment) replica_cap = replica_cap || !a.reached;
   const auto final_status = [&] {
     if (io_failed) return kIoError;
     if (any_failed) return kReplicaFailed;
-    return stopped_by_walltime ? kOutOfTime : kDone;
+    return stopped_by_walltime || replica_cap ? kOutOfTime : kDone;
   };
   if (rank != 0) return final_status();
 
@@ -425,6 +429,9 @@ int run_command(int argc, const char* const* argv) {
                  reduce_seconds, io.seconds, 100.0 * (reduce_seconds + io.seconds) / wall,
                  static_cast<unsigned long long>(io.noncollective_transfers));
   }
+  if (replica_cap)
+    std::cerr << "kickgas run: a target is not reached with " << kTargetMaxReplicas
+              << " replicas at a point (the largest number allowed); the results are written\n";
   if (stopped_by_walltime) {
     std::cerr << "kickgas run: --max-walltime " << cfg.max_walltime << " s reached after " << rounds
               << " round(s); the finished replicas are written"
