@@ -1,8 +1,102 @@
+// Contact values (docs/observables.md, "Contact"): Y, Y_minus, Y_plus, Y_fit_systematic and
+// c1c2_contact extrapolate g(r) (and g <c1.c2>) to r = sigma, which means something only where g
+// has a plateau at contact. Near contact g is fitted as a power law of delta = r - sigma on the
+// merged logarithmic grid (obs::fit_contact_exponent, over the bins with enough pairs below
+// delta = 0.01):
+//   * exponent significantly above kFlatExponent (3 SE): "divergent", the error bar is not one
+//     (the value is set by the bin width); the reason quotes the exponent, its error and range;
+//   * |exponent| + 3 SE below kFlatExponent: "converged", with the fit-range systematic
+//     (Y_fit_systematic: the fit through delta < 0.03 minus the one through delta < 0.1);
+//   * otherwise, or with fewer than a decade of bins with enough pairs: "unresolved".
+// A divergent profile that is flat over its lowest two resolved decades is a "narrow plateau":
+// the contact value exists but lies below the fine grid's reach.
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "kickgas/observables/structure.hpp"
 #include "kickgas/results.hpp"
+#include "kickgas/statistics.hpp"
 #include "kickgas/verdicts.hpp"
 
 namespace kickgas {
 
-void diagnose_contact(const PointResult&, Verdicts&) {}
+namespace {
+
+constexpr double kSigmas = 3.0;
+// Largest local exponent still called a plateau: g changes by less than 12 % per decade.
+constexpr double kFlatExponent = 0.05;
+constexpr double kDeltaMax = 1e-2;  // the fit's upper end: beyond it g(r) has its regular shape
+constexpr double kLowDecades = 2.0;  // the "lowest decades" of a narrow plateau
+
+std::string fmt(const char* f, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, x);
+  return buf;
+}
+
+std::string describe(const obs::ContactExponent& e) {
+  return "local exponent " + fmt("%.3f", e.exponent) + " +- " + fmt("%.2g", e.stderr_of_exponent) + " over " +
+         fmt("%.0e", e.delta_lo) + " <= r - sigma < " + fmt("%.0e", e.delta_hi) + " (" +
+         std::to_string(e.pairs) + " pairs, g from " + fmt("%.3g", e.g_lo) + " to " + fmt("%.3g", e.g_hi) + ")";
+}
+
+bool flat(const obs::ContactExponent& e) {
+  return e.resolved && std::abs(e.exponent) + kSigmas * e.stderr_of_exponent < kFlatExponent;
+}
+
+// The verdict on the contact value of one side's profile ("", "_minus", "_plus").
+Verdict judge(const Report& merged, const std::string& side, const std::string& systematic) {
+  const obs::ContactExponent e = obs::fit_contact_exponent(merged, side, kDeltaMax);
+  const std::string profile = "g_contact_log" + side;
+  if (!e.resolved)
+    return {"unresolved",
+            profile + ": fewer than a decade of bins with " + std::to_string(obs::kContactFitMinPairs) +
+                " pairs below r - sigma = 0.01, so a plateau at contact cannot be told from a power law "
+                "(sample more often: --sample-interval)",
+            false};
+  if (e.exponent - kSigmas * e.stderr_of_exponent > kFlatExponent) {
+    std::string low;
+    if (e.delta_hi / e.delta_lo > std::pow(10.0, kLowDecades + 1.0)) {
+      const obs::ContactExponent l =
+          obs::fit_contact_exponent(merged, side, e.delta_lo * std::pow(10.0, kLowDecades));
+      if (flat(l))
+        return {"narrow plateau",
+                profile + " rises toward contact (" + describe(e) + ") but is flat below r - sigma = " +
+                    fmt("%.0e", l.delta_hi) + " (" + describe(l) + "): the contact value is about " +
+                    fmt("%.3g", l.g_lo) + ", beyond the reach of the fit through the 0.002 sigma bins",
+                false};
+      if (l.resolved) low = "; nearest contact, " + describe(l);
+    }
+    return {"divergent",
+            profile + " grows without a plateau toward contact, g ~ (r - sigma)^-gamma: " + describe(e) + low +
+                "; the extrapolated value is set by the bin width (n_contact_* stay finite)",
+            false};
+  }
+  if (flat(e))
+    return {"converged", profile + " is flat at contact: " + describe(e) + systematic, true};
+  return {"unresolved",
+          profile + ": " + describe(e) + " is neither below " + fmt("%.2f", kFlatExponent) +
+              " nor significantly above it (3 SE)",
+          false};
+}
+
+}  // namespace
+
+void diagnose_contact(const PointResult& point, Verdicts& out) {
+  const Report& merged = point.merged;
+  if (!merged.arrays.count("g_contact_log")) return;
+  std::string systematic;
+  if (auto it = merged.series.find("Y_fit_systematic"); it != merged.series.end()) {
+    const Estimate s = estimate(it->second);
+    systematic = "; fit-range systematic (fit through r - sigma < 0.03 minus through < 0.1) " + fmt("%.3g", s.mean) +
+                 " +- " + fmt("%.2g", s.stderr_of_mean);
+  }
+  const Verdict all = judge(merged, "", systematic);
+  for (const char* name : {"Y", "Y_fit_systematic", "c1c2_contact"})
+    if (merged.series.count(name)) add_verdict(out, name, all);
+  if (merged.series.count("Y_minus")) add_verdict(out, "Y_minus", judge(merged, "_minus", ""));
+  if (merged.series.count("Y_plus")) add_verdict(out, "Y_plus", judge(merged, "_plus", ""));
+}
 
 }  // namespace kickgas

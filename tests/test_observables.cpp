@@ -18,7 +18,9 @@
 #include "kickgas/observables/velocity.hpp"
 #include "kickgas/run.hpp"
 #include "kickgas/serialize.hpp"
+#include "kickgas/results.hpp"
 #include "kickgas/theory.hpp"
+#include "kickgas/verdicts.hpp"
 
 using namespace kickgas;
 
@@ -596,13 +598,164 @@ TEST(Structure, PairCountsNormalisationAndSplit) {
     }
   }
   EXPECT_GT(compared, 20);
-  // Contact value: the quadratic fit through the first 10 bins.
-  std::vector<double> x(10);
-  for (int k = 0; k < 10; ++k) x[k] = 0.02 * (k + 0.5);
+  // Contact value: the quadratic fit through the 50 bins of 0.002 on [1, 1.1), and through the
+  // first 15 for the fit-range systematic; the fine bins hold the coarse bins' pairs.
+  const auto& fine = r.arrays.at("g_contact_fine");
+  ASSERT_EQ(fine.size(), 50u);
+  double fine_pairs = 0.0;
+  std::vector<double> x(50);
+  for (int k = 0; k < 50; ++k) {
+    x[k] = 0.002 * (k + 0.5);
+    const double r0 = 1.0 + 0.002 * k, r1 = r0 + 0.002;
+    fine_pairs += fine[k] * pairs * std::numbers::pi * (r1 * r1 - r0 * r0) / (L * L) / 2.0;
+  }
+  EXPECT_NEAR(fine_pairs, count[0] + count[1] + count[2] + count[3] + count[4], 1e-9);
+  EXPECT_GT(fine_pairs, 20.0);
   const auto w = obs::intercept_weights(x, 2);
   double Y = 0.0;
-  for (int k = 0; k < 10; ++k) Y += w[k] * g[k];
+  for (int k = 0; k < 50; ++k) Y += w[k] * fine[k];
   EXPECT_NEAR(only(r, "Y"), Y, 1e-12);
+  x.resize(15);
+  const auto wn = obs::intercept_weights(x, 2);
+  double Yn = 0.0;
+  for (int k = 0; k < 15; ++k) Yn += wn[k] * fine[k];
+  EXPECT_NEAR(only(r, "Y_fit_systematic"), Yn - Y, 1e-12);
+  EXPECT_EQ(only(r, "static_samples"), 2.0);
+}
+
+// Pairs placed by hand at chosen distances from contact land in the right bins of the fine and
+// logarithmic grids, in the histograms and in n(delta); g is normalised by the shell volumes.
+TEST(Structure, NearContactGridsByHand) {
+  const int N = 16;
+  const double L = 100.0;
+  // delta = r - 1 of pairs 0..7 (particles 2k, 2k+1); pair 0 overlaps by round-off.
+  const std::vector<double> delta{-1e-13, 5e-8, 3e-7, 2.5e-5, 0.0041, 0.051, 0.0999, 0.15};
+  const std::vector<int> log_row{0, 0, 3, 12, 24, 29, 30, -1}, fine_bin{0, 0, 0, 0, 2, 25, 49, -1};
+  std::vector<V2> pos(N), vel(N);
+  for (int k = 0; k < 8; ++k) {
+    pos[2 * k] = V2(5.0 + 10.0 * k, 50.0);
+    pos[2 * k + 1] = V2(5.0 + 10.0 * k + 1.0 + delta[k], 50.0);
+    const double sign = k % 2 == 0 ? 1.0 : -1.0;  // even pairs approach, odd ones recede
+    vel[2 * k] = V2(sign, 0.1 * k);
+    vel[2 * k + 1] = V2(-sign, 0.0);
+  }
+  const StateView<2> s{0.0, L, pos, vel};
+  StructureObserver<2> obs(context(N, 0.1, 0.8));
+  obs.begin_batch(s);
+  obs.on_sample(s);
+  obs.on_sample(s);
+  obs.on_sample(s);
+  obs.end_batch(s, {1.0, 0, 0, 0.0});
+  const Report r = report_of(obs);
+  const double samples = 3.0, ideal_pairs = 0.5 * N * (N - 1.0) * samples / (L * L);
+  std::vector<double> log_count(31, 0.0), log_minus(31, 0.0), fine_count(50, 0.0);
+  for (int k = 0; k < 7; ++k) {
+    log_count[log_row[k]] += samples;
+    if (k % 2 == 0) log_minus[log_row[k]] += samples;
+    fine_count[fine_bin[k]] += samples;
+  }
+  const auto& lg = r.arrays.at("g_contact_log");
+  const auto& lgm = r.arrays.at("g_contact_log_minus");
+  const auto& lgp = r.arrays.at("g_contact_log_plus");
+  ASSERT_EQ(lg.size(), 31u);
+  for (int k = 0; k < 31; ++k) {
+    const double a = k == 0 ? 0.0 : std::pow(10.0, -7.0 + (k - 1) / 5.0), b = std::pow(10.0, -7.0 + k / 5.0);
+    const double ideal = ideal_pairs * std::numbers::pi * ((1 + b) * (1 + b) - (1 + a) * (1 + a));
+    EXPECT_NEAR(lg[k] * ideal, log_count[k], 1e-6 * samples) << k;
+    EXPECT_NEAR(lgm[k] * ideal, 2.0 * log_minus[k], 1e-6 * samples) << k;
+    EXPECT_NEAR(0.5 * (lgm[k] + lgp[k]), lg[k], 1e-9 * lg[k] + 1e-12) << k;
+  }
+  const auto& fg = r.arrays.at("g_contact_fine");
+  ASSERT_EQ(fg.size(), 50u);
+  for (int k = 0; k < 50; ++k) {
+    const double r0 = 1.0 + 0.002 * k, r1 = r0 + 0.002;
+    EXPECT_NEAR(fg[k] * ideal_pairs * std::numbers::pi * (r1 * r1 - r0 * r0), fine_count[k], 1e-9) << k;
+  }
+  const Histogram& h = r.histograms.at("contact_pairs_log");
+  const Histogram& hm = r.histograms.at("contact_pairs_log_minus");
+  EXPECT_EQ(h.underflow, 6u);   // pairs 0 and 1, three samples
+  EXPECT_EQ(hm.underflow, 3u);  // pair 0
+  EXPECT_EQ(h.overflow, 0u);
+  EXPECT_EQ(h.total(), 21u);
+  for (int k = 1; k < 31; ++k) EXPECT_EQ(static_cast<double>(h.counts[k - 1]), log_count[k]) << k;
+  for (int k = 1; k < 31; ++k) EXPECT_EQ(static_cast<double>(hm.counts[k - 1]), log_minus[k]) << k;
+  // n(delta) = 2 (pairs with r - 1 < delta) / N per sample.
+  const std::vector<std::pair<std::string, int>> within{{"n_contact_1em6", 3}, {"n_contact_1em5", 3},
+                                                        {"n_contact_1em4", 4}, {"n_contact_1em3", 4},
+                                                        {"n_contact_1em2", 5}, {"n_contact_1em1", 7}};
+  for (const auto& [name, pairs] : within) EXPECT_DOUBLE_EQ(only(r, name), 2.0 * pairs / N) << name;
+}
+
+// Rows of a known power law g = A delta^-gamma (flat below the row flat_below) times a factor per
+// batch: the fitted exponent is exact (the leave-one-batch-out profiles have the same shape, so
+// the jackknife error vanishes), and the range runs down from delta = 0.01 to the lowest bin with
+// 20 pairs.
+Report power_law_report(double gamma, int batches, int lowest_full_row, int flat_below = 0) {
+  Report r;
+  r.histograms["contact_pairs_log"] = obs::contact_log_histogram();
+  r.histograms["contact_pairs_log_minus"] = obs::contact_log_histogram();
+  auto& rows = r.arrays["g_contact_log"];
+  for (int b = 0; b < batches; ++b) {
+    r.series["static_samples"].push_back(100.0 + b);
+    for (int k = 0; k < 31; ++k) {
+      const double centre = std::pow(10.0, -7.0 + (std::max(k, flat_below) - 0.5) / 5.0);
+      rows.push_back(k == 0 ? 1.0 : 3.0 * (1.0 + 0.1 * b) * std::pow(centre, -gamma));
+    }
+  }
+  for (int k = 1; k < 31; ++k) {
+    r.histograms["contact_pairs_log"].counts[k - 1] = k >= lowest_full_row ? 1000 : 19;
+    r.histograms["contact_pairs_log_minus"].counts[k - 1] = k >= lowest_full_row ? 400 : 5;
+  }
+  return r;
+}
+
+TEST(Structure, ContactExponentOfAPowerLaw) {
+  for (double gamma : {0.0, 0.3, 0.5}) {
+    const auto e = obs::fit_contact_exponent(power_law_report(gamma, 8, 6), "");
+    ASSERT_TRUE(e.resolved);
+    EXPECT_NEAR(e.exponent, gamma, 1e-12);
+    EXPECT_LT(e.stderr_of_exponent, 1e-10);
+    EXPECT_EQ(e.bins, 20);  // rows 6..25
+    EXPECT_NEAR(e.delta_lo, 1e-6, 1e-18);
+    EXPECT_NEAR(e.delta_hi, 1e-2, 1e-14);
+    EXPECT_EQ(e.pairs, 20u * 1000u);
+    EXPECT_EQ(e.batches, 8u);
+  }
+  // Fewer than a decade of bins with 20 pairs: unresolved. Missing inputs: unresolved.
+  EXPECT_FALSE(obs::fit_contact_exponent(power_law_report(0.3, 8, 22), "").resolved);
+  EXPECT_FALSE(obs::fit_contact_exponent(Report{}, "").resolved);
+}
+
+TEST(Structure, ContactVerdicts) {
+  auto verdicts = [](const Report& r) {
+    PointResult p;
+    p.merged = r;
+    p.merged.series["Y"] = {1.0, 1.1, 0.9, 1.0};
+    p.merged.series["Y_fit_systematic"] = {0.01, -0.01, 0.0, 0.02};
+    p.merged.series["Y_minus"] = p.merged.series["Y"];
+    Verdicts v;
+    diagnose_contact(p, v);
+    return v;
+  };
+  const Verdicts flat = verdicts(power_law_report(0.0, 8, 6));
+  EXPECT_EQ(flat.at("Y").status, "converged");
+  EXPECT_TRUE(flat.at("Y").stderr_meaningful);
+  EXPECT_NE(flat.at("Y").reason.find("fit-range systematic"), std::string::npos);
+  EXPECT_EQ(flat.at("Y_minus").status, "unresolved");  // no g_contact_log_minus rows
+  EXPECT_FALSE(flat.at("Y_minus").stderr_meaningful);
+  EXPECT_EQ(flat.count("Y_plus"), 0u);  // no Y_plus series
+  const Verdicts steep = verdicts(power_law_report(0.4, 8, 6));
+  for (const char* name : {"Y", "Y_fit_systematic"}) {
+    EXPECT_EQ(steep.at(name).status, "divergent") << name;
+    EXPECT_FALSE(steep.at(name).stderr_meaningful) << name;
+    EXPECT_NE(steep.at(name).reason.find("local exponent 0.400"), std::string::npos) << steep.at(name).reason;
+    EXPECT_NE(steep.at(name).reason.find("1e-06 <= r - sigma < 1e-02"), std::string::npos) << steep.at(name).reason;
+  }
+  // Rising over [1e-6, 1e-2) but flat over its lowest two decades (below 1e-4, row 16).
+  const Verdicts narrow = verdicts(power_law_report(0.4, 8, 6, 16));
+  EXPECT_EQ(narrow.at("Y").status, "narrow plateau");
+  EXPECT_FALSE(narrow.at("Y").stderr_meaningful);
+  EXPECT_TRUE(verdicts(Report{}).empty());  // no contact profile: no verdict
 }
 
 // A box under 3 r_max per side has too few cells: all pairs are visited directly. The pair

@@ -9,11 +9,23 @@
 //                 receding pairs, so g = (g_minus + g_plus)/2 (eq. sumY)
 //   c1c2(r)     = mean of c_i.c_j over the pairs in the bin (eq. a21), c = (v - V)/v0 with V and
 //                 T = sum|v - V|^2/(d (N-1)) of the sample
-// as per-batch rows in Report.arrays (g_r, g_r_minus, g_r_plus, c1c2_r; 150 values per batch), and
-// the contact values Y, Y_minus, Y_plus, c1c2_contact (series): a least-squares quadratic in r
-// through the first 10 bins (r < 1.2), evaluated at r = 1; c1c2_contact = fit(g c1c2)/fit(g).
-// Their error bars are the spread of the per-batch extrapolations. Pairs are counted through their
-// nearest image only, so in a box with L < 2 r_max the profile beyond r = L/2 is incomplete.
+// as per-batch rows in Report.arrays (g_r, g_r_minus, g_r_plus, c1c2_r; 150 values per batch).
+// Near contact, for the pairs with r < 1.1, the same g, g_minus, g_plus on two more grids in
+// delta = r - 1 (docs/observables.md, "Contact"):
+//   g_contact_fine*  50 bins of 0.002 on [0, 0.1) (overlaps by round-off in the first);
+//   g_contact_log*   31 bins: delta < 1e-7 (with the overlaps), then log10(delta) uniform on
+//                    [-7, -1) with 5 bins per decade;
+// the log grid's pair counts also as merged histograms of log10(delta) (contact_pairs_log, and
+// contact_pairs_log_minus for the approaching pairs; underflow = delta < 1e-7) with the sample
+// count per batch in the series static_samples, so the verdicts see exact integer counts. Series:
+//   Y, Y_minus, Y_plus  least-squares quadratic in delta through the 50 fine bins, at delta = 0
+//   Y_fit_systematic    the same fit through the first 15 fine bins (delta < 0.03) minus Y
+//   c1c2_contact        fit(g c1c2)/fit(g), both through the 50 fine bins
+//   n_contact_1emM      mean number of neighbours with delta < 10^-M, M = 6..1: 2 pairs/(samples N)
+// Their error bars are the spread of the per-batch values. Whether g has a finite contact value
+// at all is decided from the merged data (obs::fit_contact_exponent, src/diagnose_contact.cpp).
+// Pairs are counted through their nearest image only, so in a box with L < 2 r_max the profile
+// beyond r = L/2 is incomplete.
 //
 // Dynamic, per batch, from the collisions (g_n = |g.n|, reduced with the running T as in
 // "collisional"; w the regularised inverse, see moments.hpp):
@@ -29,6 +41,7 @@
 #include <memory>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "kickgas/observables/common.hpp"
@@ -73,28 +86,186 @@ inline std::vector<double> intercept_weights(const std::vector<double>& x, int d
   return w;
 }
 
+
+// The logarithmic grid near contact, in delta = r - 1: row 0 holds delta < 1e-7 (and the pairs
+// that overlap by round-off), rows 1..30 have log10(delta) uniform on [-7, -1), 5 per decade.
+inline constexpr int kContactLogPerDecade = 5, kContactLogBins = 30;
+inline constexpr double kContactLogMin = -7.0;  // log10 of the smallest resolved delta
+
+inline int contact_log_row(double delta) {
+  if (!(delta >= 1e-7)) return 0;
+  const int k = static_cast<int>((std::log10(delta) - kContactLogMin) * kContactLogPerDecade);
+  return 1 + std::clamp(k, 0, kContactLogBins - 1);
+}
+inline std::pair<double, double> contact_log_row_edges(int row) {
+  if (row == 0) return {0.0, 1e-7};
+  return {std::pow(10.0, kContactLogMin + (row - 1.0) / kContactLogPerDecade),
+          std::pow(10.0, kContactLogMin + static_cast<double>(row) / kContactLogPerDecade)};
+}
+// The histogram of log10(delta) whose bins are rows 1..30 (underflow: row 0).
+inline Histogram contact_log_histogram() {
+  return Histogram(kContactLogMin, kContactLogMin + static_cast<double>(kContactLogBins) / kContactLogPerDecade,
+                   kContactLogBins);
+}
+// Volume of the shell 1 + a <= r < 1 + b, (Omega_d/d)((1 + b)^d - (1 + a)^d), accurate for a, b ~ 1e-7.
+inline double shell_volume(double a, double b, int d) {
+  return theory::omega_d(d) / d * (std::expm1(d * std::log1p(b)) - std::expm1(d * std::log1p(a)));
+}
+
+// g ~ delta^-gamma near contact: a power law fitted to a point's merged log-grid profile
+// (docs/observables.md, "Contact"). The range runs down from delta_hi over contiguous bins that
+// each hold at least kContactFitMinPairs pairs (and stay non-empty when any one batch is left
+// out); at least one decade is needed. ln g against ln delta (bin centres geometric) by least
+// squares weighted with the pair counts; the error bar is the jackknife over batches (pairs at
+// contact at successive samples are correlated; a Poisson error would not see it), or the
+// Poisson one with fewer than 4 batches.
+inline constexpr std::uint64_t kContactFitMinPairs = 20;
+
+struct ContactExponent {
+  bool resolved = false;  // at least one decade of bins with enough pairs
+  double exponent = std::numeric_limits<double>::quiet_NaN();          // gamma
+  double stderr_of_exponent = std::numeric_limits<double>::quiet_NaN();
+  double delta_lo = std::numeric_limits<double>::quiet_NaN(), delta_hi = std::numeric_limits<double>::quiet_NaN();
+  int bins = 0;
+  std::uint64_t pairs = 0;  // in the fit range
+  std::size_t batches = 0;
+  double g_lo = std::numeric_limits<double>::quiet_NaN();  // pooled g in the range's lowest bin
+  double g_hi = std::numeric_limits<double>::quiet_NaN();  // and in its highest
+};
+
+// side: "" (all pairs), "_minus" (approaching) or "_plus" (receding). Reads the arrays
+// g_contact_log{side}, the series static_samples and the histograms contact_pairs_log{,_minus}.
+inline ContactExponent fit_contact_exponent(const Report& r, const std::string& side, double delta_hi = 1e-2) {
+  ContactExponent out;
+  const auto rows_it = r.arrays.find("g_contact_log" + side);
+  const auto samples_it = r.series.find("static_samples");
+  const auto all_it = r.histograms.find("contact_pairs_log");
+  const auto minus_it = r.histograms.find("contact_pairs_log_minus");
+  if (rows_it == r.arrays.end() || samples_it == r.series.end() || all_it == r.histograms.end() ||
+      minus_it == r.histograms.end())
+    return out;
+  constexpr int kRow = kContactLogBins + 1;
+  const std::vector<double>& rows = rows_it->second;
+  const std::vector<double>& S = samples_it->second;
+  const std::size_t B = S.size();
+  if (B == 0 || rows.size() != B * kRow) return out;
+  out.batches = B;
+  auto count = [&](int row) -> std::uint64_t {  // pairs in a log row (row >= 1)
+    const auto k = static_cast<std::size_t>(row - 1);
+    const std::uint64_t all = all_it->second.counts.at(k), minus = minus_it->second.counts.at(k);
+    return side == "_minus" ? minus : side == "_plus" ? all - minus : all;
+  };
+  double S_total = 0.0;
+  for (double s : S) S_total += s;
+  std::array<double, kRow> sum{};  // sum_b S_b g_b
+  for (std::size_t b = 0; b < B; ++b)
+    for (int k = 0; k < kRow; ++k) sum[static_cast<std::size_t>(k)] += S[b] * rows[b * kRow + static_cast<std::size_t>(k)];
+  auto usable = [&](int k) {
+    if (count(k) < kContactFitMinPairs) return false;
+    if (B < 4) return true;
+    for (std::size_t b = 0; b < B; ++b)
+      if (sum[static_cast<std::size_t>(k)] - S[b] * rows[b * kRow + static_cast<std::size_t>(k)] <= 0.0) return false;
+    return true;
+  };
+  const int k_hi = static_cast<int>(std::lround((std::log10(delta_hi) - kContactLogMin) * kContactLogPerDecade));
+  if (k_hi < 1 || k_hi > kContactLogBins || !usable(k_hi)) return out;
+  int k_lo = k_hi;
+  while (k_lo > 1 && usable(k_lo - 1)) --k_lo;
+  out.bins = k_hi - k_lo + 1;
+  out.delta_lo = contact_log_row_edges(k_lo).first;
+  out.delta_hi = contact_log_row_edges(k_hi).second;
+  for (int k = k_lo; k <= k_hi; ++k) out.pairs += count(k);
+  out.g_lo = sum[static_cast<std::size_t>(k_lo)] / S_total;
+  out.g_hi = sum[static_cast<std::size_t>(k_hi)] / S_total;
+  if (out.bins < kContactLogPerDecade) return out;
+  out.resolved = true;
+  // Weighted least-squares slope of ln g against ln delta; returns (slope, Poisson variance).
+  auto fit = [&](const std::array<double, kRow>& g) {
+    double W = 0.0, Wx = 0.0, Wy = 0.0;
+    for (int k = k_lo; k <= k_hi; ++k) {
+      const double w = static_cast<double>(count(k));
+      const double x = std::numbers::ln10 * (kContactLogMin + (k - 0.5) / kContactLogPerDecade);
+      W += w;
+      Wx += w * x;
+      Wy += w * std::log(g[static_cast<std::size_t>(k)]);
+    }
+    const double xm = Wx / W, ym = Wy / W;
+    double Sxx = 0.0, Sxy = 0.0;
+    for (int k = k_lo; k <= k_hi; ++k) {
+      const double w = static_cast<double>(count(k));
+      const double x = std::numbers::ln10 * (kContactLogMin + (k - 0.5) / kContactLogPerDecade) - xm;
+      Sxx += w * x * x;
+      Sxy += w * x * (std::log(g[static_cast<std::size_t>(k)]) - ym);
+    }
+    return std::pair<double, double>{Sxy / Sxx, 1.0 / Sxx};
+  };
+  const auto [slope, poisson_var] = fit(sum);  // the overall scale of g does not change the slope
+  out.exponent = -slope;
+  out.stderr_of_exponent = std::sqrt(poisson_var);
+  if (B >= 4) {
+    std::vector<double> gamma(B);
+    double mean = 0.0;
+    for (std::size_t b = 0; b < B; ++b) {
+      std::array<double, kRow> loo{};
+      for (int k = k_lo; k <= k_hi; ++k)
+        loo[static_cast<std::size_t>(k)] = sum[static_cast<std::size_t>(k)] - S[b] * rows[b * kRow + static_cast<std::size_t>(k)];
+      gamma[b] = -fit(loo).first;
+      mean += gamma[b] / static_cast<double>(B);
+    }
+    double ss = 0.0;
+    for (double x : gamma) ss += (x - mean) * (x - mean);
+    out.stderr_of_exponent = std::sqrt(ss * (static_cast<double>(B) - 1.0) / static_cast<double>(B));
+  }
+  return out;
+}
+
 }  // namespace obs
 
 template <int D>
 class StructureObserver : public SeriesObserver<D, StructureObserver<D>> {
  public:
   static constexpr double kRMin = 1.0, kRMax = 4.0, kDr = 0.02;
-  static constexpr int kBins = 150;      // (kRMax - kRMin) / kDr
-  static constexpr int kFitBins = 10;    // contact fit over r in [1, 1.2)
+  static constexpr int kBins = 150;  // (kRMax - kRMin) / kDr
+  // Near contact (delta = r - 1 < kContactMax): the fine linear grid and the logarithmic grid.
+  static constexpr double kContactMax = 0.1;
+  static constexpr double kFineDr = 0.002;
+  static constexpr int kFineBins = 50;          // kContactMax / kFineDr
+  static constexpr int kFitBins = kFineBins;    // Y: quadratic through delta in [0, 0.1)
+  static constexpr int kNarrowFitBins = 15;     // Y_fit_systematic: through delta in [0, 0.03)
   static constexpr int kFitDegree = 2;
+  static constexpr int kLogRow = obs::kContactLogBins + 1;  // the bin below 1e-7, then the log bins
 
   explicit StructureObserver(const ObserverContext& ctx)
       : ctx_(ctx), tracker_(ctx.model.N), cut_(obs::kNormalSpeedCutoff * obs::reference_thermal_speed()) {
     std::vector<double> x(kFitBins);
-    for (int k = 0; k < kFitBins; ++k) x[static_cast<std::size_t>(k)] = kDr * (k + 0.5);  // r_k - 1
+    for (int k = 0; k < kFitBins; ++k) x[static_cast<std::size_t>(k)] = kFineDr * (k + 0.5);  // delta_k
     const auto w = obs::intercept_weights(x, kFitDegree);
     std::copy(w.begin(), w.end(), fit_.begin());
+    x.resize(kNarrowFitBins);
+    const auto wn = obs::intercept_weights(x, kFitDegree);
+    std::copy(wn.begin(), wn.end(), fit_narrow_.begin());
     const std::string rows = "per-batch rows of 150 bins, r_k = 1 + 0.02 (k + 1/2), k = 0..149";
+    const std::string fine = "per-batch rows of 50 bins, r_k = 1 + 0.002 (k + 1/2), k = 0..49 (round-off overlaps in k = 0)";
+    const std::string log_rows =
+        "per-batch rows of 31 values in delta = r - 1: [0, 1e-7) (with round-off overlaps), then "
+        "[10^(-7 + (k-1)/5), 10^(-7 + k/5)) for k = 1..30";
     auto& notes = this->results_.notes;
     notes["g_r"] = "g(r): " + rows;
     notes["g_r_minus"] = "g(r) of approaching pairs, normalised so that g = (g_minus + g_plus)/2: " + rows;
     notes["g_r_plus"] = "g(r) of receding pairs: " + rows;
     notes["c1c2_r"] = "<c1.c2>(r) (eq. a21; NaN for an empty bin): " + rows;
+    for (const std::string side : {"", "_minus", "_plus"}) {
+      const std::string what = side.empty() ? "g" : side == "_minus" ? "g_minus (approaching pairs)" : "g_plus (receding pairs)";
+      notes["g_contact_fine" + side] = what + " near contact: " + fine;
+      notes["g_contact_log" + side] = what + " near contact, logarithmic grid: " + log_rows;
+    }
+    notes["contact_pairs_log"] =
+        "pair counts in log10(r - 1), 30 bins on [-7, -1), underflow = r - 1 < 1e-7; normalisation: "
+        "the sum of static_samples, N and L (docs/observables.md, Contact)";
+    notes["contact_pairs_log_minus"] = "as contact_pairs_log, approaching pairs only";
+    notes["static_samples"] = "static samples in the batch (the normalisation of the contact histograms)";
+    this->results_.histograms["contact_pairs_log"] = obs::contact_log_histogram();
+    this->results_.histograms["contact_pairs_log_minus"] = obs::contact_log_histogram();
     notes["chi_minus"] =
         "heavy tail: <1/|g.n|>_coll has infinite variance even under molecular chaos; main value "
         "regularises 1/|v12.n| below 0.1 v_E, raw mean in chi_minus_raw (docs/observables.md)";
@@ -112,6 +283,7 @@ class StructureObserver : public SeriesObserver<D, StructureObserver<D>> {
     minus_.fill(0);
     plus_.fill(0);
     c1c2_.fill(0.0);
+    near_ = NearContact{};
     samples_ = 0;
     dyn_.fill(0.0);
     collisions_ = 0;
@@ -134,9 +306,12 @@ class StructureObserver : public SeriesObserver<D, StructureObserver<D>> {
       const double r = std::sqrt(r2);
       const int bin = std::clamp(static_cast<int>((r - kRMin) / kDr), 0, kBins - 1);  // r < 1: round-off
       const auto b = static_cast<std::size_t>(bin);
+      const bool approaching = (ui - uj).dot(dr) < 0.0;
+      const double c1c2 = ui.dot(uj) * inv_v0_sq;
       ++all_[b];
-      if ((ui - uj).dot(dr) < 0.0) ++minus_[b]; else ++plus_[b];
-      c1c2_[b] += ui.dot(uj) * inv_v0_sq;
+      if (approaching) ++minus_[b]; else ++plus_[b];
+      c1c2_[b] += c1c2;
+      if (r < kRMin + kContactMax) near_.add(r - kRMin, approaching, c1c2);
     };
     // Velocities in the centre-of-mass frame, sorted by cell (contiguous for the pair loops).
     const int cells = static_cast<int>(std::floor(L / kRMax));
@@ -293,42 +468,110 @@ class StructureObserver : public SeriesObserver<D, StructureObserver<D>> {
   void push_static(double L) {
     const double n = ctx_.model.N;
     const double volume = std::pow(L, D);
-    const double shell = theory::omega_d(D) / D;  // V(r) = shell r^d
     const double pairs = 0.5 * n * (n - 1.0) * static_cast<double>(samples_);
-    std::vector<double> g(kBins), gm(kBins), gp(kBins), cc(kBins), h(kBins);
+    // Ideal-gas pairs in the shell delta in [a, b): pairs V_shell / L^d.
+    auto ideal = [&](double a, double b) { return pairs * obs::shell_volume(a, b, D) / volume; };
+    std::vector<double> g(kBins), gm(kBins), gp(kBins), cc(kBins);
     for (int k = 0; k < kBins; ++k) {
-      const double r0 = kRMin + kDr * k, r1 = r0 + kDr;
-      const double ideal = pairs * shell * (std::pow(r1, D) - std::pow(r0, D)) / volume;
+      const double id = ideal(kDr * k, kDr * (k + 1));
       const auto u = static_cast<std::size_t>(k);
-      g[u] = static_cast<double>(all_[u]) / ideal;
-      gm[u] = 2.0 * static_cast<double>(minus_[u]) / ideal;
-      gp[u] = 2.0 * static_cast<double>(plus_[u]) / ideal;
+      g[u] = static_cast<double>(all_[u]) / id;
+      gm[u] = 2.0 * static_cast<double>(minus_[u]) / id;
+      gp[u] = 2.0 * static_cast<double>(plus_[u]) / id;
       cc[u] = all_[u] > 0 ? c1c2_[u] / static_cast<double>(all_[u]) : std::numeric_limits<double>::quiet_NaN();
-      h[u] = c1c2_[u] / ideal;  // g(r) <c1.c2>(r)
     }
-    auto& arrays = this->results_.arrays;
-    arrays["g_r"].insert(arrays["g_r"].end(), g.begin(), g.end());
-    arrays["g_r_minus"].insert(arrays["g_r_minus"].end(), gm.begin(), gm.end());
-    arrays["g_r_plus"].insert(arrays["g_r_plus"].end(), gp.begin(), gp.end());
-    arrays["c1c2_r"].insert(arrays["c1c2_r"].end(), cc.begin(), cc.end());
-    const double Y = contact(g);
+    append("g_r", g);
+    append("g_r_minus", gm);
+    append("g_r_plus", gp);
+    append("c1c2_r", cc);
+
+    std::vector<double> fg(kFineBins), fgm(kFineBins), fgp(kFineBins), fh(kFineBins);
+    for (int k = 0; k < kFineBins; ++k) {
+      const double id = ideal(kFineDr * k, kFineDr * (k + 1));
+      const auto u = static_cast<std::size_t>(k);
+      fg[u] = static_cast<double>(near_.fine_all[u]) / id;
+      fgm[u] = 2.0 * static_cast<double>(near_.fine_minus[u]) / id;
+      fgp[u] = 2.0 * static_cast<double>(near_.fine_all[u] - near_.fine_minus[u]) / id;
+      fh[u] = near_.fine_c1c2[u] / id;  // g(r) <c1.c2>(r)
+    }
+    append("g_contact_fine", fg);
+    append("g_contact_fine_minus", fgm);
+    append("g_contact_fine_plus", fgp);
+
+    std::vector<double> lg(kLogRow), lgm(kLogRow), lgp(kLogRow);
+    for (int k = 0; k < kLogRow; ++k) {
+      const auto [a, b] = obs::contact_log_row_edges(k);
+      const double id = ideal(a, b);
+      const auto u = static_cast<std::size_t>(k);
+      lg[u] = static_cast<double>(near_.log_all[u]) / id;
+      lgm[u] = 2.0 * static_cast<double>(near_.log_minus[u]) / id;
+      lgp[u] = 2.0 * static_cast<double>(near_.log_all[u] - near_.log_minus[u]) / id;
+    }
+    append("g_contact_log", lg);
+    append("g_contact_log_minus", lgm);
+    append("g_contact_log_plus", lgp);
+    add_log_counts("contact_pairs_log", near_.log_all);
+    add_log_counts("contact_pairs_log_minus", near_.log_minus);
+    this->push("static_samples", static_cast<double>(samples_));
+
+    const double Y = contact(fit_, fg);
     this->push("Y", Y);
-    this->push("Y_minus", contact(gm));
-    this->push("Y_plus", contact(gp));
-    this->push("c1c2_contact", contact(h) / Y);
+    this->push("Y_fit_systematic", contact(fit_narrow_, fg) - Y);
+    this->push("Y_minus", contact(fit_, fgm));
+    this->push("Y_plus", contact(fit_, fgp));
+    this->push("c1c2_contact", contact(fit_, fh) / Y);
+
+    // n(delta) at delta = 10^-M: the rows up to that decade's upper edge.
+    std::uint64_t within = near_.log_all[0];
+    int row = 1;
+    for (int M = 6; M >= 1; --M) {
+      for (; row <= (7 - M) * obs::kContactLogPerDecade; ++row) within += near_.log_all[static_cast<std::size_t>(row)];
+      this->push("n_contact_1em" + std::to_string(M), 2.0 * static_cast<double>(within) / (n * static_cast<double>(samples_)));
+    }
   }
-  double contact(const std::vector<double>& y) const {
+  void append(const std::string& name, const std::vector<double>& row) {
+    auto& a = this->results_.arrays[name];
+    a.insert(a.end(), row.begin(), row.end());
+  }
+  // The log rows 1..30 are the histogram's bins, row 0 its underflow.
+  void add_log_counts(const std::string& name, const std::array<std::uint64_t, kLogRow>& rows) {
+    Histogram& h = this->results_.histograms[name];
+    h.underflow += rows[0];
+    for (int k = 1; k < kLogRow; ++k) h.counts[static_cast<std::size_t>(k - 1)] += rows[static_cast<std::size_t>(k)];
+  }
+  template <std::size_t M>
+  static double contact(const std::array<double, M>& weights, const std::vector<double>& y) {
     double v = 0.0;
-    for (int k = 0; k < kFitBins; ++k) v += fit_[static_cast<std::size_t>(k)] * y[static_cast<std::size_t>(k)];
+    for (std::size_t k = 0; k < M; ++k) v += weights[k] * y[k];
     return v;
   }
+
+  // Per-batch counts of the pairs with delta = r - 1 < kContactMax (fine and log grids).
+  struct NearContact {
+    std::array<std::uint64_t, kFineBins> fine_all{}, fine_minus{};
+    std::array<double, kFineBins> fine_c1c2{};
+    std::array<std::uint64_t, kLogRow> log_all{}, log_minus{};
+    void add(double delta, bool approaching, double c1c2) {
+      const auto f = static_cast<std::size_t>(std::clamp(static_cast<int>(delta / kFineDr), 0, kFineBins - 1));
+      const auto l = static_cast<std::size_t>(obs::contact_log_row(delta));
+      ++fine_all[f];
+      ++log_all[l];
+      if (approaching) {
+        ++fine_minus[f];
+        ++log_minus[l];
+      }
+      fine_c1c2[f] += c1c2;
+    }
+  };
 
   ObserverContext ctx_;
   obs::KineticTracker<D> tracker_;
   double cut_;
   std::array<double, kFitBins> fit_{};
+  std::array<double, kNarrowFitBins> fit_narrow_{};
   std::array<std::uint64_t, kBins> all_{}, minus_{}, plus_{};
   std::array<double, kBins> c1c2_{};
+  NearContact near_;
   std::uint64_t samples_ = 0;
   std::array<double, kDyn> dyn_{};
   std::uint64_t collisions_ = 0;
