@@ -8,8 +8,10 @@
 //   * |exponent| + 3 SE below kFlatExponent: "converged", with the fit-range systematic
 //     (Y_fit_systematic: the fit through delta < 0.03 minus the one through delta < 0.1);
 //   * otherwise, or with fewer than a decade of bins with enough pairs: "unresolved".
-// A divergent profile that is flat over its lowest two resolved decades is a "narrow plateau":
-// the contact value exists but lies below the fine grid's reach.
+// A profile that rises over the whole range but has an exponent below kNearExponent (3 SE) over
+// its lowest two resolved decades is a "narrow plateau": the contact value exists (about g in the
+// lowest bins) but the rise toward it lies below the fine grid's 0.002 sigma bins, so the fitted
+// value misses it.
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -28,6 +30,9 @@ constexpr double kSigmas = 3.0;
 constexpr double kFlatExponent = 0.05;
 constexpr double kDeltaMax = 1e-2;  // the fit's upper end: beyond it g(r) has its regular shape
 constexpr double kLowDecades = 2.0;  // the "lowest decades" of a narrow plateau
+// Largest exponent over those two decades (3 SE) that still counts as levelling off: they hold
+// few pairs, and a divergence is far steeper (0.24 +- 0.005 at alpha = 0, docs/observables.md).
+constexpr double kNearExponent = 0.1;
 
 std::string fmt(const char* f, double x) {
   char buf[64];
@@ -60,7 +65,7 @@ Verdict judge(const Report& merged, const std::string& side, const std::string& 
     if (e.delta_hi / e.delta_lo > std::pow(10.0, kLowDecades + 1.0)) {
       const obs::ContactExponent l =
           obs::fit_contact_exponent(merged, side, e.delta_lo * std::pow(10.0, kLowDecades));
-      if (flat(l))
+      if (l.resolved && l.exponent + kSigmas * l.stderr_of_exponent < kNearExponent)
         return {"narrow plateau",
                 profile + " rises toward contact (" + describe(e) + ") but is flat below r - sigma = " +
                     fmt("%.0e", l.delta_hi) + " (" + describe(l) + "): the contact value is about " +

@@ -12,15 +12,23 @@
 #include <numbers>
 
 #include "kickgas/observables/microcanonical.hpp"
+#include "kickgas/observables/structure.hpp"
 #include "kickgas/results.hpp"
 #include "kickgas/run.hpp"
 #include "kickgas/theory.hpp"
+#include "kickgas/verdicts.hpp"
 
 using namespace kickgas;
 
 namespace {
 
 constexpr double kSigmas = 3.0;
+
+// Local exponents of g near contact at alpha = 0, phi = 0.05, K = 10, no-recollision rotation
+// guard, N = 1024, 3000 collisions per particle, 16 batches, seed 1 (jackknife SE): over
+// 1e-6 <= r - sigma < 1e-2 and over 1e-6 <= r - sigma < 1e-4.
+constexpr double kNoPlateauExponent = 0.5547, kNoPlateauExponentSE = 0.0005;
+constexpr double kNoPlateauNearExponent = 0.3209, kNoPlateauNearExponentSE = 0.0020;
 
 struct Measured {
   ModelParams model;
@@ -86,6 +94,54 @@ void expect_identity(const Measured& r, const std::string& a, const std::string&
 double chi_square_p_value(double x, double k) {
   const double z = (std::cbrt(x / k) - (1.0 - 2.0 / (9.0 * k))) / std::sqrt(2.0 / (9.0 * k));
   return 0.5 * std::erfc(z / std::sqrt(2.0));
+}
+
+
+// Near contact in the elastic fluid (docs/observables.md, "Contact"): the log-grid g is flat at
+// chi_E from the smallest bin with 20 pairs up to r - sigma = 0.01 (chi-square of the pooled bins
+// against chi_E, batch errors; the local exponent is 0 within 3 SE), the contact verdict is
+// "converged", the two fit ranges agree (3 SE), and n(delta) = 2 pi n chi_E delta (1 + delta/2)
+// within 3 SE at delta = 1e-4 ... 1e-2.
+void expect_flat_at_contact(const Measured& r, double chiE) {
+  PointResult p;
+  p.model = r.model;
+  p.units = r.units;
+  p.merged = r.report;
+  const Verdicts v = diagnose(p);
+  ASSERT_TRUE(v.count("Y"));
+  std::printf("  Y verdict: %s (%s)\n", v.at("Y").status.c_str(), v.at("Y").reason.c_str());
+  EXPECT_EQ(v.at("Y").status, "converged");
+  EXPECT_TRUE(v.at("Y").stderr_meaningful);
+  expect_within(r, "Y_fit_systematic", 0.0, 0.03);
+  const auto e = obs::fit_contact_exponent(r.report, "");
+  ASSERT_TRUE(e.resolved);
+  std::printf("  local exponent %.4f +- %.4f over [%.1e, %.1e)\n", e.exponent, e.stderr_of_exponent, e.delta_lo, e.delta_hi);
+  EXPECT_NEAR(e.exponent, 0.0, kSigmas * e.stderr_of_exponent);
+  EXPECT_LT(e.stderr_of_exponent, 0.02);
+  EXPECT_LE(e.delta_lo, 1e-4);
+  const auto& rows = r.report.arrays.at("g_contact_log");
+  const std::size_t B = rows.size() / 31;
+  double chi2 = 0.0;
+  int dof = 0;
+  for (int k = 1; k <= 25; ++k) {
+    if (obs::contact_log_row_edges(k).first < e.delta_lo * (1 - 1e-9)) continue;
+    std::vector<double> g;
+    for (std::size_t b = 0; b < B; ++b) g.push_back(rows[b * 31 + static_cast<std::size_t>(k)]);
+    const Estimate est = estimate(g);
+    chi2 += (est.mean - chiE) * (est.mean - chiE) / (est.stderr_of_mean * est.stderr_of_mean);
+    ++dof;
+  }
+  const double p_flat = chi_square_p_value(chi2, dof);
+  std::printf("  log-grid g flat at chi_E: chi2 = %.1f for %d bins, p = %.3f\n", chi2, dof, p_flat);
+  EXPECT_GT(p_flat, 1e-3);
+  EXPECT_GE(dof, 10);
+  const double n = r.units.number_density;
+  for (int M = 4; M >= 2; --M) {
+    const double delta = std::pow(10.0, -M);
+    const std::string name = "n_contact_1em" + std::to_string(M);
+    expect_within(get(r, name), 2.0 * std::numbers::pi * n * chiE * delta * (1.0 + 0.5 * delta),
+                  0.1 * 2.0 * std::numbers::pi * n * chiE * delta, name);
+  }
 }
 
 }  // namespace
@@ -160,6 +216,7 @@ TEST(ElasticLimit, CollisionalStatisticsAreMolecularChaos) {
                                     theory::coll_avg_E_gn_cosm(-1, 0, d), 0.003);
   expect_within(r, "c1c2_dyn_minus", mc::pair_c1_dot_c2(N, d), 0.002);
   expect_identity(r, "c1c2_dyn", "c1c2_dyn_minus", [](double x) { return x; }, 1e-12);
+  expect_flat_at_contact(r, chiE);
 
   // Single particle: a2 and a3 of the microcanonical distribution (a2 = -1/N + O(1/N^2)).
   expect_within(r, "a2", mc::a2(N, d), 0.003);
@@ -216,4 +273,60 @@ TEST(DrivenState, ExactIdentitiesAndEnergyBalance) {
   EXPECT_LT(R0, 0.04);
   EXPECT_GT(R1, 0.07);
   EXPECT_LT(R1, 0.15);
+}
+
+// Completely inelastic disks (alpha = 0, phi = 0.05, K = 10, the no-recollision rotation guard):
+// g has no plateau at contact. After a collision the pair slides at contact and separates only by
+// the guard's small rotation and the kicks, so g keeps growing toward contact down to 1e-7 sigma,
+// almost entirely through receding pairs. The verdict on Y is "divergent" and its error bar is not
+// one. Reference exponents: the same point with N = 1024, 3000 collisions per particle, seed 1
+// (docs/observables.md, "Contact"); bands of 3 combined SE, the test's own SE capped.
+TEST(ContactDivergence, CompletelyInelasticHasNoPlateau) {
+  Measured r;
+  r.model.N = 512;
+  r.model.phi = 0.05;
+  r.model.alpha = 0.0;
+  r.model.kicks_per_collision = 10.0;
+  r.units = derive_units(r.model);
+  RunControl c;
+  c.equilibration = 50.0;
+  c.production = 300.0;
+  c.batches = 16;
+  c.sample_interval = 0.05;
+  c.observables = {"structure"};
+  c.guard.kind = GuardKind::RotationNoRecollision;
+  PointResult p;
+  p.model = r.model;
+  p.units = r.units;
+  p.replicas.push_back({0, 0, run_replica(r.model, c, StreamKey{7, 0, 0})});
+  ASSERT_FALSE(p.replicas[0].outcome.failed) << p.replicas[0].outcome.error;
+  merge_replicas(p);
+  r.report = p.merged;
+  r.est = point_estimates(p);
+  const Verdicts v = diagnose(p);
+  for (const char* name : {"Y", "Y_plus", "Y_fit_systematic", "c1c2_contact"}) {
+    ASSERT_TRUE(v.count(name)) << name;
+    std::printf("  %s: %s (%s)\n", name, v.at(name).status.c_str(), v.at(name).reason.c_str());
+    EXPECT_EQ(v.at(name).status, "divergent") << name;
+    EXPECT_FALSE(v.at(name).stderr_meaningful) << name;
+  }
+  struct Band {
+    const char* side;
+    double delta_hi, delta_min, reference, reference_se;
+  };
+  for (const Band& b : {Band{"", 1e-2, 1e-6, kNoPlateauExponent, kNoPlateauExponentSE},
+                        Band{"", 1e-4, 1e-6, kNoPlateauNearExponent, kNoPlateauNearExponentSE}}) {
+    const auto e = obs::fit_contact_exponent(r.report, b.side, b.delta_hi, b.delta_min);
+    ASSERT_TRUE(e.resolved) << b.delta_hi;
+    std::printf("  local exponent %.4f +- %.4f over [%.0e, %.0e) (reference %.4f +- %.4f)\n", e.exponent,
+                e.stderr_of_exponent, e.delta_lo, e.delta_hi, b.reference, b.reference_se);
+    EXPECT_NEAR(e.delta_lo, b.delta_min, 1e-3 * b.delta_min);
+    EXPECT_LT(e.stderr_of_exponent, 0.03);
+    EXPECT_NEAR(e.exponent, b.reference, kSigmas * std::hypot(e.stderr_of_exponent, b.reference_se));
+  }
+  // The divergence sits in the receding pairs: their g exceeds the approaching pairs' by far.
+  const auto plus = obs::fit_contact_exponent(r.report, "_plus", 1e-2, 1e-6);
+  const auto minus = obs::fit_contact_exponent(r.report, "_minus", 1e-2, 1e-6);
+  EXPECT_GT(plus.g_lo, 10.0 * minus.g_lo);
+  EXPECT_GT(plus.exponent - minus.exponent, kSigmas * std::hypot(plus.stderr_of_exponent, minus.stderr_of_exponent));
 }

@@ -113,9 +113,9 @@ inline double shell_volume(double a, double b, int d) {
 }
 
 // g ~ delta^-gamma near contact: a power law fitted to a point's merged log-grid profile
-// (docs/observables.md, "Contact"). The range runs down from delta_hi over contiguous bins that
-// each hold at least kContactFitMinPairs pairs (and stay non-empty when any one batch is left
-// out); at least one decade is needed. ln g against ln delta (bin centres geometric) by least
+// (docs/observables.md, "Contact"). The range runs down from delta_hi, at most to delta_min, over
+// contiguous bins that each hold at least kContactFitMinPairs pairs (and stay non-empty when any
+// one batch is left out); at least one decade is needed. ln g against ln delta (bin centres geometric) by least
 // squares weighted with the pair counts; the error bar is the jackknife over batches (pairs at
 // contact at successive samples are correlated; a Poisson error would not see it), or the
 // Poisson one with fewer than 4 batches.
@@ -135,7 +135,8 @@ struct ContactExponent {
 
 // side: "" (all pairs), "_minus" (approaching) or "_plus" (receding). Reads the arrays
 // g_contact_log{side}, the series static_samples and the histograms contact_pairs_log{,_minus}.
-inline ContactExponent fit_contact_exponent(const Report& r, const std::string& side, double delta_hi = 1e-2) {
+inline ContactExponent fit_contact_exponent(const Report& r, const std::string& side, double delta_hi = 1e-2,
+                                            double delta_min = 1e-7) {
   ContactExponent out;
   const auto rows_it = r.arrays.find("g_contact_log" + side);
   const auto samples_it = r.series.find("static_samples");
@@ -168,9 +169,10 @@ inline ContactExponent fit_contact_exponent(const Report& r, const std::string& 
     return true;
   };
   const int k_hi = static_cast<int>(std::lround((std::log10(delta_hi) - kContactLogMin) * kContactLogPerDecade));
+  const int k_min = 1 + static_cast<int>(std::lround((std::log10(delta_min) - kContactLogMin) * kContactLogPerDecade));
   if (k_hi < 1 || k_hi > kContactLogBins || !usable(k_hi)) return out;
   int k_lo = k_hi;
-  while (k_lo > 1 && usable(k_lo - 1)) --k_lo;
+  while (k_lo > std::max(1, k_min) && usable(k_lo - 1)) --k_lo;
   out.bins = k_hi - k_lo + 1;
   out.delta_lo = contact_log_row_edges(k_lo).first;
   out.delta_hi = contact_log_row_edges(k_hi).second;
