@@ -239,17 +239,65 @@ def fig_energy_balance(res):
 
 # ---- Figures per scan --------------------------------------------------------------------
 
+def _diverges(p, name):
+    """True when the file's verdict on a contact value says it has no plateau (docs/observables.md,
+    "Contact"): any status other than "converged"."""
+    status = p["observables"].get(name, {}).get("status", "")
+    return bool(status) and "converged" not in status
+
+
+def _contact_panels(axes, sel, colors, chi):
+    """g near contact against r - sigma on log axes: (c) all pairs, log grid (points) and the
+    0.002 sigma grid (line); (d) approaching (dashed) and receding (solid) pairs on the log grid."""
+    ac, ad = axes
+    for p in sel:
+        col, lab = colors[p["name"]], f"alpha={p['alpha']:g}"
+        c = p["contact"]
+        if "" in c.get("log", {}):
+            pr = c["log"][""]
+            ok = pr.value > 0
+            ac.errorbar(pr.r[ok], pr.value[ok], yerr=None if pr.error is None else pr.error[ok], fmt="o", ms=3,
+                        lw=0.8, color=col, label=lab + (" (no plateau)" if _diverges(p, "Y") else ""))
+        if "" in c.get("fine", {}):
+            pr = c["fine"][""]
+            ok = pr.value > 0
+            ac.plot(pr.r[ok], pr.value[ok], "-", lw=0.8, color=col)
+        for side, ls in (("_minus", "--"), ("_plus", "-")):
+            if side in c.get("log", {}):
+                pr = c["log"][side]
+                ok = pr.value > 0
+                ad.plot(pr.r[ok], pr.value[ok], ls, marker=".", ms=3, lw=0.8, color=col,
+                        label=lab if side == "_plus" else None)
+    for ax in (ac, ad):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.axhline(chi, color="k", ls=":", lw=0.8)
+    ac.set_title("(c) near contact: log grid (points), 0.002 grid (lines)")
+    ad.set_title("(d) approaching g(-) dashed, receding g(+) solid")
+    _finish(ac, xlabel=r"$(r-\sigma)/\sigma$", ylabel=r"$g$")
+    _finish(ad, xlabel=r"$(r-\sigma)/\sigma$")
+
+
 def fig_g_r(key, gp, tag):
     k = f"fig03_g_r_{tag}"
     cap = (f"Fig. 3 ({kr.group_label(key)}). Pair distribution g(r) against r/sigma for each alpha; the "
            "arrow marks the contact value of elastic hard disks at the same density, chi_E of eq. vlcs "
-           "(Verlet-Levesque; Carnahan-Starling in 3D). Left the whole range (logarithmic when the contact "
-           "value is large), right a zoom on the shells. Error bars: Poisson errors of the pair counts.")
+           "(Verlet-Levesque; Carnahan-Starling in 3D). (a) the whole range (logarithmic when the contact "
+           "value is large), (b) a zoom on the shells. When the file has the near-contact grids: (c) g "
+           "against r - sigma on logarithmic axes, the logarithmic grid (5 bins per decade; the leftmost "
+           "point is r - sigma < 1e-7 with the round-off overlaps) and the 0.002 sigma grid, the dotted line "
+           "chi_E; '(no plateau)' marks a point whose contact verdict is not 'converged'; (d) the same for "
+           "approaching and receding pairs. Error bars: standard errors of the per-batch rows.")
     sel = [p for p in gp if "g_r" in p["profiles"]]
     if not sel:
         return FigureResult(k, "g(r)", cap, skipped="no g_r histogram")
     colors = _alpha_colors(sel)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    near = [p for p in sel if p.get("contact", {}).get("log")]
+    if near:
+        fig, axes = plt.subplots(2, 2, figsize=(10, 8))
+        a1, a2, a3, a4 = axes.ravel()
+    else:
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     notes = set()
     chi = float(kt.chi_E(key[0], key[3]))
     for p in sel:
@@ -267,40 +315,59 @@ def fig_g_r(key, gp, tag):
         ax.annotate(f"EHD contact chi_E={chi:.3f}", xy=(1.0, chi), xytext=(1.4, 1.45 * chi),
                     arrowprops=dict(arrowstyle="->"), fontsize=8)
         ax.axhline(1.0, color="gray", lw=0.5)
-    a1.set_title("g(r)")
-    a2.set_title("zoom")
+    a1.set_title("(a) g(r)" if near else "g(r)")
+    a2.set_title("(b) zoom" if near else "zoom")
     _finish(a1, xlabel=r"$r/\sigma$", ylabel=r"$g(r)$")
     _finish(a2, xlabel=r"$r/\sigma$", legend=False)
+    if near:
+        _contact_panels((a3, a4), near, colors, chi)
     fig.tight_layout()
     return FigureResult(k, f"g(r), {kr.group_label(key)}", cap, fig,
                         notes=[f"g(r) normalisation: {m}" for m in sorted(notes)])
+
+
+N_CONTACT = [(f"n_contact_1em{m}", 10.0 ** -m) for m in range(6, 0, -1)]
 
 
 def fig_contact(key, gp, tag):
     k = f"fig04_contact_{tag}"
     cap = (f"Fig. 4 ({kr.group_label(key)}). (a) Static contact values Y, Y(-), Y(+) (extrapolated g(r), "
            "g(-)(r), g(+)(r) at r -> sigma; eq. sumY: Y = (Y(-) + Y(+))/2) and the dynamic chi(-) = chi_E "
-           "B_00 (eq. g-min-coll); the dashed line is the elastic value chi_E (eq. vlcs). (b) chi(-)/Y(-), "
+           "B_00 (eq. g-min-coll); the dashed line is the elastic value chi_E (eq. vlcs). Open markers: the "
+           "file's verdict finds no plateau at contact (status divergent, narrow plateau or unresolved), "
+           "so the value depends on the bin width and is not a contact value. (b) chi(-)/Y(-), "
            "to be compared with 1, and Y(-)/Y(+), to be compared with the dynamic ratio "
            "chi(-)/chi(+) = alpha (eq. unc-min, dashed diagonal). Error bars: standard errors (ratios: "
-           "propagated as if independent).")
+           "propagated as if independent). (c), when the file has it: the cumulative contact excess, "
+           "n(delta) (mean number of neighbours closer than sigma + delta) over its elastic value "
+           "2 pi n chi_E delta (1 + delta/2) (3D: 4 pi n chi_E delta (1 + delta + delta^2/3)), i.e. the mean "
+           "of g/chi_E over the shell; it stays finite where g diverges.")
     series = {n: _contact_series(gp, n) for n in ("Y", "Y_minus", "Y_plus", "chi_minus")}
     if not any(s[0].size for s in series.values()):
         return FigureResult(k, "Contact values", cap, skipped="no Y, Y_minus, Y_plus, chi_minus, B_0_0 or g_r")
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    excess = [p for p in gp if all(kr.observable(p, n) is not None for n, _ in N_CONTACT)]
+    if excess:
+        fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4))
+    else:
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     styles = {"Y": ("o", "Y"), "Y_minus": ("v", "Y(-)"), "Y_plus": ("^", "Y(+)"), "chi_minus": ("s", "chi(-)")}
     notes = []
-    for n, (a, m, e, src) in series.items():
+    for i, (n, (a, m, e, src)) in enumerate(series.items()):
         if a.size:
             mk, lab = styles[n]
-            _errorbar(a1, a, m, e, fmt=mk + "-", label=lab + (" [extrapolated]" if "extrapolated" in src else ""))
+            color = COLORS[i % len(COLORS)]
+            _errorbar(a1, a, m, e, fmt=mk + "-", color=color,
+                      label=lab + (" [extrapolated]" if "extrapolated" in src else ""))
+            bad = np.array([_diverges(p, n) for p in gp if _contact_values(p).get(n) is not None])
+            if bad.size == a.size and bad.any():
+                a1.plot(a[bad], m[bad], mk, ms=9, mfc="white", mec=color, zorder=3)
             if "extrapolated" in src:
                 notes.append(f"{lab}: extrapolated from the g(r) histogram (straight line through the "
                              "first bins, kickgas_results.extrapolate_to_contact)")
     a1.axhline(float(kt.chi_E(key[0], key[3])), color="k", ls="--", lw=1, label="chi_E (EHD)")
     if max((s[1].max() for s in series.values() if s[1].size), default=1.0) > 20:
         a1.set_yscale("log")
-    a1.set_title("(a) contact values")
+    a1.set_title("(a) contact values (open: no plateau)")
     _finish(a1, ylabel="pair correlation at contact")
     by_alpha = {p["alpha"]: _contact_values(p) for p in gp}
     rows = [(al, c) for al, c in sorted(by_alpha.items())]
@@ -325,6 +392,24 @@ def fig_contact(key, gp, tag):
     _finish(a2, ylabel="ratio")
     if not have:
         a2.text(0.5, 0.5, "no data for the ratios", transform=a2.transAxes, ha="center")
+    if excess:
+        colors = _alpha_colors(excess)
+        d = key[3]
+        chi = float(kt.chi_E(key[0], d))
+        for p in excess:
+            n = p.get("number_density", float(kt.number_density(key[0], d)))
+            deltas = np.array([dl for _, dl in N_CONTACT])
+            shell = (np.pi * ((1 + deltas) ** 2 - 1) if d == 2 else 4.0 / 3.0 * np.pi * ((1 + deltas) ** 3 - 1))
+            ideal = n * chi * shell
+            m = np.array([kr.observable(p, name)[0] for name, _ in N_CONTACT])
+            e = np.array([kr.observable(p, name)[1] for name, _ in N_CONTACT])
+            _errorbar(a3, deltas, m / ideal, np.nan_to_num(e / ideal), fmt="o-", color=colors[p["name"]],
+                      label=f"alpha={p['alpha']:g}")
+        a3.set_xscale("log")
+        a3.set_yscale("log")
+        a3.axhline(1.0, color="k", ls="--", lw=1)
+        a3.set_title("(c) cumulative excess n(delta) / elastic")
+        _finish(a3, xlabel=r"$\delta/\sigma$", ylabel=r"$n(\delta)/(n\chi_E V_{shell}(\delta))$")
     fig.tight_layout()
     return FigureResult(k, f"Contact values Y, Y(+-), chi(-), {kr.group_label(key)}", cap, fig, notes=notes)
 

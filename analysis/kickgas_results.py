@@ -10,6 +10,7 @@
     p["arrays"]["g_r"]                           # [R, W] per-replica non-estimate rows (NaN-padded)
     p["histograms"]["P_b"]                       # Histogram: edges, counts, density, density_err
     p["profiles"]["g_r"]                         # Profile: r, value, error (g(r), <c1.c2>(r))
+    p["contact"]["log"]["_plus"]                 # Profile in r - sigma near contact (contact_profile)
     p["snapshot"]                                # {"x", "y", "vx", "vy", "frame_kind"} or None
     p["notes"]                                   # the point's notes group: {name: text}
 
@@ -361,6 +362,44 @@ def array_profile(canon, p, key):
     return Profile(canon, 0.5 * (edges[:-1] + edges[1:]), value, err, f"{method} ({data.shape[0]} rows)", edges)
 
 
+# Near-contact grids of the structure observable in delta = r - sigma (docs/observables.md,
+# "Contact"): g_contact_log* rows of 31 values (delta < 1e-7 with the round-off overlaps, then
+# log10(delta) uniform on [-7, -1), 5 per decade), g_contact_fine* rows of 50 bins of 0.002.
+CONTACT_EDGES = {"log": np.concatenate([[0.0], 10.0 ** np.linspace(-7.0, -1.0, 31)]),
+                 "fine": 0.002 * np.arange(51)}
+
+
+def contact_profile(p, grid, side=""):
+    """g, g(-) or g(+) (side "", "_minus", "_plus") near contact on the "log" or "fine" grid: a
+    Profile whose r is delta = r - sigma (geometric bin centres on the log grid; the first log bin,
+    [0, 1e-7), is placed at 10^-7.1). The value is the mean of the per-batch rows weighted by the
+    batches' static samples (the pooled g), the error the standard error of the rows; None if the
+    file has no such rows."""
+    key = ("g_contact_log" if grid == "log" else "g_contact_fine") + side
+    if key not in p["arrays"]:
+        return None
+    edges = CONTACT_EDGES[grid]
+    bins = edges.size - 1
+    rows = [x for x in _rows(p, key) if x.size % bins == 0]
+    if not rows:
+        return None
+    data = np.concatenate([x.reshape(-1, bins) for x in rows])
+    weights = np.ones(data.shape[0])
+    if "static_samples" in p["series"]:
+        s = p["series"]["static_samples"]
+        s = s[np.isfinite(s)]
+        if s.size == data.shape[0]:
+            weights = s
+    value = (data * weights[:, None]).sum(0) / weights.sum()
+    err = data.std(0, ddof=1) / math.sqrt(data.shape[0]) if data.shape[0] > 1 else None
+    if grid == "log":
+        r = np.sqrt(edges[:-1] * edges[1:])
+        r[0] = 10.0 ** -7.1
+    else:
+        r = 0.5 * (edges[:-1] + edges[1:])
+    return Profile(key, r, value, err, f"per-batch rows weighted by static samples ({data.shape[0]} rows)", edges)
+
+
 def snapshot_from_arrays(p):
     """{x, y[, z], vx, vy[, vz], time, frame_kind="replica"}: one frame per replica, or None."""
     names = {"x": "snapshot_x", "y": "snapshot_y", "z": "snapshot_z",
@@ -441,7 +480,8 @@ def read_point(grp, name=None):
             entry = {"mean": float(v[0]) if v.size > 0 else math.nan,
                      "stderr": float(v[1]) if v.size > 1 else math.nan,
                      "samples": float(v[2]) if v.size > 2 else math.nan,
-                     "note": _text(ds.attrs["note"]) if "note" in ds.attrs else ""}
+                     "note": _text(ds.attrs["note"]) if "note" in ds.attrs else "",
+                     "status": _text(ds.attrs["status"]) if "status" in ds.attrs else ""}
             p["observables"][canonical_observable(key)] = entry
     # Observables present only as series get their mean and standard error from the series.
     for key, s in p["series"].items():
@@ -488,6 +528,8 @@ def read_point(grp, name=None):
             if r is not None and val is not None:
                 err = g["error"][()] if "error" in g else (g["stderr"][()] if "stderr" in g else None)
                 p["profiles"][canon] = Profile(canon, r, val, err, "profile stored in the file")
+    p["contact"] = {grid: {side: prof for side in ("", "_minus", "_plus")
+                           if (prof := contact_profile(p, grid, side)) is not None} for grid in ("log", "fine")}
     p["snapshot"] = snapshot_from_arrays(p)
     for key in ("snapshot", "snapshots"):
         if p["snapshot"] is None and key in grp and isinstance(grp[key], h5py.Group):
