@@ -42,7 +42,7 @@ std::string fmt(const char* f, double x) {
 
 std::string describe(const obs::ContactExponent& e) {
   return "local exponent " + fmt("%.3f", e.exponent) + " +- " + fmt("%.2g", e.stderr_of_exponent) + " over " +
-         fmt("%.0e", e.delta_lo) + " <= r - sigma < " + fmt("%.0e", e.delta_hi) + " (" +
+         fmt("%.2g", e.delta_lo) + " <= r - sigma < " + fmt("%.2g", e.delta_hi) + " (" +
          std::to_string(e.pairs) + " pairs, g from " + fmt("%.3g", e.g_lo) + " to " + fmt("%.3g", e.g_hi) + ")";
 }
 
@@ -68,7 +68,7 @@ Verdict judge(const Report& merged, const std::string& side, const std::string& 
       if (l.resolved && l.exponent + kSigmas * l.stderr_of_exponent < kNearExponent)
         return {"narrow plateau",
                 profile + " rises toward contact (" + describe(e) + ") but is flat below r - sigma = " +
-                    fmt("%.0e", l.delta_hi) + " (" + describe(l) + "): the contact value is about " +
+                    fmt("%.2g", l.delta_hi) + " (" + describe(l) + "): the contact value is about " +
                     fmt("%.3g", l.g_lo) + ", beyond the reach of the fit through the 0.002 sigma bins",
                 false};
       if (l.resolved) low = "; nearest contact, " + describe(l);

@@ -749,7 +749,7 @@ TEST(Structure, ContactVerdicts) {
     EXPECT_EQ(steep.at(name).status, "divergent") << name;
     EXPECT_FALSE(steep.at(name).stderr_meaningful) << name;
     EXPECT_NE(steep.at(name).reason.find("local exponent 0.400"), std::string::npos) << steep.at(name).reason;
-    EXPECT_NE(steep.at(name).reason.find("1e-06 <= r - sigma < 1e-02"), std::string::npos) << steep.at(name).reason;
+    EXPECT_NE(steep.at(name).reason.find("1e-06 <= r - sigma < 0.01"), std::string::npos) << steep.at(name).reason;
   }
   // Rising over [1e-6, 1e-2) but flat over its lowest two decades (below 1e-4, row 16).
   const Verdicts narrow = verdicts(power_law_report(0.4, 8, 6, 16));

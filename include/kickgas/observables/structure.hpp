@@ -86,7 +86,6 @@ inline std::vector<double> intercept_weights(const std::vector<double>& x, int d
   return w;
 }
 
-
 // The logarithmic grid near contact, in delta = r - 1: row 0 holds delta < 1e-7 (and the pairs
 // that overlap by round-off), rows 1..30 have log10(delta) uniform on [-7, -1), 5 per decade.
 inline constexpr int kContactLogPerDecade = 5, kContactLogBins = 30;
@@ -115,10 +114,10 @@ inline double shell_volume(double a, double b, int d) {
 // g ~ delta^-gamma near contact: a power law fitted to a point's merged log-grid profile
 // (docs/observables.md, "Contact"). The range runs down from delta_hi, at most to delta_min, over
 // contiguous bins that each hold at least kContactFitMinPairs pairs (and stay non-empty when any
-// one batch is left out); at least one decade is needed. ln g against ln delta (bin centres geometric) by least
-// squares weighted with the pair counts; the error bar is the jackknife over batches (pairs at
-// contact at successive samples are correlated; a Poisson error would not see it), or the
-// Poisson one with fewer than 4 batches.
+// one batch is left out); at least one decade is needed. ln g against ln delta (geometric bin
+// centres) by least squares weighted with the pair counts; the error bar is the jackknife over
+// batches (a pair at contact is seen at successive samples, so the counts are not Poisson), or
+// the Poisson one with fewer than 4 batches.
 inline constexpr std::uint64_t kContactFitMinPairs = 20;
 
 struct ContactExponent {
