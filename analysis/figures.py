@@ -239,10 +239,14 @@ def fig_energy_balance(res):
 
 # ---- Figures per scan --------------------------------------------------------------------
 
+def _status(p, name):
+    return p["observables"].get(name, {}).get("status", "")
+
+
 def _diverges(p, name):
     """True when the file's verdict on a contact value says it has no plateau (docs/observables.md,
     "Contact"): any status other than "converged"."""
-    status = p["observables"].get(name, {}).get("status", "")
+    status = _status(p, name)
     return bool(status) and "converged" not in status
 
 
@@ -257,7 +261,7 @@ def _contact_panels(axes, sel, colors, chi):
             pr = c["log"][""]
             ok = pr.value > 0
             ac.errorbar(pr.r[ok], pr.value[ok], yerr=None if pr.error is None else pr.error[ok], fmt="o", ms=3,
-                        lw=0.8, color=col, label=lab + (" (no plateau)" if _diverges(p, "Y") else ""))
+                        lw=0.8, color=col, label=lab + (f" ({_status(p, 'Y')})" if _diverges(p, "Y") else ""))
         if "" in c.get("fine", {}):
             pr = c["fine"][""]
             ok = pr.value > 0
@@ -272,6 +276,7 @@ def _contact_panels(axes, sel, colors, chi):
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.axhline(chi, color="k", ls=":", lw=0.8)
+        ax.set_ylim(bottom=0.3)  # noisy bins whose error bar reaches 0 would stretch the axis
     ac.set_title("(c) near contact: log grid (points), 0.002 grid (lines)")
     ad.set_title("(d) approaching g(-) dashed, receding g(+) solid")
     _finish(ac, xlabel=r"$(r-\sigma)/\sigma$", ylabel=r"$g$")
@@ -286,7 +291,7 @@ def fig_g_r(key, gp, tag):
            "value is large), (b) a zoom on the shells. When the file has the near-contact grids: (c) g "
            "against r - sigma on logarithmic axes, the logarithmic grid (5 bins per decade; the leftmost "
            "point is r - sigma < 1e-7 with the round-off overlaps) and the 0.002 sigma grid, the dotted line "
-           "chi_E; '(no plateau)' marks a point whose contact verdict is not 'converged'; (d) the same for "
+           "chi_E; the legend gives the contact verdict where it is not 'converged'; (d) the same for "
            "approaching and receding pairs. Error bars: standard errors of the per-batch rows.")
     sel = [p for p in gp if "g_r" in p["profiles"]]
     if not sel:
