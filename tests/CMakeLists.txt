@@ -22,7 +22,7 @@ kickgas_test(test_rng SOURCES test_rng.cpp LABEL unit)
 kickgas_test(test_event_queue SOURCES test_event_queue.cpp LABEL unit)
 kickgas_test(test_physics SOURCES test_physics.cpp LABEL physics FAST_FILTER "FastPhysics.*")
 kickgas_test(test_observables SOURCES test_observables.cpp LABEL unit)
-kickgas_test(test_physics_observables SOURCES test_physics_observables.cpp LABEL physics FAST_FILTER "DrivenState.*")
+kickgas_test(test_physics_observables SOURCES test_physics_observables.cpp LABEL physics FAST_FILTER "DrivenState.*:StronglyInelastic.*:ContactDivergence.*")
 kickgas_test(test_result_file SOURCES test_result_file.cpp LABEL unit)
 # Validation against the paper, kinetic theory and the hard-sphere equation of state; the fast
 # subsets (FastDriven.*, Fast3D.*) run in CI. The rotation guards on a two-particle encounter.
