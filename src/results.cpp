@@ -146,6 +146,16 @@ std::string summary_table(const std::vector<PointResult>& points) {
       if (r.outcome.failed) s << "  replica " << r.replica << " stopped: " << r.outcome.error << "\n";
     for (const auto& [name, v] : verdicts)
       if (!v.stderr_meaningful) s << "  " << name << ": " << v.status << " (" << v.reason << ")\n";
+    // Verdicts that keep a column's error bar but qualify it (e.g. "unchecked"): one line per
+    // status, naming the columns, with the first one's reason.
+    std::map<std::string, std::pair<std::string, std::string>> qualified;  // status: names, reason
+    for (const char* n : names)
+      if (auto v = verdicts.find(n); v != verdicts.end() && v->second.stderr_meaningful) {
+        auto [it, fresh] = qualified.try_emplace(v->second.status, n, v->second.reason);
+        if (!fresh) it->second.first += std::string(", ") + n;
+      }
+    for (const auto& [status, what] : qualified)
+      s << "  " << what.first << ": " << status << " (" << what.second << ")\n";
   }
   return s.str();
 }

@@ -56,3 +56,7 @@ add_test(NAME result_file_2ranks
                  $<TARGET_FILE:test_result_file> --gtest_filter=Parallel.*)
 set_tests_properties(result_file_2ranks PROPERTIES LABELS unit TIMEOUT 120
                      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# Error bars: the batch-correlation verdict on synthetic series and the coverage of the energy
+# balance's error bar over independent short runs (BatchCheck.*, CoverageFast.* also in CI).
+kickgas_test(test_coverage SOURCES test_coverage.cpp LABEL physics FAST_FILTER "BatchCheck.*:CoverageFast.*")

@@ -419,6 +419,30 @@ TEST(ResultFile, SummaryCommandPrintsWhatTheRunPrinted) {
   EXPECT_NE(::testing::internal::GetCapturedStderr().find("missing.h5"), std::string::npos);
 }
 
+// Every printed result states its K, beside alpha and phi.
+TEST(ResultFile, SummaryStatesK) {
+  const Scratch tmp;
+  const RunConfig cfg = make_config({{"replicas", "1"}, {"kicks-per-collision", "3.5"}});
+  const std::string path = tmp.file("run.h5");
+  write_result_file(MPI_COMM_SELF, path, cfg, run_points(cfg));
+  for (bool json : {false, true}) {
+    std::vector<std::string> args{"summary", path};
+    if (json) args.push_back("--json");
+    const auto argv = argv_of(args);
+    ::testing::internal::CaptureStdout();
+    EXPECT_EQ(summary_command(static_cast<int>(argv.size()), argv.data()), 0);
+    const std::string out = ::testing::internal::GetCapturedStdout();
+    if (json) {
+      EXPECT_NE(out.find("{\"alpha\": 0.69999999999999996, \"phi\": 0.29999999999999999, \"N\": 16, \"dim\": 2, \"K\": 3.5,"),
+                std::string::npos) << out;
+    } else {
+      EXPECT_EQ(out.rfind("alpha  phi    K      N", 0), 0u) << out;
+      EXPECT_NE(out.find("\n0.7    0.3    3.5    16 "), std::string::npos) << out;
+      EXPECT_NE(out.find("\n0.95   0.3    3.5    16 "), std::string::npos) << out;
+    }
+  }
+}
+
 TEST(Merge, DisjointReplicasEqualOneRun) {
   const Scratch tmp;
   const RunConfig whole_cfg = make_config({{"replicas", "4"}});
@@ -538,6 +562,11 @@ TEST(Merge, IncompatibleConfigurationsAreRefused) {
   write_result_file(MPI_COMM_SELF, tmp.file("long.h5"), longer, run_points(longer));
   EXPECT_EQ(merge({"-o", tmp.file("m.h5"), tmp.file("a.h5"), tmp.file("long.h5")}, &err), 2);
   EXPECT_NE(err.find("production is 24 in"), std::string::npos) << err;
+  const RunConfig other_K = make_config({{"replicas", "1"}, {"first-replica", "1"}, {"kicks-per-collision", "3.5"}});
+  write_result_file(MPI_COMM_SELF, tmp.file("k3.5.h5"), other_K, run_points(other_K));
+  EXPECT_EQ(merge({"-o", tmp.file("m.h5"), tmp.file("a.h5"), tmp.file("k3.5.h5")}, &err), 2);
+  EXPECT_NE(err.find("kicks-per-collision is 10 in " + tmp.file("a.h5") + " but 3.5 in " + tmp.file("k3.5.h5")),
+            std::string::npos) << err;
   EXPECT_FALSE(fs::exists(tmp.file("m.h5")));
 }
 

@@ -1,0 +1,189 @@
+// Do the error bars mean what they say? (ctest label "physics"; BatchCheck.* and CoverageFast.*
+// also run in CI, label "fast").
+//
+// BatchCheck: the batch-correlation verdict (src/diagnose_batches.cpp) on synthetic series whose
+// correlation is known. Coverage: many independent short runs of the energy balance, whose
+// expectation is exactly 1, and how often the reported error bar covers it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "kickgas/batch_correlation.hpp"
+#include "kickgas/results.hpp"
+#include "kickgas/rng.hpp"
+#include "kickgas/run.hpp"
+#include "kickgas/verdicts.hpp"
+
+using namespace kickgas;
+
+namespace {
+
+// One synthetic point: R replicas of n batches of an AR(1) series x_{i+1} = rho x_i + e_i (stationary
+// start), so that rho = 0 is white noise. Every replica has its own random stream.
+PointResult synthetic_point(int R, int n, double rho, std::uint64_t seed, const std::string& name = "x") {
+  PointResult p;
+  for (int r = 0; r < R; ++r) {
+    RandomStream rng(StreamKey{seed, 0, static_cast<std::uint32_t>(r)}, StreamPurpose::InitialVelocities);
+    std::vector<double> x(n);
+    double v = rng.normal() / std::sqrt(1.0 - rho * rho);
+    for (int i = 0; i < n; ++i) {
+      x[i] = 1.0 + v;
+      v = rho * v + rng.normal();
+    }
+    ReplicaRow row;
+    row.replica = r;
+    row.outcome.report.series[name] = x;
+    p.replicas.push_back(row);
+  }
+  merge_replicas(p);
+  return p;
+}
+
+const Verdict* verdict_of(const Verdicts& v, const std::string& name) {
+  auto it = v.find(name);
+  return it == v.end() ? nullptr : &it->second;
+}
+
+}  // namespace
+
+TEST(BatchCheck, StronglyCorrelatedBatchesAreFlaggedWithTheirFactor) {
+  // rho = 0.8: the true factor sqrt((1 + rho)/(1 - rho)) = 3; r1's SE over 4 x 63 pairs is 0.063.
+  const PointResult p = synthetic_point(4, 64, 0.8, 11);
+  Verdicts out;
+  diagnose_batches(p, out);
+  const Verdict* v = verdict_of(out, "x");
+  ASSERT_NE(v, nullptr);
+  EXPECT_EQ(v->status, "correlated");
+  EXPECT_FALSE(v->stderr_meaningful);
+  EXPECT_NE(v->reason.find("over 252 pairs of consecutive batches in 4 replica(s)"), std::string::npos) << v->reason;
+  EXPECT_NE(v->reason.find("too small by about x"), std::string::npos) << v->reason;
+  // The factor it states is that of the measured r1, which lies within 3 SE (0.19) of 0.8.
+  std::vector<std::vector<double>> sequences;
+  for (const auto& row : p.replicas) sequences.push_back(row.outcome.report.series.at("x"));
+  const BatchCorrelation c = batch_correlation(sequences);
+  EXPECT_NEAR(c.r1, 0.8, 3.0 * c.r1_stderr);
+  EXPECT_EQ(c.pairs, 252u);
+  EXPECT_GT(ar1_stderr_factor(c.r1), 2.0);
+}
+
+TEST(BatchCheck, WhiteNoiseIsNotFlagged) {
+  // Independent batches: flagged with probability 0.13 % each; over 2000 points at most a few.
+  int flagged = 0;
+  for (std::uint64_t seed = 1; seed <= 2000; ++seed) {
+    Verdicts out;
+    diagnose_batches(synthetic_point(2, 32, 0.0, seed), out);
+    if (verdict_of(out, "x") != nullptr) ++flagged;
+  }
+  // Binomial(2000, 0.0013): mean 2.7, P(> 10) < 1e-4.
+  EXPECT_LE(flagged, 10);
+  Verdicts out;
+  diagnose_batches(synthetic_point(2, 32, 0.0, 1), out);
+  EXPECT_EQ(verdict_of(out, "x"), nullptr);
+}
+
+TEST(BatchCheck, TooFewBatchesSaySoAndKeepTheErrorBar) {
+  Verdicts out;
+  diagnose_batches(synthetic_point(1, 16, 0.8, 3), out);  // 15 pairs, even though correlated
+  const Verdict* v = verdict_of(out, "x");
+  ASSERT_NE(v, nullptr);
+  EXPECT_EQ(v->status, "unchecked");
+  EXPECT_TRUE(v->stderr_meaningful);
+  EXPECT_NE(v->reason.find("15 pairs of consecutive batches (fewer than 30)"), std::string::npos) << v->reason;
+  Verdicts one_batch_each;
+  diagnose_batches(synthetic_point(3, 1, 0.0, 3), one_batch_each);
+  ASSERT_NE(verdict_of(one_batch_each, "x"), nullptr);
+  EXPECT_EQ(verdict_of(one_batch_each, "x")->status, "unchecked");
+  EXPECT_NE(verdict_of(one_batch_each, "x")->reason.find("no replica has two batches"), std::string::npos);
+}
+
+TEST(BatchCheck, ConstantAndMachineSeriesAreLeftAlone) {
+  PointResult p = synthetic_point(1, 16, 0.9, 5, "collisions_per_second");
+  p.replicas[0].outcome.report.series["T"] = std::vector<double>(16, 1.0);  // elastic T: exact
+  merge_replicas(p);
+  Verdicts out;
+  diagnose_batches(p, out);
+  EXPECT_TRUE(out.empty());
+}
+
+TEST(BatchCheck, SlowModeAcrossReplicasIsCaughtThroughTheGrandMean) {
+  // Each replica sits at its own offset (a mode slower than the replica) over white noise: within
+  // a replica the batches look independent around the replica's mean, but not around the point's.
+  PointResult p = synthetic_point(8, 8, 0.0, 21);
+  for (std::size_t r = 0; r < p.replicas.size(); ++r)
+    for (double& x : p.replicas[r].outcome.report.series["x"]) x += (r % 2 ? 2.0 : -2.0);
+  merge_replicas(p);
+  Verdicts out;
+  diagnose_batches(p, out);
+  ASSERT_NE(verdict_of(out, "x"), nullptr);
+  EXPECT_EQ(verdict_of(out, "x")->status, "correlated");
+}
+
+namespace {
+
+// Short driven runs: N = 100 disks at phi = 0.2, alpha = 0.7, K = 10; batches of 4 collisions
+// per particle after 20 of equilibration.
+struct CoverageCount {
+  int runs = 0, within_1 = 0, within_2 = 0, flagged = 0;
+  double sum = 0.0, sum_sq = 0.0;
+};
+
+constexpr int kCoverageBatches = 32;
+
+CoverageCount coverage(int runs, std::uint64_t seed) {
+  ModelParams m;
+  m.N = 100;
+  m.phi = 0.2;
+  m.alpha = 0.7;
+  m.kicks_per_collision = 10.0;
+  RunControl c;
+  c.equilibration = 20.0;
+  c.batches = kCoverageBatches;
+  c.production = 4.0 * kCoverageBatches;
+  CoverageCount n;
+  for (int k = 0; k < runs; ++k) {
+    PointResult p;
+    p.model = m;
+    p.units = derive_units(m);
+    p.replicas.push_back({0, 0, run_replica(m, c, StreamKey{seed, 0, static_cast<std::uint32_t>(k)})});
+    EXPECT_FALSE(p.replicas[0].outcome.failed) << p.replicas[0].outcome.error;
+    merge_replicas(p);
+    const Estimate e = point_estimates(p).at("energy_balance");
+    const Verdicts v = point_verdicts(p);
+    if (auto it = v.find("energy_balance"); it != v.end() && !it->second.stderr_meaningful) ++n.flagged;
+    const double z = std::abs(e.mean - 1.0) / e.stderr_of_mean;
+    ++n.runs;
+    n.within_1 += z < 1.0;
+    n.within_2 += z < 2.0;
+    n.sum += e.mean;
+    n.sum_sq += e.mean * e.mean;
+  }
+  std::printf("coverage over %d runs of %d batches: within 1 SE %.1f %%, within 2 SE %.1f %%, "
+              "mean of the run means %.5f +- %.5f, %d flagged correlated\n",
+              n.runs, kCoverageBatches, 100.0 * n.within_1 / n.runs, 100.0 * n.within_2 / n.runs, n.sum / n.runs,
+              std::sqrt((n.sum_sq / n.runs - (n.sum / n.runs) * (n.sum / n.runs)) / (n.runs - 1)), n.flagged);
+  return n;
+}
+
+// The bands of the issue (62-74 % within 1 SE, 93-97 % within 2 SE). For the mean of 32
+// independent normal batches, (mean - 1)/SE is Student t with 31 degrees of freedom: the expected
+// coverages are 67.5 % and 94.6 % (normal: 68.3 %, 95.4 %).
+void expect_coverage(const CoverageCount& n) {
+  const double f1 = static_cast<double>(n.within_1) / n.runs, f2 = static_cast<double>(n.within_2) / n.runs;
+  EXPECT_GE(f1, 0.62);
+  EXPECT_LE(f1, 0.74);
+  EXPECT_GE(f2, 0.93);
+  EXPECT_LE(f2, 0.97);
+  // The runs are independent: their means scatter about 1 with the standard error of their mean
+  // (no bias beyond 3 SE; the SE of the mean of runs is 1/sqrt(runs) of one run's scatter).
+  const double mean = n.sum / n.runs;
+  const double se = std::sqrt((n.sum_sq / n.runs - mean * mean) / (n.runs - 1));
+  EXPECT_NEAR(mean, 1.0, 3.0 * se);
+  EXPECT_LE(n.flagged, n.runs / 20);
+}
+
+}  // namespace
+
+TEST(CoverageFast, EnergyBalanceOver200Runs) { expect_coverage(coverage(200, 4242)); }
+
+TEST(Coverage, EnergyBalanceOver1000Runs) { expect_coverage(coverage(1000, 4243)); }
