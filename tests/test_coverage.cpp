@@ -121,31 +121,37 @@ TEST(BatchCheck, SlowModeAcrossReplicasIsCaughtThroughTheGrandMean) {
 
 namespace {
 
-// Short driven runs: N = 100 disks at phi = 0.2, alpha = 0.7, K = 10; batches of 4 collisions
-// per particle after 20 of equilibration.
+// Independent short driven runs (one replica each, replica index k of one seed): disks at
+// phi = 0.2, alpha = 0.7, K = 10, 20 collisions per particle of equilibration, then 32 batches.
 struct CoverageCount {
   int runs = 0, within_1 = 0, within_2 = 0, flagged = 0;
   double sum = 0.0, sum_sq = 0.0;
+  double se_sq = 0.0;  // sum of the reported SE^2
+  PointResult pooled;  // every run as one replica of one point
+  double mean() const { return sum / runs; }
+  double scatter() const { return std::sqrt(sum_sq / runs - mean() * mean()); }  // of the run means
 };
 
 constexpr int kCoverageBatches = 32;
 
-CoverageCount coverage(int runs, std::uint64_t seed) {
+CoverageCount coverage(int runs, int N, double batch_collisions_per_particle, std::uint64_t seed) {
   ModelParams m;
-  m.N = 100;
+  m.N = N;
   m.phi = 0.2;
   m.alpha = 0.7;
   m.kicks_per_collision = 10.0;
   RunControl c;
   c.equilibration = 20.0;
   c.batches = kCoverageBatches;
-  c.production = 4.0 * kCoverageBatches;
+  c.production = batch_collisions_per_particle * kCoverageBatches;
   CoverageCount n;
+  n.pooled.model = m;
+  n.pooled.units = derive_units(m);
   for (int k = 0; k < runs; ++k) {
     PointResult p;
     p.model = m;
-    p.units = derive_units(m);
-    p.replicas.push_back({0, 0, run_replica(m, c, StreamKey{seed, 0, static_cast<std::uint32_t>(k)})});
+    p.units = n.pooled.units;
+    p.replicas.push_back({k, 0, run_replica(m, c, StreamKey{seed, 0, static_cast<std::uint32_t>(k)})});
     EXPECT_FALSE(p.replicas[0].outcome.failed) << p.replicas[0].outcome.error;
     merge_replicas(p);
     const Estimate e = point_estimates(p).at("energy_balance");
@@ -157,11 +163,22 @@ CoverageCount coverage(int runs, std::uint64_t seed) {
     n.within_2 += z < 2.0;
     n.sum += e.mean;
     n.sum_sq += e.mean * e.mean;
+    n.se_sq += e.stderr_of_mean * e.stderr_of_mean;
+    ReplicaRow row;  // thermo's series only: the pooled point needs no histograms
+    row.replica = k;
+    row.outcome.report.series = p.replicas[0].outcome.report.series;
+    n.pooled.replicas.push_back(std::move(row));
   }
-  std::printf("coverage over %d runs of %d batches: within 1 SE %.1f %%, within 2 SE %.1f %%, "
-              "mean of the run means %.5f +- %.5f, %d flagged correlated\n",
-              n.runs, kCoverageBatches, 100.0 * n.within_1 / n.runs, 100.0 * n.within_2 / n.runs, n.sum / n.runs,
-              std::sqrt((n.sum_sq / n.runs - (n.sum / n.runs) * (n.sum / n.runs)) / (n.runs - 1)), n.flagged);
+  merge_replicas(n.pooled);
+  std::vector<std::vector<double>> sequences;
+  for (const auto& row : n.pooled.replicas) sequences.push_back(row.outcome.report.series.at("energy_balance"));
+  const BatchCorrelation r = batch_correlation(sequences);
+  std::printf("energy_balance, N = %d, %d runs of %d batches of %g collisions per particle: within 1 SE %.1f %%, "
+              "within 2 SE %.1f %%; mean of the run means %.5f +- %.5f; %d runs flagged correlated; scatter of the "
+              "run means / rms SE %.3f; lag-1 autocorrelation pooled over the runs %.3f +- %.3f\n",
+              N, n.runs, kCoverageBatches, batch_collisions_per_particle, 100.0 * n.within_1 / n.runs,
+              100.0 * n.within_2 / n.runs, n.mean(), n.scatter() / std::sqrt(n.runs - 1.0), n.flagged,
+              n.scatter() / std::sqrt(n.se_sq / n.runs), r.r1, r.r1_stderr);
   return n;
 }
 
@@ -175,15 +192,34 @@ void expect_coverage(const CoverageCount& n) {
   EXPECT_GE(f2, 0.93);
   EXPECT_LE(f2, 0.97);
   // The runs are independent: their means scatter about 1 with the standard error of their mean
-  // (no bias beyond 3 SE; the SE of the mean of runs is 1/sqrt(runs) of one run's scatter).
-  const double mean = n.sum / n.runs;
-  const double se = std::sqrt((n.sum_sq / n.runs - mean * mean) / (n.runs - 1));
-  EXPECT_NEAR(mean, 1.0, 3.0 * se);
+  // (no bias beyond 3 SE).
+  EXPECT_NEAR(n.mean(), 1.0, 3.0 * n.scatter() / std::sqrt(n.runs - 1.0));
+  // The check on each run (31 pairs) flags at most a few of them.
   EXPECT_LE(n.flagged, n.runs / 20);
+  // The pooled runs, 31 pairs each, are consistent with independent batches.
+  Verdicts v;
+  diagnose_batches(n.pooled, v);
+  EXPECT_EQ(v.count("energy_balance"), 0u) << v["energy_balance"].reason;
 }
 
 }  // namespace
 
-TEST(CoverageFast, EnergyBalanceOver200Runs) { expect_coverage(coverage(200, 4242)); }
+// Batches of 16 collisions per particle, N = 50.
+TEST(CoverageFast, EnergyBalanceOver200Runs) { expect_coverage(coverage(200, 50, 16.0, 4242)); }
 
-TEST(Coverage, EnergyBalanceOver1000Runs) { expect_coverage(coverage(1000, 4243)); }
+TEST(Coverage, EnergyBalanceOver1000Runs) { expect_coverage(coverage(1000, 50, 16.0, 4243)); }
+
+// Batches of 4 collisions per particle (N = 100) are too short: the energy relaxes over about half
+// a collision per particle, the batch means are correlated (r1 = 0.086 +- 0.013 over 200 runs),
+// the error bar of each run is too small and the coverage falls below the bands (59 % and 92.5 %
+// over 200 runs). One run's 31 pairs cannot see it (r1's SE 0.18); the pooled runs can, and the
+// check then gives the factor.
+TEST(CoverageFast, ShortBatchesAreCorrelatedAndThePooledCheckSaysSo) {
+  const CoverageCount n = coverage(100, 100, 4.0, 4244);
+  EXPECT_GT(n.scatter() / std::sqrt(n.se_sq / n.runs), 1.0);
+  Verdicts v;
+  diagnose_batches(n.pooled, v);
+  ASSERT_EQ(v.count("energy_balance"), 1u);
+  EXPECT_EQ(v["energy_balance"].status, "correlated");
+  EXPECT_FALSE(v["energy_balance"].stderr_meaningful);
+}
