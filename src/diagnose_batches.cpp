@@ -94,7 +94,10 @@ void diagnose_batches(const PointResult& point, Verdicts& out) {
                            ? "too small by about x" + fixed(factor, 2) + " (sqrt((1 + r1)/(1 - r1)), AR(1)): about +- " +
                                  general(factor * batch_stderr) + " instead of +- " + general(batch_stderr)
                            : "far too small";
-    add_verdict(out, name, {"correlated", figures + ": the batch error bar is " + size + "; use longer batches", false});
+    if (factor < kMaterialStderrFactor)
+      add_verdict(out, name, {"weakly correlated", figures + ": the batch error bar is " + size, true});
+    else
+      add_verdict(out, name, {"correlated", figures + ": the batch error bar is " + size + "; use longer batches", false});
   }
 }
 

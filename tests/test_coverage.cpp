@@ -67,6 +67,17 @@ TEST(BatchCheck, StronglyCorrelatedBatchesAreFlaggedWithTheirFactor) {
   EXPECT_GT(ar1_stderr_factor(c.r1), 2.0);
 }
 
+TEST(BatchCheck, WeakButSignificantCorrelationKeepsTheErrorBar) {
+  // rho = 0.05 over 100 x 100 pairs (r1's SE 0.01): significant, but a factor of about 1.05.
+  Verdicts out;
+  diagnose_batches(synthetic_point(100, 101, 0.05, 13), out);
+  const Verdict* v = verdict_of(out, "x");
+  ASSERT_NE(v, nullptr);
+  EXPECT_EQ(v->status, "weakly correlated");
+  EXPECT_TRUE(v->stderr_meaningful);
+  EXPECT_NE(v->reason.find("too small by about x1.0"), std::string::npos) << v->reason;
+}
+
 TEST(BatchCheck, WhiteNoiseIsNotFlagged) {
   // Independent batches: flagged with probability 0.13 % each; over 2000 points at most a few.
   int flagged = 0;
@@ -196,15 +207,15 @@ void expect_coverage(const CoverageCount& n) {
   EXPECT_NEAR(n.mean(), 1.0, 3.0 * n.scatter() / std::sqrt(n.runs - 1.0));
   // The check on each run (31 pairs) flags at most a few of them.
   EXPECT_LE(n.flagged, n.runs / 20);
-  // The pooled runs, 31 pairs each, are consistent with independent batches.
+  // The pooled runs (31 pairs each) show at most a weak correlation, not one that matters.
   Verdicts v;
   diagnose_batches(n.pooled, v);
-  EXPECT_EQ(v.count("energy_balance"), 0u) << v["energy_balance"].reason;
+  EXPECT_TRUE(v.count("energy_balance") == 0 || v["energy_balance"].stderr_meaningful) << v["energy_balance"].reason;
 }
 
 }  // namespace
 
-// Batches of 16 collisions per particle, N = 50.
+// Batches of 16 collisions per particle, N = 50 (about 6 s of CPU for 200 runs).
 TEST(CoverageFast, EnergyBalanceOver200Runs) { expect_coverage(coverage(200, 50, 16.0, 4242)); }
 
 TEST(Coverage, EnergyBalanceOver1000Runs) { expect_coverage(coverage(1000, 50, 16.0, 4243)); }

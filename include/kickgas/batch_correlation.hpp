@@ -15,6 +15,10 @@ inline constexpr std::size_t kMinBatchPairs = 30;
 // r1 above this many standard errors: the batch means are correlated (one-sided; a statistic of
 // independent batches is flagged with probability 0.13 %).
 inline constexpr double kCorrelationSigmas = 3.0;
+// A significant correlation whose AR(1) factor (below) is smaller than this leaves an error bar
+// too small by less than its own uncertainty with 32 batches (1/sqrt(2 x 31) = 13 %): the
+// statistic is "weakly correlated" and keeps its error bar.
+inline constexpr double kMaterialStderrFactor = 1.1;
 
 struct BatchCorrelation {
   std::size_t batches = 0;  // all batches of all sequences
