@@ -554,6 +554,15 @@ def scan_groups(points):
     return dict(sorted(groups.items(), key=lambda kv: tuple(-1 if v is None else v for v in kv[0])))
 
 
+def point_label(p):
+    """'alpha=A, phi=P, K=K' (K omitted when the point does not record it): results of different K
+    are different experiments, so every label of a point states it."""
+    parts = [f"alpha={p.get('alpha'):g}", f"phi={p.get('phi'):g}"]
+    if p.get("K") is not None:
+        parts.append(f"K={p['K']:g}")
+    return ", ".join(parts)
+
+
 def group_label(key, show_N=True, show_K=True):
     phi, N, K, d = key
     parts = [f"phi={phi:g}"]

@@ -261,7 +261,7 @@ def build_report(res, dpi=90):
             reps = p["replica_table"].get("replica", np.arange(len(failed)))
             for k in np.flatnonzero(failed):
                 why = kr._text(errors[k]) if errors is not None and k < len(errors) else ""
-                notes.append(f"{p['name']} (alpha={p.get('alpha'):g}, phi={p.get('phi'):g}): replica {int(reps[k])} "
+                notes.append(f"{p['name']} ({kr.point_label(p)}): replica {int(reps[k])} "
                              f"failed{': ' + why if why else ''}")
     parts.extend(f"<li class='note'>{html.escape(n)}</li>" for n in notes)
     if not skipped and not notes:

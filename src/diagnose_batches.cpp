@@ -75,19 +75,22 @@ void diagnose_batches(const PointResult& point, Verdicts& out) {
     if (sequences.empty()) continue;  // no replica rows: nothing to test
     const BatchCorrelation c = batch_correlation(sequences);
     if (!c.testable) continue;  // no error bar, or a zero one that is right
-    const std::string figures = c.pairs == 0 ? "no replica has two batches" : "lag-1 autocorrelation of the batch means r1 = " + fixed(c.r1, 2) + " +- " +
-                                fixed(c.r1_stderr, 2) + " over " + std::to_string(c.pairs) + " pairs of consecutive batches in " +
-                                std::to_string(sequences.size()) + " replica(s)";
     if (c.pairs < kMinBatchPairs) {
+      const std::string r1 = c.pairs == 0 ? "no replica has two batches"
+                                          : "lag-1 autocorrelation r1 = " + fixed(c.r1, 2) + " +- " + fixed(c.r1_stderr, 2);
       add_verdict(out, name, {"unchecked",
-                              std::to_string(c.pairs) + " pairs of consecutive batches (fewer than " +
+                              std::to_string(c.pairs) + " pairs of consecutive batches in " +
+                                  std::to_string(sequences.size()) + " replica(s) (fewer than " +
                                   std::to_string(kMinBatchPairs) +
-                                  ") cannot show whether the batch means are correlated (" + figures +
+                                  ") cannot show whether the batch means are correlated (" + r1 +
                                   "); the error bar assumes they are not: use more batches or replicas",
                               true});
       continue;
     }
     if (c.r1 <= kCorrelationSigmas * c.r1_stderr) continue;  // consistent with independent batches
+    const std::string figures = "lag-1 autocorrelation of the batch means r1 = " + fixed(c.r1, 2) + " +- " +
+                                fixed(c.r1_stderr, 2) + " over " + std::to_string(c.pairs) +
+                                " pairs of consecutive batches in " + std::to_string(sequences.size()) + " replica(s)";
     const double factor = ar1_stderr_factor(c.r1);
     const double batch_stderr = estimate(merged).stderr_of_mean;
     std::string size = std::isfinite(factor)

@@ -100,7 +100,7 @@ TEST(BatchCheck, TooFewBatchesSaySoAndKeepTheErrorBar) {
   ASSERT_NE(v, nullptr);
   EXPECT_EQ(v->status, "unchecked");
   EXPECT_TRUE(v->stderr_meaningful);
-  EXPECT_NE(v->reason.find("15 pairs of consecutive batches (fewer than 30)"), std::string::npos) << v->reason;
+  EXPECT_NE(v->reason.find("15 pairs of consecutive batches in 1 replica(s) (fewer than 30)"), std::string::npos) << v->reason;
   Verdicts one_batch_each;
   diagnose_batches(synthetic_point(3, 1, 0.0, 3), one_batch_each);
   ASSERT_NE(verdict_of(one_batch_each, "x"), nullptr);

@@ -150,6 +150,14 @@ class FakeResultFile(unittest.TestCase):
         p = r["points"][0]
         self.assertEqual((p["alpha"], p["phi"], p["N"], p["dim"], p["K"]), (0.0, 0.05, 800, 2, 10.0))
         self.assertEqual(sorted(kr.scan_groups(r["points"])), [(0.05, 800, 10.0, 2), (0.2, 800, 10.0, 2)])
+        # every label of a point or a scan states K (the legends and captions use these)
+        self.assertEqual(kr.point_label(p), "alpha=0, phi=0.05, K=10")
+        self.assertEqual(kr.group_label((0.05, 800, 10.0, 2)), "phi=0.05, N=800, K=10")
+        import figures
+        for f in (figures.fig_temperature_omega(r), figures.fig_a2(r), figures.fig_energy_balance(r)):
+            labels = [t.get_text() for ax in f.fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+            self.assertTrue(any("K=10" in t for t in labels), labels)
+            figures.plt.close(f.fig)
 
     def test_observables_equal_the_datasets_and_the_series(self):
         with h5py.File(self.path, "r") as f:
