@@ -64,6 +64,22 @@ double ar1_stderr_factor(double r1) {
   return std::sqrt((1.0 + r1) / (1.0 - r1));
 }
 
+double replica_scatter_ratio(const std::vector<std::vector<double>>& sequences) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (sequences.size() < kMinReplicasForScatter) return nan;
+  const std::size_t n = sequences.front().size();
+  std::vector<double> means, all;
+  for (const auto& s : sequences) {
+    if (s.size() != n || n == 0) return nan;
+    double sum = 0.0;
+    for (double x : s) sum += x;
+    means.push_back(sum / static_cast<double>(n));
+    all.insert(all.end(), s.begin(), s.end());
+  }
+  const double batches = estimate(all).stderr_of_mean;
+  return batches > 0.0 ? estimate(means).stderr_of_mean / batches : nan;
+}
+
 void diagnose_batches(const PointResult& point, Verdicts& out) {
   for (const auto& [name, merged] : point.merged.series) {
     if (is_performance_series(name)) continue;
@@ -91,10 +107,17 @@ void diagnose_batches(const PointResult& point, Verdicts& out) {
     const std::string figures = "lag-1 autocorrelation of the batch means r1 = " + fixed(c.r1, 2) + " +- " +
                                 fixed(c.r1_stderr, 2) + " over " + std::to_string(c.pairs) +
                                 " pairs of consecutive batches in " + std::to_string(sequences.size()) + " replica(s)";
-    const double factor = ar1_stderr_factor(c.r1);
+    // The factor: AR(1)'s from r1, or the replica means' scatter where there are enough replicas
+    // and it is larger (a correlation reaching beyond one batch, which r1 alone underrates).
+    double factor = ar1_stderr_factor(c.r1);
+    std::string how = "sqrt((1 + r1)/(1 - r1)), AR(1)";
+    if (const double q = replica_scatter_ratio(sequences); q > factor) {
+      factor = q;
+      how = "the scatter of the " + std::to_string(sequences.size()) + " replica means";
+    }
     const double batch_stderr = estimate(merged).stderr_of_mean;
     std::string size = std::isfinite(factor)
-                           ? "too small by about x" + fixed(factor, 2) + " (sqrt((1 + r1)/(1 - r1)), AR(1)): about +- " +
+                           ? "too small by about x" + fixed(factor, 2) + " (" + how + "): about +- " +
                                  general(factor * batch_stderr) + " instead of +- " + general(batch_stderr)
                            : "far too small";
     if (factor < kMaterialStderrFactor)

@@ -202,9 +202,10 @@ void expect_coverage(const CoverageCount& n) {
   EXPECT_LE(f1, 0.74);
   EXPECT_GE(f2, 0.93);
   EXPECT_LE(f2, 0.97);
-  // The runs are independent: their means scatter about 1 with the standard error of their mean
-  // (no bias beyond 3 SE).
-  EXPECT_NEAR(n.mean(), 1.0, 3.0 * n.scatter() / std::sqrt(n.runs - 1.0));
+  // The bias of the energy balance, O(1/collisions per batch) from batches that end at a collision
+  // count (+0.0015 +- 0.0004 over the 1000 runs, 800 collisions per batch), is below a fifth of one
+  // run's error bar, so it moves the coverage by less than 1.5 %.
+  EXPECT_LT(std::abs(n.mean() - 1.0), 0.2 * std::sqrt(n.se_sq / n.runs));
   // The check on each run (31 pairs) flags at most a few of them.
   EXPECT_LE(n.flagged, n.runs / 20);
   // The pooled runs (31 pairs each) show at most a weak correlation, not one that matters.
@@ -221,10 +222,11 @@ TEST(CoverageFast, EnergyBalanceOver200Runs) { expect_coverage(coverage(200, 50,
 TEST(Coverage, EnergyBalanceOver1000Runs) { expect_coverage(coverage(1000, 50, 16.0, 4243)); }
 
 // Batches of 4 collisions per particle (N = 100) are too short: the energy relaxes over about half
-// a collision per particle, the batch means are correlated (r1 = 0.086 +- 0.013 over 200 runs),
-// the error bar of each run is too small and the coverage falls below the bands (59 % and 92.5 %
-// over 200 runs). One run's 31 pairs cannot see it (r1's SE 0.18); the pooled runs can, and the
-// check then gives the factor.
+// a collision per particle, the batch means are correlated (r1 = 0.073 +- 0.018 over these 100
+// runs), the error bar of each run is too small (the run means scatter 1.16 times the rms error
+// bar) and the coverage falls below the bands (63 % and 92 %; 59 % and 92.5 % over 200 runs).
+// One run's 31 pairs cannot see it (r1's SE 0.18); the pooled runs can, and their scatter gives
+// the factor.
 TEST(CoverageFast, ShortBatchesAreCorrelatedAndThePooledCheckSaysSo) {
   const CoverageCount n = coverage(100, 100, 4.0, 4244);
   EXPECT_GT(n.scatter() / std::sqrt(n.se_sq / n.runs), 1.0);
@@ -233,4 +235,7 @@ TEST(CoverageFast, ShortBatchesAreCorrelatedAndThePooledCheckSaysSo) {
   ASSERT_EQ(v.count("energy_balance"), 1u);
   EXPECT_EQ(v["energy_balance"].status, "correlated");
   EXPECT_FALSE(v["energy_balance"].stderr_meaningful);
+  // r1's AR(1) factor (x1.08) underrates it; the scatter of the 100 run means sizes it.
+  EXPECT_NE(v["energy_balance"].reason.find("too small by about x1.16 (the scatter of the 100 replica means)"),
+            std::string::npos) << v["energy_balance"].reason;
 }

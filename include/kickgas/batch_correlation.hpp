@@ -33,6 +33,15 @@ struct BatchCorrelation {
 // sequences.
 BatchCorrelation batch_correlation(const std::vector<std::vector<double>>& sequences);
 
+// With at least this many replicas of equal length, the scatter of the replica means (an error bar
+// valid whatever the batches do) also sizes a correlated statistic's error bar: with fewer, its
+// own uncertainty, 1/sqrt(2(R - 1)), exceeds 25 %.
+inline constexpr std::size_t kMinReplicasForScatter = 8;
+
+// The standard error of the mean of the sequences' means over that of all values pooled, s/sqrt(n);
+// NaN unless there are kMinReplicasForScatter sequences or more, all of one length.
+double replica_scatter_ratio(const std::vector<std::vector<double>>& sequences);
+
 // How much the standard error of the mean of many AR(1) values with lag-1 correlation r1 exceeds
 // s/sqrt(n): sqrt((1 + r1)/(1 - r1)) (1 for r1 <= 0, where s/sqrt(n) is conservative).
 double ar1_stderr_factor(double r1);
