@@ -68,3 +68,7 @@ foreach(part reach walltime ranks resume badinput overwrite plan)
   add_test(NAME target_${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/target_test.sh $<TARGET_FILE:kickgas> ${part})
   set_tests_properties(target_${part} PROPERTIES LABELS "unit" TIMEOUT 120)
 endforeach()
+
+# Error bars: the batch-correlation verdict on synthetic series and the coverage of the energy
+# balance's error bar over independent short runs (BatchCheck.*, CoverageFast.* also in CI).
+kickgas_test(test_coverage SOURCES test_coverage.cpp LABEL physics FAST_FILTER "BatchCheck.*:CoverageFast.*")
