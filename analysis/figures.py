@@ -156,7 +156,9 @@ def _contact_series(points, name):
     for p in points:
         c = _contact_values(p).get(name)
         if c is not None:
-            a.append(p["alpha"]), m.append(c[0]), e.append(c[1]), src.add(c[2])
+            # An error bar the point's verdict calls not meaningful is not drawn.
+            meaningful = p["observables"].get(name, {}).get("stderr_meaningful", True)
+            a.append(p["alpha"]), m.append(c[0]), e.append(c[1] if meaningful else 0.0), src.add(c[2])
     return np.array(a), np.array(m), np.array(e), src
 
 
@@ -340,7 +342,9 @@ def fig_contact(key, gp, tag):
            "g(-)(r), g(+)(r) at r -> sigma; eq. sumY: Y = (Y(-) + Y(+))/2) and the dynamic chi(-) = chi_E "
            "B_00 (eq. g-min-coll); the dashed line is the elastic value chi_E (eq. vlcs). Open markers: the "
            "file's verdict finds no plateau at contact (status divergent, narrow plateau or unresolved), "
-           "so the value depends on the bin width and is not a contact value. (b) chi(-)/Y(-), "
+           "so the value depends on the bin width and is not a contact value. Small markers beside chi(-): "
+           "its cutoff scan, 1/|v12.n| replaced by 2/x_c below x_c = 0.1, 0.03, 0.01, 0.003 v_E "
+           "(docs/observables.md, Heavy tails). (b) chi(-)/Y(-), "
            "to be compared with 1, and Y(-)/Y(+), to be compared with the dynamic ratio "
            "chi(-)/chi(+) = alpha (eq. unc-min, dashed diagonal). Error bars: standard errors (ratios: "
            "propagated as if independent). (c), when the file has it: the cumulative contact excess, "
@@ -369,6 +373,18 @@ def fig_contact(key, gp, tag):
             if "extrapolated" in src:
                 notes.append(f"{lab}: extrapolated from the g(r) histogram (straight line through the "
                              "first bins, kickgas_results.extrapolate_to_contact)")
+    # The collision-rate route's cutoff scan (docs/observables.md, "Heavy tails"): at small alpha
+    # chi(-) is an average of 1/|v12.n| that depends on the cutoff.
+    chi_color = COLORS[list(series).index("chi_minus") % len(COLORS)]
+    scanned = False
+    for j, (cut, marker) in enumerate(CUTOFF_MARKERS.items()):
+        ca, cm, ce = vs_alpha(gp, f"chi_minus_cut{cut}")
+        if ca.size:
+            _errorbar(a1, ca + CUTOFF_SHIFT * (j + 1), cm, ce, fmt=marker, color=chi_color, ms=3.5, alpha=0.7)
+            scanned = True
+    if scanned:
+        for cut, marker in CUTOFF_MARKERS.items():
+            a1.plot([], [], marker, color=chi_color, ms=3.5, ls="none", label=f"chi(-), cut {cut.replace('p', '.')} v_E")
     a1.axhline(float(kt.chi_E(key[0], key[3])), color="k", ls="--", lw=1, label="chi_E (EHD)")
     if max((s[1].max() for s in series.values() if s[1].size), default=1.0) > 20:
         a1.set_yscale("log")

@@ -36,7 +36,7 @@ Estimate per_batch(const Measured& r, const std::vector<std::string>& names,
 }
 
 // The paper's state: phi = 0.2, N = 1000, K = 10, 3 * 10^5 collisions, every observer the
-// comparisons need (B_n_0, chi_minus and the *_raw series are not used here).
+// comparisons need.
 Measured scan_point(double alpha, std::uint64_t seed) {
   return measure({.alpha = alpha, .phi = 0.2, .N = 1000, .K = 10.0, .production = 300.0, .seed = seed,
                   .observables = {"recollisions", "collisional", "moments", "structure"}});
@@ -152,6 +152,20 @@ TEST(Paper, DrivenScanOverAlpha) {
     const auto& Ym = runs[k].report.series.at("Y_minus");
     const auto& Yp = runs[k].report.series.at("Y_plus");
     for (std::size_t b = 0; b < Y.size(); ++b) EXPECT_NEAR(Y[b], 0.5 * (Ym[b] + Yp[b]), 1e-9 * Y[b]);
+  }
+
+  // Static against dynamic contact values (Sec. IV C, Fig. grcontact b): "for alpha >~ 0.6 both
+  // are about equal", and at small alpha the dynamic chi(-) exceeds Y(-) (grazing collisions are
+  // oversampled). "About equal" is read as within 5 % (+ 3 SE) of the per-batch ratio; at alpha = 0.5
+  // chi(-)/Y(-) - 1 must exceed 3 SE.
+  for (std::size_t k = 0; k < alphas.size(); ++k) {
+    const Estimate ratio = per_batch(runs[k], {"chi_minus", "Y_minus"},
+                                     [](const std::vector<double>& x) { return x[0] / x[1]; });
+    std::printf("alpha = %.2f: ", alphas[k]);
+    print("chi(-)/Y(-)", ratio, 1.0);
+    EXPECT_LT(ratio.stderr_of_mean, 0.02);
+    if (alphas[k] >= 0.6) EXPECT_LT(std::abs(ratio.mean - 1.0), 0.05 + 3.0 * ratio.stderr_of_mean);
+    if (alphas[k] <= 0.5) EXPECT_GT(ratio.mean - 1.0, 3.0 * ratio.stderr_of_mean);
   }
 
   const Estimate& R1 = get(nearly_elastic, "R1");
