@@ -42,6 +42,8 @@ add_library(kickgas_core
   src/diagnose_heavy_tails.cpp
   src/diagnose_contact.cpp
   src/diagnose_batches.cpp
+  src/pair_scene.cpp
+  src/pair_command.cpp
 )
 target_include_directories(kickgas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(kickgas_core SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR})

@@ -6,10 +6,12 @@
 
 #include "kickgas/commands.hpp"
 #include "kickgas/driver.hpp"
+#include "kickgas/pair_command.hpp"
 
 namespace {
 void usage(std::ostream& out) {
   out << "usage: kickgas run [options]              simulate (kickgas run --help lists the options)\n"
+         "       kickgas pair [options]             the two-particle scene (kickgas pair --help)\n"
          "       kickgas summary RESULT.h5 [--json]  print the summary of a result file\n"
          "       kickgas merge -o OUT.h5 IN.h5 ...   combine the results of separate jobs\n";
 }
@@ -26,6 +28,8 @@ int main(int argc, char** argv) {
     usage(std::cout);
   } else if (std::strcmp(command, "run") == 0) {
     status = kickgas::run_command(argc - 1, argv + 1);
+  } else if (std::strcmp(command, "pair") == 0) {
+    status = kickgas::pair_command(argc - 1, argv + 1);
   } else if (std::strcmp(command, "summary") == 0) {
     status = kickgas::summary_command(argc - 1, argv + 1);
   } else if (std::strcmp(command, "merge") == 0) {

@@ -24,6 +24,7 @@ kickgas_test(test_physics SOURCES test_physics.cpp LABEL physics FAST_FILTER "*"
 kickgas_test(test_observables SOURCES test_observables.cpp LABEL unit)
 kickgas_test(test_physics_observables SOURCES test_physics_observables.cpp LABEL physics FAST_FILTER "*")
 kickgas_test(test_result_file SOURCES test_result_file.cpp LABEL unit)
+kickgas_test(test_pair_scene SOURCES test_pair_scene.cpp LABEL unit)
 
 # Checkpoint/restart: bit-identical results after SIGTERM and SIGKILL (lead's test).
 add_test(NAME checkpoint_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:kickgas>)
@@ -32,6 +33,9 @@ set_tests_properties(checkpoint_resume PROPERTIES LABELS "unit" TIMEOUT 300)
 # Same configuration and seed on 1 and 2 ranks: bit-identical result files (lead's test).
 add_test(NAME ranks_bit_identical COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/ranks_test.sh $<TARGET_FILE:kickgas>)
 set_tests_properties(ranks_bit_identical PROPERTIES LABELS "unit" TIMEOUT 300)
+# kickgas pair: 1 vs 2 ranks, merge of halves, bad input.
+add_test(NAME pair_scene_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pair_test.sh $<TARGET_FILE:kickgas>)
+set_tests_properties(pair_scene_end_to_end PROPERTIES LABELS "unit" TIMEOUT 120)
 
 # ---- Analysis and job scripts (analysis/, jobs/; docs/analysis.md, docs/jobs.md) -------------
 # analysis: the Python analysis on synthetic result files, jobs/run_table.sh with a stand-in

@@ -25,6 +25,7 @@ enum class StreamPurpose : std::uint8_t {
   PoissonKickTimes = 4,
   PoissonKickValues = 5,
   CollapseGuard = 6,
+  PairScene = 7,  // kickgas pair: first collisions, kicks and interruption clocks of the trials
 };
 
 struct StreamKey {
