@@ -10,7 +10,7 @@
 int main(int argc, char** argv) {
   using namespace kickgas;
   const std::uint64_t trials = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 1000000;
-  std::printf("%-8s %-6s %-26s %14s %12s %10s\n", "alpha", "K", "guard", "trials/min", "<n>", "R0");
+  std::printf("%-8s %-6s %-26s %14s %12s %10s\n", "alpha=0", "K", "guard", "trials/min", "<n>", "R0");
   for (double phi : {0.05, 0.2}) {
     for (GuardKind guard : {GuardKind::RotationNoRecollision, GuardKind::Rotation}) {
       ModelParams m;

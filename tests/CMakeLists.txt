@@ -34,8 +34,9 @@ set_tests_properties(checkpoint_resume PROPERTIES LABELS "unit" TIMEOUT 300)
 add_test(NAME ranks_bit_identical COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/ranks_test.sh $<TARGET_FILE:kickgas>)
 set_tests_properties(ranks_bit_identical PROPERTIES LABELS "unit" TIMEOUT 300)
 # kickgas pair: 1 vs 2 ranks, merge of halves, bad input.
-add_test(NAME pair_scene_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pair_test.sh $<TARGET_FILE:kickgas>)
-set_tests_properties(pair_scene_end_to_end PROPERTIES LABELS "unit" TIMEOUT 120)
+add_test(NAME pair_ranks_and_merge COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pair_test.sh $<TARGET_FILE:kickgas> ranks)
+add_test(NAME pair_bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pair_test.sh $<TARGET_FILE:kickgas> input)
+set_tests_properties(pair_ranks_and_merge pair_bad_input PROPERTIES LABELS "unit" TIMEOUT 120)
 
 # ---- Analysis and job scripts (analysis/, jobs/; docs/analysis.md, docs/jobs.md) -------------
 # analysis: the Python analysis on synthetic result files, jobs/run_table.sh with a stand-in

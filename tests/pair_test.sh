@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # kickgas pair end to end: the result is bit-identical on 1 and 2 ranks, merging two halves of
 # the replicas equals the whole, and bad input exits 2 naming the option.
-# Usage: pair_test.sh KICKGAS_BINARY
+# Usage: pair_test.sh KICKGAS_BINARY ranks|input (the two halves, each a ctest of its own)
 set -euo pipefail
 kickgas=$1
+part=$2
 here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+if [[ $part == ranks ]]; then
 args=(pair --alpha 0,0.6 --phi 0.05 --kicks-per-collision 20 --collapse-guard rotation-no-recollision
       --trials 3000 --batches 4 --seed 5 --quiet)
 mpiexec -n 1 "$kickgas" "${args[@]}" --replicas 4 --output "$work/one.h5" --summary-json "$work/one.json" > /dev/null
@@ -21,6 +23,9 @@ cmp "$work/one.json" "$work/two.json"
 # A pair file does not merge with a run file (their configurations differ).
 "$kickgas" run --alpha 0.6 --phi 0.05 --N 50 --production 4 --equilibration 1 --batches 2 --quiet --output "$work/run.h5" > /dev/null
 if "$kickgas" merge -o "$work/bad.h5" "$work/a.h5" "$work/run.h5" 2> /dev/null; then echo "merged a pair file with a run file"; exit 1; fi
+echo "pair test (ranks, merge): ok"
+exit 0
+fi
 expect_bad() {  # expect_bad OPTION ARGS...: exit status 2 and the option named on stderr
   local option=$1; shift
   local status=0
@@ -38,4 +43,4 @@ expect_bad --collapse-guard --collapse-guard spin
 expect_bad --kicks-per-collision --kicks-per-collision 0
 expect_bad --output --output /nonexistent/x.h5
 expect_bad --phi --phi 0
-echo "pair test: ok"
+echo "pair test (bad input): ok"

@@ -34,9 +34,13 @@ void expect_single_elastic_collisions(const PairUnits& units, int trials, bool a
   int singles = 0;
   for (int k = 0; k < trials; ++k) {
     const PairTrial<D> tr = scene.run_trial();
-    if (all_single) ASSERT_EQ(tr.collisions, 1);
-    // Elastic: every collision conserves the relative speed, so no energy is lost at all.
-    EXPECT_NEAR(tr.energy_loss, 0.0, 1e-14 * tr.g_in.squaredNorm());
+    if (all_single) {
+      ASSERT_EQ(tr.collisions, 1);
+    }
+    // Elastic: every collision conserves the relative speed, so no energy is lost at all (the
+    // round-off of each collision is relative to the g^2 of that collision).
+    const double scale = tr.g_in.squaredNorm() + tr.g_end.squaredNorm() + 1.0;
+    EXPECT_NEAR(tr.energy_loss, 0.0, 1e-14 * scale * tr.collisions);
     if (tr.collisions != 1) continue;
     ++singles;
     EXPECT_NEAR(tr.alpha_eff(), 1.0, 1e-14);
