@@ -11,6 +11,7 @@ Writes into DIR:
   pair_alpha_eff_table.png                   alpha_eff against the incoming |g_n| per b bin
   pair_boltzmann.png, pair_boltzmann.tsv     the effective Boltzmann term's T/T_E and omega/omega_E
                                              against the bulk's
+  pair_report.html                           the figures (embedded) and the tables, self-contained
 A point of the scene is matched with a bulk point of the same alpha, phi, K and dim.
 """
 import argparse
@@ -148,10 +149,12 @@ def boltzmann_comparison(points, bulk, out):
 
 
 def pn_figure(points, out):
-    pts = [p for p in points if "pair_n" in p["histograms"]]
+    pts = [p for p in points if "pair_n" in p["histograms"] and round(p["alpha"], 6) in (0.0, 0.3, 0.6)]
     if not pts:
         return
     Ks = sorted({p["K"] for p in pts})
+    if len(Ks) > 4:  # the decades
+        Ks = [k for k in Ks if math.log10(k) == round(math.log10(k))] or Ks[:4]
     fig, axes = plt.subplots(1, len(Ks), figsize=(4.2 * len(Ks), 3.8), squeeze=False)
     for ax, K in zip(axes[0], Ks):
         for p in sorted((p for p in pts if p["K"] == K), key=lambda p: (p["phi"], p["alpha"])):
@@ -179,9 +182,11 @@ def alpha_eff_figure(points, out):
         a = [p["alpha"] for p in pts]
         for ax, name in zip(axes, ("pair_alpha_eff", "pair_inelasticity_eff", "R0")):
             v = [obs(p, name) for p in pts]
+            if name == "pair_alpha_eff":
+                v = [(x[0] - p["alpha"], x[1]) for x, p in zip(v, pts)]
             ax.errorbar(a, [x[0] for x in v], yerr=[x[1] for x in v], fmt="o-", ms=3, label=f"phi={phi:g}, K={K:g}")
-    axes[0].plot([0, 1], [0, 1], "k:", lw=0.8)
-    axes[0].set_ylabel("alpha_eff = -g_out.n0 / g_in.n0")
+    axes[0].axhline(0, color="k", ls=":", lw=0.8)
+    axes[0].set_ylabel("alpha_eff - alpha (alpha_eff = -g_out.n0 / g_in.n0)")
     axes[1].plot(np.linspace(0, 1, 50), 1 - np.linspace(0, 1, 50) ** 2, "k:", lw=0.8)
     axes[1].set_ylabel("eps = <Delta E> / <g_n^2/4> (dotted: 1 - alpha^2)")
     axes[2].set_ylabel("R0 = <n-1>/<n>")
@@ -218,6 +223,42 @@ def alpha_eff_table_figure(points, out):
     plt.close(fig)
 
 
+CAPTIONS = {
+    "pair_R0_vs_bulk.png": "The scene's R0 = <n-1>/<n> against the bulk's R0 (recollisions observable) at the same "
+                           "(alpha, phi, K, guard); dotted: equality.",
+    "pair_boltzmann.png": "Enskog with the scene's collision sequence in place of one collision: "
+                          "T/T_E = ((1-alpha^2)/eps)^(2/3), omega/omega_E = <n> sqrt(T/T_E), against the bulk.",
+    "pair_Pn.png": "P(n), the number of collisions of the pair per trial, per K.",
+    "pair_alpha_eff.png": "alpha_eff, the effective inelasticity eps and R0 against alpha, one curve per (phi, K).",
+    "pair_alpha_eff_table.png": "alpha_eff against the incoming |g_n| per impact-parameter bin (the point with the "
+                                "largest R0).",
+}
+
+
+def write_report(out):
+    import base64
+    parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>kickgas pair scene</title></head><body>",
+             "<h1>The two-particle scene</h1><p>Definitions and findings: docs/pair-scene.md.</p>"]
+    for name, caption in CAPTIONS.items():
+        path = os.path.join(out, name)
+        if not os.path.exists(path):
+            continue
+        with open(path, "rb") as f:
+            data = base64.b64encode(f.read()).decode()
+        parts.append(f"<figure><img src='data:image/png;base64,{data}'><figcaption>{caption}</figcaption></figure>")
+    for name in ("pair_R0_vs_bulk.tsv", "pair_boltzmann.tsv"):
+        path = os.path.join(out, name)
+        if os.path.exists(path):
+            with open(path) as f:
+                rows = [line.rstrip("\n").split("\t") for line in f]
+            parts.append(f"<h2>{name}</h2><table border='1' cellspacing='0'>")
+            parts += ["<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows]
+            parts.append("</table>")
+    parts.append("</body></html>")
+    with open(os.path.join(out, "pair_report.html"), "w") as f:
+        f.write("\n".join(parts))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scene", nargs="+", required=True, help="kickgas pair result files")
@@ -238,6 +279,7 @@ def main():
     pn_figure(points, args.out)
     alpha_eff_figure(points, args.out)
     alpha_eff_table_figure(points, args.out)
+    write_report(args.out)
     for p in points:
         print(f"alpha={p['alpha']:g} phi={p['phi']:g} K={p['K']:g} guard={p['guard']}: R0 {fmt(*obs(p, 'R0'))}, "
               f"<n> {fmt(*obs(p, 'pair_collisions'))}, alpha_eff {fmt(*obs(p, 'pair_alpha_eff'))}, "
