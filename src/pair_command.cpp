@@ -110,8 +110,8 @@ bool parse_pair_options(int argc, const char* const* argv, PairConfig& cfg) {
     ("kick-scheme", po::value(&kick_scheme)->default_value(kick_scheme), "synchronous (both particles every dt) | poisson (each particle at its own Poisson times, rate K omega_E)")
     ("trials", po::value(&sc.trials)->default_value(100000), "trials per replica; batches <= trials <= 1e12")
     ("batches", po::value(&sc.batches)->default_value(16), "trial batches per replica for the error bars; 2 <= B <= 100000")
-    ("interruption", po::value(&interruption)->default_value(interruption), "what ends a trial: clock (exponential, rate 2 x interruption-rate x omega_E) | horizon (a fixed time) | radius (the pair's distance reaches separation-radius, at most horizon)")
-    ("interruption-rate", po::value(&sc.interruption_rate)->default_value(1.0), "clock: each particle's rate of collisions with the rest of the gas, in omega_E; 0.001 <= x <= 1000")
+    ("interruption", po::value(&interruption)->default_value(interruption), "what ends a trial: clock (exponential, rate 2 x interruption-rate x omega_E) | speed-clock (each particle's Enskog rate at its own speed, times interruption-rate; follows the centre of mass) | horizon (a fixed time) | radius (the pair's distance reaches separation-radius, at most horizon)")
+    ("interruption-rate", po::value(&sc.interruption_rate)->default_value(1.0), "clock: each particle's rate of collisions with the rest of the gas, in omega_E (speed-clock: a factor on the Enskog rate at its speed); 0.001 <= x <= 1000")
     ("horizon", po::value(&sc.horizon)->default_value(1.0), "horizon and radius: trial length (the cap for radius), mean free times 1/omega_E; 0 < x <= 1000")
     ("separation-radius", po::value(&sc.separation_radius)->default_value(2.0), "radius: centre distance that ends a trial, sigma; 1 < x <= 1e6")
     ("collapse-guard", po::value(&guard)->default_value(guard), "none | rotation | rotation-no-recollision | velocity-cutoff | tc | viscoelastic (docs/collapse-guards.md)")
@@ -177,9 +177,10 @@ bool parse_pair_options(int argc, const char* const* argv, PairConfig& cfg) {
   else if (kick_scheme == "poisson") m.kick_scheme = KickScheme::Poisson;
   else throw UsageError("--kick-scheme " + kick_scheme + ": allowed synchronous | poisson");
   if (interruption == "clock") sc.interruption = PairInterruption::Clock;
+  else if (interruption == "speed-clock") sc.interruption = PairInterruption::SpeedClock;
   else if (interruption == "horizon") sc.interruption = PairInterruption::Horizon;
   else if (interruption == "radius") sc.interruption = PairInterruption::Radius;
-  else throw UsageError("--interruption " + interruption + ": allowed clock | horizon | radius");
+  else throw UsageError("--interruption " + interruption + ": allowed clock | speed-clock | horizon | radius");
   try {
     sc.guard.kind = parse_guard_kind(guard);
   } catch (const std::invalid_argument&) {

@@ -1,6 +1,8 @@
 #include "kickgas/pair_scene.hpp"
 
 #include <chrono>
+#include <cmath>
+#include <numbers>
 #include <limits>
 #include <string>
 #include <vector>
@@ -18,6 +20,22 @@ PairUnits pair_units(const ModelParams& m) {
     p.kick_rate = u.poisson_rate;
   }
   return p;
+}
+
+double relative_collision_rate(double u, int dim) {
+  if (dim == 2) {
+    // <|u - v3|> = sqrt(pi/2) L_{1/2}(-u^2/2) (the mean of a Rice distribution), x = u^2/4;
+    // <|v1 - v3|> = sqrt(pi). Beyond u = 40 the asymptotic form (u + 1/(2u)) / sqrt(pi).
+    if (u > 40.0) return (u + 0.5 / u) / std::sqrt(std::numbers::pi);
+    const double x = 0.25 * u * u;
+    return std::exp(-x) * ((1.0 + 2.0 * x) * std::cyl_bessel_i(0.0, x) + 2.0 * x * std::cyl_bessel_i(1.0, x)) /
+           std::numbers::sqrt2;
+  }
+  // 3D: <|u - v3|> = sqrt(2/pi) exp(-u^2/2) + (u + 1/u) erf(u/sqrt(2)); <|v1 - v3|> = 4/sqrt(pi).
+  const double mean = u < 1e-6 ? 2.0 * std::sqrt(2.0 / std::numbers::pi)
+                               : std::sqrt(2.0 / std::numbers::pi) * std::exp(-0.5 * u * u) +
+                                     (u + 1.0 / u) * std::erf(u / std::numbers::sqrt2);
+  return mean * std::sqrt(std::numbers::pi) / 4.0;
 }
 
 namespace {

@@ -142,6 +142,54 @@ TEST(PairScene, OriginalRotationRuleDoublesTheCollisionsAtAlphaZero) {
   EXPECT_GE(1.0 - 1.0 / er.mean, 0.5);
 }
 
+// nu(u), the collision rate of a particle of speed u relative to the mean: 1/sqrt(2) at rest,
+// mean 1 over a Maxwellian at T = 1 (Monte Carlo, 4 SE), and the large-u forms.
+TEST(PairScene, RelativeCollisionRateIsNormalisedOverTheMaxwellian) {
+  for (int d : {2, 3}) {
+    EXPECT_NEAR(relative_collision_rate(0.0, d), 1.0 / std::numbers::sqrt2, 1e-12);
+    RandomStream s(kKey, StreamPurpose::PairScene);
+    std::vector<double> nu;
+    for (int k = 0; k < 200000; ++k) {
+      double u2 = 0.0;
+      for (int c = 0; c < d; ++c) {
+        const double x = s.normal();
+        u2 += x * x;
+      }
+      nu.push_back(relative_collision_rate(std::sqrt(u2), d));
+    }
+    const Estimate e = estimate(nu);
+    ASSERT_LT(e.stderr_of_mean, 0.002);
+    EXPECT_NEAR(e.mean, 1.0, 4 * e.stderr_of_mean);
+  }
+  // Large u: <|u - v3|> = u + (d - 1)/(2u) + O(u^-3); the 2D Bessel form against it below the
+  // switch to the asymptotic form at u = 40.
+  EXPECT_NEAR(relative_collision_rate(30.0, 2), (30.0 + 0.5 / 30.0) / std::sqrt(std::numbers::pi), 1e-4);
+  EXPECT_NEAR(relative_collision_rate(39.9, 2), relative_collision_rate(40.1, 2) - 0.2 / std::sqrt(std::numbers::pi), 1e-4);
+  EXPECT_NEAR(relative_collision_rate(30.0, 3), (30.0 + 1.0 / 30.0) * std::sqrt(std::numbers::pi) / 4.0, 1e-9);
+}
+
+// Without noise the velocities stay those after the first collision, so the speed clock's hazard
+// h = omega_E (nu(|G + g/2|) + nu(|G - g/2|)) is constant and h x duration is exponential with
+// mean 1 (4 SE). The centre of mass at T_E has variance 1/2 per component.
+TEST(PairScene, SpeedClockEndsTrialsAtTheEnskogRateOfTheirSpeeds) {
+  PairSceneParams p;
+  p.interruption = PairInterruption::SpeedClock;
+  const PairUnits units = quiet_units();
+  PairScene<2> scene(0.5, units, p, kKey);
+  std::vector<double> spent, centre;
+  for (int k = 0; k < 100000; ++k) {
+    const PairTrial<2> tr = scene.run_trial();
+    const double h = units.omega_E * (relative_collision_rate((tr.centre + 0.5 * tr.g_end).norm(), 2) +
+                                      relative_collision_rate((tr.centre - 0.5 * tr.g_end).norm(), 2));
+    spent.push_back(h * tr.duration);
+    centre.push_back(tr.centre.squaredNorm() / 2);
+  }
+  const Estimate es = estimate(spent), ec = estimate(centre);
+  ASSERT_LT(es.stderr_of_mean, 0.005);
+  EXPECT_NEAR(es.mean, 1.0, 4 * es.stderr_of_mean);
+  EXPECT_NEAR(ec.mean, 0.5, 4 * ec.stderr_of_mean);
+}
+
 TEST(PairScene, InterruptionModesEndTheTrial) {
   PairSceneParams p;
   p.interruption = PairInterruption::Horizon;

@@ -44,3 +44,7 @@ done
 for r in 0.1 0.3 1 3; do
   nice -n 10 $K pair --alpha 0.3,0.6 --phi 0.05 --kicks-per-collision 10 --collapse-guard rotation-no-recollision --trials 200000 --batches 10 --interruption-rate $r --quiet --summary-json rate_scan_$r.json > /dev/null
 done
+for k in 10 100; do
+  nice -n 10 $K pair --alpha 0,0.3,0.6 --phi 0.01,0.05 --kicks-per-collision $k "${common[@]}" \
+    --interruption speed-clock --summary-json speed_K$k.json --output speed_K$k.h5 > /dev/null
+done

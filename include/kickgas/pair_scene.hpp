@@ -28,7 +28,16 @@ enum class PairInterruption {
   Clock,    // an exponential clock at rate 2 * interruption_rate * omega_E (either particle)
   Horizon,  // a fixed time, horizon mean free times 1/omega_E
   Radius,   // the pair's centre distance reaches separation_radius (capped at horizon)
+  // Each particle's Enskog collision rate at its own velocity against a Maxwellian bath at T_E,
+  // omega_E nu(|v|) with <nu> = 1, times interruption_rate: the scene then follows the centre
+  // of mass too, since a pair that has just collided inelastically moves near its centre-of-mass
+  // velocity, slower than a typical particle.
+  SpeedClock,
 };
+
+// nu(u) = <|u e - v3|> / <|v1 - v3|> for v3, v1 Maxwellian at T = 1 (m = 1): the collision rate
+// of a particle of speed u relative to the mean rate. nu(0) = 1/sqrt(2) in 2D and 3D.
+double relative_collision_rate(double u, int dim);
 
 struct PairSceneParams {
   std::uint64_t trials = 100000;  // per replica
@@ -58,6 +67,7 @@ struct PairTrial {
   Vec<D> g_in;              // relative velocity before the first collision (g_in . n0 < 0)
   Vec<D> g_out;             // g_in plus every collisional change: the postcollision state with kicks removed
   Vec<D> g_end;             // relative velocity at the end of the trial, kicks included
+  Vec<D> centre = Vec<D>::Zero();  // centre-of-mass velocity at the end (followed by the speed clock only)
   double gn_in = 0.0;       // |g_in . n0|
   double b = 0.0;           // impact parameter |g_in,t| / |g_in| (sigma = 1)
   int collisions = 0;       // of the pair, the first one included
@@ -96,7 +106,16 @@ class PairScene {
   PairTrial<D> run_trial(OnCollision&& on_collision) {
     PairTrial<D> tr;
     draw_first_collision(tr);
-    const double end = interruption_time();
+    double end = interruption_time();
+    // The speed clock: centre-of-mass velocity G (variance 1/2 per component at T_E), the
+    // remaining integrated hazard, and the hazard of the present velocities.
+    const bool speed_clock = params_.interruption == PairInterruption::SpeedClock;
+    Vec<D> centre = Vec<D>::Zero();
+    double remaining = 0.0, hazard = 0.0, clock_time = 0.0;
+    if (speed_clock) {
+      for (int k = 0; k < D; ++k) centre[k] = std::sqrt(0.5) * stream_.normal();
+      remaining = stream_.exponential();
+    }
     const bool kicked = units_.xi0_squared > 0.0;
     double next_kick = kNever;
     if (kicked)
@@ -108,6 +127,17 @@ class PairScene {
     Vec<D> collisional = Vec<D>::Zero();
     double t = 0.0, last_collision = 0.0;
     bool may_touch = collide(tr, r, g, collisional, t, last_collision, on_collision);
+    // After every change of velocity: the hazard so far is spent, the new one sets the end.
+    const auto reset_clock = [&] {
+      if (!speed_clock) return;
+      remaining -= hazard * (t - clock_time);
+      clock_time = t;
+      hazard = params_.interruption_rate * units_.omega_E *
+               (relative_collision_rate((centre + 0.5 * g).norm(), D) +
+                relative_collision_rate((centre - 0.5 * g).norm(), D));
+      end = t + std::max(remaining, 0.0) / hazard;
+    };
+    reset_clock();
     const double radius_squared = params_.separation_radius * params_.separation_radius;
     while (true) {
       double next = std::min(next_kick, end);
@@ -118,6 +148,7 @@ class PairScene {
         r += g * (contact - t);
         t = contact;
         may_touch = collide(tr, r, g, collisional, t, last_collision, on_collision);
+        reset_clock();
         continue;
       }
       if (exit < next) {
@@ -130,17 +161,23 @@ class PairScene {
       }
       r += g * (next_kick - t);
       t = next_kick;
-      Vec<D> dv;
-      stream_.fill_normal(dv.data(), D, kick_amplitude_);
-      g += dv;
+      if (speed_clock) {
+        kick_both(g, centre);
+      } else {
+        Vec<D> dv;
+        stream_.fill_normal(dv.data(), D, kick_amplitude_);
+        g += dv;
+      }
       ++tr.kicks;
       may_touch = true;
       next_kick = units_.scheme == KickScheme::Synchronous ? next_kick + units_.kick_interval
                                                            : t + next_poisson_kick();
+      reset_clock();
     }
     tr.duration = t;
     tr.g_out = tr.g_in + collisional;
     tr.g_end = g;
+    tr.centre = centre;
     return tr;
   }
 
@@ -166,8 +203,28 @@ class PairScene {
         return stream_.exponential() / (2.0 * params_.interruption_rate * units_.omega_E);
       case PairInterruption::Horizon:
       case PairInterruption::Radius: return params_.horizon / units_.omega_E;
+      case PairInterruption::SpeedClock: return kNever;  // set by the hazard in run_trial
     }
     return kNever;
+  }
+
+  // Kicks of both particles when the centre of mass is followed: synchronous, each particle
+  // gets its own kick of variance xi0^2 dt; Poisson, one of the two (equally likely) gets one.
+  void kick_both(Vec<D>& g, Vec<D>& centre) {
+    Vec<D> d1, d2;
+    if (units_.scheme == KickScheme::Synchronous) {
+      const double amplitude = std::sqrt(units_.xi0_squared * units_.kick_interval);
+      stream_.fill_normal(d1.data(), D, amplitude);
+      stream_.fill_normal(d2.data(), D, amplitude);
+    } else {
+      Vec<D> d;
+      stream_.fill_normal(d.data(), D, kick_amplitude_);
+      const bool first = stream_.uniform() < 0.5;
+      d1 = first ? d : Vec<D>::Zero();
+      d2 = first ? Vec<D>::Zero() : d;
+    }
+    g += d1 - d2;
+    centre += 0.5 * (d1 + d2);
   }
 
   // Kicks of g arrive where either particle is kicked: rate 2 K omega_E.
