@@ -9,6 +9,7 @@ Writes into DIR:
   pair_Pn.png                                P(n) per alpha and K
   pair_alpha_eff.png                         alpha_eff and <n> against alpha, one curve per (phi, K)
   pair_alpha_eff_table.png                   alpha_eff against the incoming |g_n| per b bin
+  pair_kernel.png                            the effective kernel P(g_out | g_in, b) for three incoming cells
   pair_boltzmann.png, pair_boltzmann.tsv     the effective Boltzmann term's T/T_E and omega/omega_E
                                              against the bulk's
   pair_report.html                           the figures (embedded) and the tables, self-contained
@@ -232,6 +233,8 @@ CAPTIONS = {
     "pair_alpha_eff.png": "alpha_eff, the effective inelasticity eps and R0 against alpha, one curve per (phi, K).",
     "pair_alpha_eff_table.png": "alpha_eff against the incoming |g_n| per impact-parameter bin (the point with the "
                                 "largest R0).",
+    "pair_kernel.png": "The tabulated effective kernel P(g_out | g_in, b) in the first contact's frame, three "
+                       "incoming cells (the point with the largest R0).",
 }
 
 
@@ -259,6 +262,37 @@ def write_report(out):
         f.write("\n".join(parts))
 
 
+def kernel_figure(points, out):
+    """P(g_out.n0, g_out.t0 | |g_n|, b) for three incoming |g_n| cells at the middle b bin."""
+    pts = [p for p in points if "pair_kernel" in p["histograms"] and "pair_incoming" in p["histograms"]]
+    if not pts:
+        return
+    p = max(pts, key=lambda q: obs(q, "R0")[0] if np.isfinite(obs(q, "R0")[0]) else -1)
+    out_bins = 24
+    kernel = p["histograms"]["pair_kernel"].counts.reshape(GN_BINS, B_BINS, out_bins, out_bins)
+    incoming = p["histograms"]["pair_incoming"].counts.reshape(GN_BINS, B_BINS)
+    ib = B_BINS // 2
+    cells = (0, 2, 5)
+    fig, axes = plt.subplots(1, len(cells), figsize=(4 * len(cells), 3.8))
+    for ax, ig in zip(axes, cells):
+        width = 8.0 / out_bins
+        prob = kernel[ig, ib] / max(incoming[ig, ib], 1) / width ** 2
+        im = ax.imshow(np.log10(np.where(prob > 0, prob, np.nan)).T, origin="lower", extent=(-4, 4, -4, 4),
+                       cmap="viridis", aspect="equal")
+        gn = (ig + 0.5) * GN_MAX / GN_BINS
+        ax.set_title(f"|g_n| in [{ig * GN_MAX / GN_BINS:.1f}, {(ig + 1) * GN_MAX / GN_BINS:.1f}), "
+                     f"b in [{ib / B_BINS:.1f}, {(ib + 1) / B_BINS:.1f})", fontsize=8)
+        ax.plot([p["alpha"] * gn], [0], "r+", ms=10)
+        ax.set_xlabel("g_out . n0")
+        ax.set_ylabel("g_out . t0")
+        fig.colorbar(im, ax=ax, label="log10 density")
+    fig.suptitle(f"Effective kernel P(g_out | g_in, b): alpha={p['alpha']:g}, phi={p['phi']:g}, K={p['K']:g} "
+                 f"(+: alpha |g_n|, one collision at the bin centre)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "pair_kernel.png"), dpi=110)
+    plt.close(fig)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scene", nargs="+", required=True, help="kickgas pair result files")
@@ -279,6 +313,7 @@ def main():
     pn_figure(points, args.out)
     alpha_eff_figure(points, args.out)
     alpha_eff_table_figure(points, args.out)
+    kernel_figure(points, args.out)
     write_report(args.out)
     for p in points:
         print(f"alpha={p['alpha']:g} phi={p['phi']:g} K={p['K']:g} guard={p['guard']}: R0 {fmt(*obs(p, 'R0'))}, "
