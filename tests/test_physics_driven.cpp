@@ -164,8 +164,11 @@ TEST(Paper, DrivenScanOverAlpha) {
     std::printf("alpha = %.2f: ", alphas[k]);
     print("chi(-)/Y(-)", ratio, 1.0);
     EXPECT_LT(ratio.stderr_of_mean, 0.02);
-    if (alphas[k] >= 0.6) EXPECT_LT(std::abs(ratio.mean - 1.0), 0.05 + 3.0 * ratio.stderr_of_mean);
-    if (alphas[k] <= 0.5) EXPECT_GT(ratio.mean - 1.0, 3.0 * ratio.stderr_of_mean);
+    if (alphas[k] >= 0.6) {
+      EXPECT_LT(std::abs(ratio.mean - 1.0), 0.05 + 3.0 * ratio.stderr_of_mean);
+    } else {
+      EXPECT_GT(ratio.mean - 1.0, 3.0 * ratio.stderr_of_mean);
+    }
   }
 
   const Estimate& R1 = get(nearly_elastic, "R1");
