@@ -39,6 +39,11 @@ set_tests_properties(ranks_bit_identical PROPERTIES LABELS "unit" TIMEOUT 300)
 add_test(NAME analysis COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/analysis/test_analysis.py)
 set_tests_properties(analysis PROPERTIES LABELS unit TIMEOUT 600
                      ENVIRONMENT "KICKGAS_BINARY=$<TARGET_FILE:kickgas>;MPLBACKEND=Agg")
+# speed_accuracy: the speed-accuracy study's smoke table through jobs/speed_accuracy.sh and
+# analysis/speed_accuracy.py (docs/speed-vs-accuracy.md); about 10 s of CPU.
+add_test(NAME speed_accuracy COMMAND ${CMAKE_SOURCE_DIR}/tests/speed_accuracy_test.sh $<TARGET_FILE:kickgas>)
+set_tests_properties(speed_accuracy PROPERTIES LABELS unit TIMEOUT 120
+                     ENVIRONMENT "KICKGAS_BINARY=$<TARGET_FILE:kickgas>;MPLBACKEND=Agg")
 # slurm: starts a private munged/slurmctld/slurmd, submits a job array and its merge (needs root
 # and KICKGAS_WITH_SLURM=1 scripts/install-deps.sh; exit 77 = skipped). Run it with ctest -L slurm;
 # keep it out of the default set with ctest -L unit or ctest -LE slurm.
