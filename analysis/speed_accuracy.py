@@ -8,7 +8,9 @@ writes docs/speed-vs-accuracy.md with its figures.
 
 Each (result file, point) is one run: its knobs (alpha, phi, dim, N, K, kick scheme, mean kick,
 guard, guard angle, sample interval, production, replicas), its estimates (mean, standard error)
-and its cost, the summed replicas/wall_seconds (core-seconds: every row is one process).
+and its cost in core-seconds: the row's user + system CPU time (RESULT.h5.cpu, written by the
+driver; shared among a row's points in proportion to their replicas/wall_seconds), else the
+summed replicas/wall_seconds.
 Runs with identical knobs are pooled (inverse-variance weights, costs added). Series are found
 from the knobs, not from table names: a K series is every run that differs only in K (at
 production and replicas, the most precise run per K), an N series only in N (production and
@@ -87,6 +89,15 @@ class Run:
         return self.values.get(name, (math.nan, math.nan))
 
 
+def read_cpu(path):
+    """User + system CPU seconds from jobs/speed_accuracy.sh's RESULT.h5.cpu, else None."""
+    try:
+        with open(path) as f:
+            return sum(float(x) for x in f.read().split())
+    except (OSError, ValueError):
+        return None
+
+
 def observable_name(run_values, name, fallback):
     if name in run_values:
         return name
@@ -99,7 +110,10 @@ def read_runs(paths):
         res = read_result(path)
         par = res["parameters"]
         guard_below = float(par.get("guard-below-alpha", "0.5"))
-        for p in res["points"]:
+        walls = [float(np.sum(p.get("replica_table", {}).get("wall_seconds", [np.nan])))
+                 for p in res["points"]]
+        cpu = read_cpu(path + ".cpu")
+        for p, wall in zip(res["points"], walls):
             alpha = float(p["alpha"])
             guard = par.get("collapse-guard", "none")
             angle = float(par.get("rotation-max-angle", "2.5"))
@@ -119,7 +133,8 @@ def read_runs(paths):
                 if m is not None and s is not None and np.isfinite(m) and np.isfinite(s):
                     values[name] = (float(m), float(s))
             table = p.get("replica_table", {})
-            cost = float(np.sum(table.get("wall_seconds", [np.nan])))
+            # CPU seconds of the row, shared among its points in proportion to their wall time
+            cost = cpu * wall / sum(walls) if cpu is not None else wall
             coll = float(np.sum(table.get("collisions", [p.get("collisions", 0)])))
             runs.append(Run(knobs, values, cost, coll, [os.path.basename(path)], notes))
     return pool(runs)
@@ -407,9 +422,11 @@ def main():
       "(ctest `speed_accuracy`).\n")
     w("**Method.** " + " ".join(__doc__.split("Fits (")[1].split("\n\n")[0].split()).replace(
         "weighted least squares", "Fits (weighted least squares", 1) + "\n")
-    w("Costs are `replicas/wall_seconds` summed over a run's replicas (equilibration included), "
-      "measured on a 2-core machine shared with other jobs, so they carry tens of percent of "
-      "noise from the load; *error per core-second* is s = SE · √(core-seconds), the standard "
+    n_cpu = sum(1 for path in a.results if read_cpu(path + ".cpu") is not None)
+    w(f"Costs are CPU seconds (user + system) of each run, equilibration included "
+      f"({n_cpu} of {len(a.results)} result files have them; the others use the summed "
+      "`replicas/wall_seconds`); the machine was shared with other jobs, which leaves CPU time "
+      "a few tens of percent noisy (caches, frequency); *error per core-second* is s = SE · √(core-seconds), the standard "
       "error one core-second of such runs would give (SE ∝ 1/√cost). B_0_0 appears twice: "
       "`B_0_0_raw`, the plain 1/g_n average, whose batch error bar the result file marks "
       "unreliable (a heavy tail; at small α the mean itself may not exist), shown but not fitted; "

@@ -4,7 +4,8 @@
 #   jobs/speed_accuracy.sh [--out DIR] [--bin KICKGAS] [--jobs P] [--no-analysis]
 #                          [--doc FILE] [TABLE ...]
 #
-#   TABLE    scan tables (format in docs/jobs.md; default jobs/scans/speed-accuracy-{K,N,knobs}.tsv)
+#   TABLE    scan tables (format in docs/jobs.md; default jobs/scans/speed-accuracy-{K,N,knobs,3D}.tsv,
+#            in this order)
 #   --out    directory for the result files and logs (default results/speed-accuracy)
 #   --bin    the kickgas binary (default build/kickgas, else kickgas on PATH)
 #   --jobs   rows run at once, each a single-process kickgas run (default 1)
@@ -14,7 +15,8 @@
 # Every row of every table is one `kickgas run` with the table's common options (its "#config:"
 # line), writing DIR/<table name>_<row>.h5; a row whose result exists is skipped, so rerunning
 # after an interruption redoes only what is missing. Rows are not merged: rows of one table differ
-# in K, N or another knob, and kickgas merge would pool them. Then
+# in K, N or another knob, and kickgas merge would pool them. DIR/<table name>_<row>.h5.cpu holds
+# the row's user and system CPU seconds. Then
 # analysis/speed_accuracy.py DIR/*.h5 writes the page. Environment: KICKGAS_RUN_ARGS (extra
 # options for every row), KICKGAS_NICE (niceness of the runs, default 10).
 set -euo pipefail
@@ -22,7 +24,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/.." && pwd)
 # shellcheck source=table.sh
 . "$here/table.sh"
-usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 out=results/speed-accuracy
 bin=""
 jobs=1
@@ -41,7 +43,7 @@ while [ $# -gt 0 ]; do
     *) tables+=("$1"); shift ;;
   esac
 done
-[ ${#tables[@]} -gt 0 ] || tables=("$here"/scans/speed-accuracy-{K,N,knobs}.tsv)
+[ ${#tables[@]} -gt 0 ] || tables=("$here"/scans/speed-accuracy-{K,N,knobs,3D}.tsv)
 if [ -z "$bin" ]; then
   if [ -x "$repo/build/kickgas" ]; then bin="$repo/build/kickgas"; else bin=$(command -v kickgas || true); fi
 fi
@@ -70,8 +72,14 @@ for table in "${tables[@]}"; do
     [ -n "$config" ] && cmd+=(--config "$config")
     cmd+=("${extra_args[@]}" --output "$result.part")
     echo "speed_accuracy: $(date '+%T') ${cmd[*]}"
-    # The result appears under its final name only when the run succeeded.
-    ( "${cmd[@]}" </dev/null >"$log" 2>&1 && mv "$result.part" "$result" ) &
+    # The result appears under its final name only when the run succeeded; beside it RESULT.cpu
+    # holds the run's user and system CPU seconds (the cost analysis uses them: on a shared
+    # machine wall-clock time measures the load as much as the run).
+    (
+      TIMEFORMAT='%3U %3S'
+      { time "${cmd[@]}" </dev/null >"$log" 2>&1; } 2>"$result.cpu.part"
+      mv "$result.cpu.part" "$result.cpu" && mv "$result.part" "$result"
+    ) &
     running=$((running + 1))
     [ "$running" -lt "$jobs" ] || reap
   done < <(scan_table_rows "$table")
