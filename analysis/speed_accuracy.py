@@ -781,6 +781,58 @@ def main():
                   f"{per_particle:.3g} | {cby} |")
         w("")
 
+    # ---- K for the paper's scans, and the paper's values against K
+    if summary_rows:
+        grid = sorted({r.knobs["K"] for g in k_series for r in g})
+        w("## K for the paper's scans\n")
+        w("Per α (2D points), the largest over φ of the 1 % K of the table above, rounded up to a "
+          "measured K; where an observable has no limit (or is still steep at the largest K) no K "
+          "certifies 1 %, and the largest K measured is the choice, with those observables listed "
+          "(quote K with them).\n")
+        w("| α | K for 1 % | set by | K-dependent at every K measured |")
+        w("|---|---|---|---|")
+        for alpha in sorted({kn["alpha"] for kn, *_ in summary_rows if kn["dim"] == 2}):
+            kmax, kby, nolimit = 0.0, "", set()
+            for kn, label, name, f, K, y, s_ in summary_rows:
+                if kn["dim"] != 2 or kn["alpha"] != alpha:
+                    continue
+                k, why = k_needed(f, K, y, s_, 0.01)
+                if k is None:
+                    if why != "precision not resolved":
+                        nolimit.add(label)
+                elif k > kmax:
+                    kmax, kby = k, f"{label} at φ = {kn['phi']:g}"
+            on_grid = [g for g in grid if g >= kmax]
+            choice = on_grid[0] if on_grid and not nolimit else grid[-1]
+            w(f"| {alpha:g} | {choice:g}{' (largest measured)' if choice == grid[-1] and (nolimit or not on_grid) else ''} "
+              f"| {kby or '–'} | {', '.join(sorted(nolimit)) or '–'} |")
+        w("")
+        paper = [("R0", 0.0, 0.2, 0.52, "R0 = 52 % (Sec. III E)"),
+                 ("b_coll", 0.0, 0.2, 0.75, "⟨b⟩ = 0.75"),
+                 ("c1sq_coll", 0.0, 0.2, 0.7, "⟨c1²⟩_coll = 0.7")]
+        rows_out = []
+        for name, alpha, phi, value, text in paper:
+            for g in k_series:
+                kn = g[0].knobs
+                if kn["dim"] != 2 or kn["alpha"] != alpha or kn["phi"] != phi:
+                    continue
+                K, y, s_ = arrays(g, "K", name)
+                cross = "not reached at any K measured"
+                for i in range(len(K) - 1):
+                    if (y[i] - value) * (y[i + 1] - value) <= 0 and y[i] != y[i + 1]:
+                        t = (value - y[i]) / (y[i + 1] - y[i])
+                        cross = f"K ≈ {math.exp(math.log(K[i]) + t * math.log(K[i + 1] / K[i])):.0f}"
+                        break
+                rows_out.append(f"| {text} | α = {alpha:g}, φ = {phi:g} | "
+                                + ", ".join(f"{fmt(m, e)} (K = {k:g})" for k, m, e in zip(K, y, s_)
+                                            if k in (10, 100, 1000)) + f" | {cross} |")
+        if rows_out:
+            w("The paper's α = 0 values against K (log-linear interpolation between measured K):\n")
+            w("| paper | point | measured | where the paper's value is met |")
+            w("|---|---|---|---|")
+            L.extend(rows_out)
+            w("")
+
     for fname, caption in figs:
         w(f"![{fname}]({figrel}/{fname})\n")
         w(f"*{caption}*\n")
