@@ -30,7 +30,12 @@ The K verdict of an observable at a point, in this order:
             more than 3 combined SE: the largest K is still on a steep slope, and X_inf is an
             extrapolation beyond the data;
   no limit  the power law fails (p-value < 0.001), or p < 0.1, or p's error exceeds p;
-  limit     otherwise.
+  limit     otherwise; "(forms disagree)" when the power law's X_inf and that of X_inf + b/K
+            differ by more than 3 combined SE (the limit then depends on the assumed form).
+The K that meets a precision eps is the smallest K with |a| K^-p <= eps |X_inf| (power law), or
+for a flat observable the smallest measured K from which every value is within eps of the
+constant; it is not given when X_inf's own error exceeds eps |X_inf| ("precision not
+resolved") or when there is no limit.
 """
 import argparse
 import math
@@ -292,6 +297,9 @@ def k_verdict(K, y, s):
     else:
         out["verdict"] = "steep" if steep else "limit"
         out["X_inf"], out["err"] = pw["X_inf"], pw["err"]
+        inv = out["inverse"]
+        if inv is not None and abs(inv["X_inf"] - pw["X_inf"]) > 3 * math.hypot(inv["err"], pw["err"]):
+            out["verdict"] += " (forms disagree)"
     return out
 
 
@@ -309,7 +317,7 @@ def k_needed(fit, K, y, s, eps):
                    for kk, yy in zip(K[i:], y[i:])):
                 return k, ""
         return (ok[0] if ok else None), ""
-    if v in ("limit", "steep"):
+    if v.split(" (")[0] in ("limit", "steep"):
         pw = fit["power"]
         if fit["err"] > eps * abs(x_inf):
             return None, "precision not resolved"
@@ -437,6 +445,7 @@ def main():
       "raw B_0_0 used here does not depend on it) and the contact-value fit (a quadratic through "
       "the first 10 bins of g(r), r < 1.2σ); a study of them needs a rebuild.\n")
 
+    headline_at = len(L)
     # ---- K series
     k_series = series(runs, ["K"], min_len=3)
     fits = {}   # (point key, name) -> verdict dict
@@ -523,6 +532,7 @@ def main():
         ncol = 4
         nrow = math.ceil(len(names) / ncol)
         fig, axes = plt.subplots(nrow, ncol, figsize=(4 * ncol, 3.2 * nrow), squeeze=False)
+        alphas = sorted({g[0].knobs["alpha"] for g in k_series})   # one colour per alpha
         for ax, (name, label) in zip(axes.flat, names):
             for gi, group in enumerate(k_series):
                 kn = group[0].knobs
@@ -530,14 +540,15 @@ def main():
                 if len(K) == 0:
                     continue
                 f = fits.get((group[0].key(drop=("K", "production", "replicas")), name))
-                ref = f[0]["X_inf"] if f and np.isfinite(f[0]["X_inf"]) and f[0]["verdict"] in (
+                ref = f[0]["X_inf"] if f and np.isfinite(f[0]["X_inf"]) and f[0]["verdict"].split(" (")[0] in (
                     "flat", "limit", "steep") else y[-1]
                 if not np.isfinite(ref) or ref == 0:
                     continue
                 style = "-" if kn["phi"] < 0.1 else "--"
                 line = ax.errorbar(K, y / ref - 1, s / abs(ref), fmt="o" + style, ms=3, lw=1,
-                                   label=point_label(kn), color=f"C{gi % 10}" if kn["dim"] == 2 else "k")
-                if f and f[0]["power"] is not None and f[0]["verdict"] in ("limit", "steep"):
+                                   label=point_label(kn), color=f"C{alphas.index(kn['alpha']) % 10}"
+                                   if kn["dim"] == 2 else "k")
+                if f and f[0]["power"] is not None and f[0]["verdict"].split(" (")[0] in ("limit", "steep"):
                     pw = f[0]["power"]
                     kk = np.geomspace(FIT_K_MIN, max(K[-1], 1000), 50)
                     ax.plot(kk, (pw["X_inf"] + pw["a"] * kk ** -pw["p"]) / ref - 1, ":",
@@ -558,8 +569,8 @@ def main():
         fig.savefig(os.path.join(figdir, "bias-vs-K.png"), dpi=90)
         plt.close(fig)
         figs.append(("bias-vs-K.png", "Relative bias X(K)/X_ref − 1 against K, X_ref = X_inf where "
-                     "a limit (or flat value) is established, else the value at the largest K. Solid: "
-                     "φ = 0.05, dashed: φ = 0.2, black: 3D. Dotted: the power-law fits. Grey bands: "
+                     "a limit (or flat value) is established, else the value at the largest K. One colour "
+                     "per α; solid: φ = 0.05, dashed: φ = 0.2; black: 3D. Dotted: the power-law fits. Grey bands: "
                      "±1 % and ±0.1 %. Clipped at ±60 %."))
 
     # ---- N series
@@ -701,7 +712,8 @@ def main():
             W = np.geomspace(0.1, 1e5, 100)
             for ax, (name, label) in zip(axes.flat, shown):
                 f = fits.get((group[0].key(drop=("K", "production", "replicas")), name))
-                x_inf = f[0]["X_inf"] if f and f[0]["verdict"] in ("flat", "limit", "steep") else math.nan
+                x_inf = (f[0]["X_inf"] if f and f[0]["verdict"].split(" (")[0] in ("flat", "limit", "steep")
+                         else math.nan)
                 for i, r in enumerate(group):
                     m, s = r.get(name)
                     if not (np.isfinite(s) and s > 0 and np.isfinite(x_inf) and x_inf != 0):
@@ -743,7 +755,7 @@ def main():
           "next measured K ≥ K_ε, for the costliest observable, and the production it means at "
           "N = 1024 (total collisions per particle over all replicas; split it over at least 2 "
           "replicas). The N trend above says whether N = 1024 meets ε.\n")
-        w("| point | ε | K | set by | not certified: no limit (reason), or X_inf known to worse than ε | core-seconds (SE = ε/2) | "
+        w("| point | ε | K (for the certified observables) | set by | not certified: no limit (reason), or X_inf known to worse than ε | core-seconds (SE = ε/2) | "
           "collisions per particle | set by |")
         w("|---|---|---|---|---|---|---|---|")
         by_point = defaultdict(list)
@@ -767,7 +779,7 @@ def main():
                 r = above[0]
                 cost, cby = 0.0, ""
                 for kn, label, name, f, K, y, s in rows:
-                    if f["verdict"] not in ("flat", "limit", "steep"):
+                    if f["verdict"].split(" (")[0] not in ("flat", "limit", "steep"):
                         continue
                     m, se = r.get(name)
                     if not (np.isfinite(se) and se > 0 and f["X_inf"]):
@@ -836,6 +848,42 @@ def main():
     for fname, caption in figs:
         w(f"![{fname}]({figrel}/{fname})\n")
         w(f"*{caption}*\n")
+
+    # ---- the headline, at the top: the K dependence per point, from the tables below
+    H = []
+    if k_series:
+        H.append("## Headline\n")
+        H.append("Per point, four collisional statistics at K = 10 and at the largest K measured "
+                 "(N = 1024 unless stated), and the observables for which no K limit is established "
+                 "(verdict no limit or steep; rules above).")
+        for n in ("T_over_TE", "p_over_pE", "energy_balance"):
+            rows = [(kn, f) for kn, label, name, f, *_ in summary_rows if name == n]
+            if not rows:
+                continue
+            flat = [f["flat"]["K0"] for kn, f in rows if f["verdict"] == "flat"]
+            other = [f"{point_label(kn)}: {f['verdict']}" for kn, f in rows if f["verdict"] != "flat"]
+            H[-1] += (f" {dict(names)[n]}: flat at {len(flat)} of {len(rows)} points"
+                      + (f", from K = {max(flat):g} at the latest" if flat else "")
+                      + (f" ({'; '.join(other)})" if other else "") + ".")
+        H[-1] += "\n"
+        show = [n for n in ("omega_over_omegaE", "b_coll", "R0", "c1sq_coll") if any(n == m for m, _ in names)]
+        H.append("| point | K_max | " + " | ".join(f"{dict(names)[n]}: K = 10 → K_max" for n in show) +
+                 " | no K limit |")
+        H.append("|---|---|" + "---|" * (len(show) + 1))
+        for group in k_series:
+            kn = group[0].knobs
+            by_k = {r.knobs["K"]: r for r in group}
+            kmax = max(by_k)
+            cells = []
+            for n in show:
+                a10 = by_k.get(10.0)
+                cells.append((fmt(*a10.get(n)) if a10 else "–") + " → " + fmt(*by_k[kmax].get(n)))
+            bad = [label for kn2, label, name, f, *_ in summary_rows
+                   if kn2 == kn and f["verdict"].split(" (")[0] in ("no limit", "steep", "steep, no limit")]
+            H.append(f"| {point_label(kn)}{'' if kn['N'] == 1024 else f', N = {kn[chr(78)]}'} | {kmax:g} | "
+                     + " | ".join(cells) + f" | {', '.join(bad) or '–'} |")
+        H.append("")
+    L[headline_at:headline_at] = H
 
     with open(doc, "w") as fh:
         fh.write("\n".join(L) + "\n")
