@@ -282,6 +282,7 @@ def k_verdict(K, y, s):
     sel = K >= FIT_INV_K_MIN
     if np.sum(sel) >= 3:
         out["inverse"] = fit_inverse(K[sel], y[sel], s[sel])
+    out["measured"] = {k: yy - (out["flat"]["X_inf"] if out["flat"] else y[-1]) for k, yy in zip(K, y)}
     step = y[-1] - y[-2]
     step_se = math.hypot(s[-1], s[-2])
     out["last_step"] = (step, step_se)
@@ -301,6 +302,17 @@ def k_verdict(K, y, s):
         if inv is not None and abs(inv["X_inf"] - pw["X_inf"]) > 3 * math.hypot(inv["err"], pw["err"]):
             out["verdict"] += " (forms disagree)"
     return out
+
+
+def model_bias(fit, k):
+    """The bias X(k) - X_inf the fit says (flat: the limit's own error from K0 on, which bounds an
+    unresolved bias; the measured deviation below K0)."""
+    if fit["verdict"] == "flat":
+        if k >= fit["flat"]["K0"]:
+            return fit["err"]
+        return fit.get("measured", {}).get(k, fit["err"])
+    pw = fit["power"]
+    return pw["a"] * k ** -pw["p"]
 
 
 def k_needed(fit, K, y, s, eps):
@@ -698,52 +710,65 @@ def main():
                   " | ".join(cells) + " |")
             w("")
 
-    # ---- error against core-seconds
+    # ---- error against core-seconds: the knobs' point and one point with K limits
     if plt is not None and k_series:
-        target = [g for g in k_series if g[0].knobs["dim"] == 2 and g[0].knobs["alpha"] == min(
-            x[0].knobs["alpha"] for x in k_series) and g[0].knobs["phi"] == min(
-            x[0].knobs["phi"] for x in k_series)]
-        if target:
-            group = target[0]
-            kn = group[0].knobs
-            shown = [(n, l) for n, l in names if n in ("omega_over_omegaE", "b_coll", "R0", "T_over_TE",
-                                                       "c1sq_coll", "a2")]
-            fig, axes = plt.subplots(1, len(shown), figsize=(4 * len(shown), 3.4), squeeze=False)
+        two_d = [g for g in k_series if g[0].knobs["dim"] == 2]
+        chosen = []
+        if two_d:
+            chosen.append(min(two_d, key=lambda g: (g[0].knobs["alpha"], g[0].knobs["phi"])))
+            mid = [g for g in two_d if 0.5 <= g[0].knobs["alpha"] < 0.8]
+            if mid:
+                chosen.append(max(mid, key=lambda g: (g[0].knobs["phi"], -g[0].knobs["alpha"])))
+        shown = [(n, l) for n, l in names if n in ("omega_over_omegaE", "b_coll", "R0", "T_over_TE",
+                                                   "c1sq_coll", "a2")]
+        if chosen and shown:
+            fig, axes = plt.subplots(len(chosen), len(shown), figsize=(3.6 * len(shown), 3.2 * len(chosen)),
+                                     squeeze=False)
             W = np.geomspace(0.1, 1e5, 100)
-            for ax, (name, label) in zip(axes.flat, shown):
-                f = fits.get((group[0].key(drop=("K", "production", "replicas")), name))
-                x_inf = (f[0]["X_inf"] if f and f[0]["verdict"].split(" (")[0] in ("flat", "limit", "steep")
-                         else math.nan)
-                for i, r in enumerate(group):
-                    m, s = r.get(name)
-                    if not (np.isfinite(s) and s > 0 and np.isfinite(x_inf) and x_inf != 0):
+            for row, group in zip(axes, chosen):
+                kn = group[0].knobs
+                by_k = {r.knobs["K"]: r for r in group}
+                for ax, (name, label) in zip(row, shown):
+                    f = fits.get((group[0].key(drop=("K", "production", "replicas")), name))
+                    has_limit = f and f[0]["verdict"].split(" (")[0] in ("flat", "limit", "steep")
+                    x_ref = f[0]["X_inf"] if has_limit else by_k[max(by_k)].get(name)[0]
+                    if not (np.isfinite(x_ref) and x_ref != 0):
+                        ax.axis("off")
                         continue
-                    bias = m - x_inf
-                    sc = s * math.sqrt(r.cost)
-                    ax.plot(W, np.sqrt(bias ** 2 + sc ** 2 / W) / abs(x_inf), color=f"C{i}",
-                            label=f"K = {r.knobs['K']:g}", lw=1)
-                    ax.plot([r.cost], [math.hypot(bias, s) / abs(x_inf)], "o", color=f"C{i}", ms=3)
-                for g in len_groups:
-                    if g[0].knobs["alpha"] != kn["alpha"] or g[0].knobs["phi"] != kn["phi"]:
-                        continue
-                    se = [r.get(name)[1] / abs(x_inf) if np.isfinite(x_inf) else math.nan for r in g]
-                    ax.plot([r.cost for r in g], se, "k^", ms=4, label=f"SE only, K = {g[0].knobs['K']:g}")
-                ax.set_xscale("log")
-                ax.set_yscale("log")
-                ax.set_xlabel("core-seconds")
-                ax.set_ylabel("relative error")
-                for eps in PRECISIONS:
-                    ax.axhline(eps, color="grey", lw=0.5, ls="--")
-                ax.set_title(label, fontsize=9)
-            axes.flat[0].legend(fontsize=6)
-            fig.suptitle(f"{point_label(kn)}, N = {kn['N']}: √(bias² + s²/cost) per K", fontsize=9)
+                    for i, r in enumerate(group):
+                        m, s = r.get(name)
+                        if not (np.isfinite(s) and s > 0):
+                            continue
+                        bias = model_bias(f[0], r.knobs["K"]) if has_limit else m - x_ref
+                        sc = s * math.sqrt(r.cost)
+                        ax.plot(W, np.sqrt(bias ** 2 + sc ** 2 / W) / abs(x_ref), color=f"C{i}",
+                                label=f"K = {r.knobs['K']:g}", lw=1, ls="-" if has_limit else "--")
+                        ax.plot([r.cost], [math.hypot(bias, s) / abs(x_ref)], "o", color=f"C{i}", ms=3)
+                    for g in len_groups:
+                        if g[0].knobs["alpha"] != kn["alpha"] or g[0].knobs["phi"] != kn["phi"]:
+                            continue
+                        ax.plot([r.cost for r in g], [r.get(name)[1] / abs(x_ref) for r in g], "k^", ms=4,
+                                label=f"SE only, K = {g[0].knobs['K']:g}")
+                    ax.set_xscale("log")
+                    ax.set_yscale("log")
+                    ax.set_xlabel("core-seconds")
+                    ax.set_ylabel("relative error")
+                    for eps in PRECISIONS:
+                        ax.axhline(eps, color="grey", lw=0.5, ls=":")
+                    ax.set_title(f"{label}, {point_label(kn)}" + ("" if has_limit else "\n(bias vs largest K: a lower bound)"),
+                                 fontsize=8)
+                row[0].legend(fontsize=6)
             fig.tight_layout()
-            fig.savefig(os.path.join(figdir, "error-vs-cost.png"), dpi=90)
+            fig.savefig(os.path.join(figdir, "error-vs-cost.png"), dpi=80)
             plt.close(fig)
-            figs.append(("error-vs-cost.png", "Total relative error √(bias(K)² + s(K)²/cost)/|X_inf| "
-                         "against core-seconds, one curve per K (bias from the K limit, s from the "
-                         "run at that K; dots: the runs themselves); triangles: the measured SE of "
-                         "the length/replica runs. Only observables with an established limit."))
+            figs.append(("error-vs-cost.png", "Total relative error √(bias(K)² + s(K)²/cost)/|X_ref| "
+                         "against core-seconds, log-log, one curve per K (s from the run at that K; dots: "
+                         "the runs themselves). Solid where a limit is established: X_ref = X_inf and the "
+                         "bias that of the fit (a K^-p; for a flat observable the limit's own error "
+                         "from K0 on, the measured deviation below); "
+                         "dashed where none is: X_ref is then the value at the largest K, and the curve's "
+                         "floor a lower bound on the bias. Triangles: the measured SE of the "
+                         "length/replica runs (the knob of run length and replicas)."))
 
     # ---- recommendations
     if summary_rows:
