@@ -587,11 +587,15 @@ def main():
 
     # ---- N series
     n_series = series(runs, ["N"], min_len=2)
+    n_needed = defaultdict(list)   # (point, eps) -> [(N_eps, observable)] where a trend is resolved
     if n_series:
         w("## The finite-size trend\n")
         w("X(N) = X_inf + c/N, weighted least squares over all N; N for 1 % (0.1 %) is |c|/(ε|X_inf|) "
           "where c differs from 0 by more than 2 SE, else the trend is not resolved (\"n.r.\"; the "
-          "bound is then 2 SE(c)/N at the largest N, as a relative bias).\n")
+          "bound is then 2 SE(c)/N at the largest N, as a relative bias). \"c/N fails\": χ² p-value "
+          "below 0.001, the trend is not 1/N over this range (2D driven fluids have long-range "
+          "velocity correlations, so a slower approach is possible) and X_inf and N_ε are then "
+          "optimistic.\n")
         for group in n_series:
             kn = group[0].knobs
             Ns = [r.knobs["N"] for r in group]
@@ -609,11 +613,16 @@ def main():
                 ns = []
                 for eps in PRECISIONS:
                     if abs(f["b"]) > 2 * f["b_err"] and f["X_inf"] != 0:
-                        ns.append(f"{abs(f['b']) / (eps * abs(f['X_inf'])):.0f}")
+                        n_eps = abs(f["b"]) / (eps * abs(f["X_inf"]))
+                        ns.append(f"{n_eps:.0f}")
+                        if observable_applies(name, kn):
+                            n_needed[(point_label(kn) + f", K = {kn['K']:g}", eps)].append((n_eps, label))
                     else:
-                        ns.append(f"n.r. (< {2 * f['b_err'] / N[-1] / abs(f['X_inf']):.1%})"
+                        ns.append(f"n.r. (< {200 * f['b_err'] / N[-1] / abs(f['X_inf']):.2g} %)"
                                   if f["X_inf"] else "n.r.")
                 chi = f"{f['chi2']:.1f}/{f['dof']}" if f["dof"] > 0 else "–"
+                if f["dof"] > 0 and f["pvalue"] < 1e-3:
+                    chi += " (c/N fails)"
                 w(f"| {label} | " + " | ".join(cells) + f" | {fmt(f['X_inf'], f['err'])} | "
                   f"{fmt(f['b'], f['b_err'])} | {chi} | {ns[0]} | {ns[1]} |")
             w("")
@@ -816,6 +825,16 @@ def main():
                 w(f"| {lab} | {eps:g} | {fmt_k(kmax)}{' (> largest K)' if kmax > Ks[-1] else ''} | "
                   f"{kby} | {', '.join(missing) or '–'} | {cost:.3g} (at K = {r.knobs['K']:g}) | "
                   f"{per_particle:.3g} | {cby} |")
+        w("")
+
+    if n_needed:
+        w("N: the smallest N whose finite-size bias |c|/N stays below ε, for the observable that "
+          "needs the largest (only trends resolved at 2 SE count; at this K):\n")
+        w("| point | ε | N | set by |")
+        w("|---|---|---|---|")
+        for (lab, eps), rows in sorted(n_needed.items()):
+            n_eps, label = max(rows)
+            w(f"| {lab} | {eps:g} | {n_eps:.0f} | {label} |")
         w("")
 
     # ---- K for the paper's scans, and the paper's values against K
