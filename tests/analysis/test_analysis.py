@@ -457,9 +457,11 @@ class JobScripts(unittest.TestCase):
         out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"),
                               os.path.join(ROOT, "jobs", "scans", "paper-phi0.2.tsv")],
                              capture_output=True, text=True, check=True).stdout
-        # 12 points x 8 replicas x (200 + 2000) x 5041 collisions at 1.33 us + 2 K x 43 ns each
-        collisions = 12 * 8 * 2200 * 5041
-        self.assertIn(f"total {collisions * (1.33e-6 + 20 * 43e-9) / 3600:.2f} core-hours", out)
+        # 12 points x 8 replicas x (200 + 2000) x 5041 collisions at 1.33 us + 2 K x 43 ns each,
+        # K per row (the table's --kicks-per-collision: 1000 for 6 alphas, 100 for 3, 10 for 3)
+        collisions = 8 * 2200 * 5041
+        seconds = collisions * sum(n * (1.33e-6 + 2 * K * 43e-9) for n, K in ((6, 1000), (3, 100), (3, 10)))
+        self.assertIn(f"total {seconds / 3600:.2f} core-hours", out)
         out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"),
                               os.path.join(ROOT, "jobs", "scans", "paper-small-alpha-K100.tsv")],
                              capture_output=True, text=True, check=True).stdout
@@ -469,7 +471,7 @@ class JobScripts(unittest.TestCase):
                               str(2.0 / (1.33e-6 + 20 * 43e-9)),
                               os.path.join(ROOT, "jobs", "scans", "paper-phi0.2.tsv")],
                              capture_output=True, text=True, check=True).stdout
-        self.assertIn(f"total {collisions * (1.33e-6 + 20 * 43e-9) / 2 / 3600:.2f} core-hours", out)
+        self.assertIn(f"total {seconds / 2 / 3600:.2f} core-hours", out)
         bad = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"), "--rate-K10", "0",
                               os.path.join(ROOT, "jobs", "scans", "paper-phi0.2.tsv")],
                              capture_output=True, text=True)
