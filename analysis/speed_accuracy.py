@@ -23,14 +23,14 @@ linearised fit, not rescaled by chi^2/dof, which is reported):
       and X(K) = X_inf + b/K over K >= 30 as a check of the form.
   N:  X(N) = X_inf + c/N over all N.
 The K verdict of an observable at a point, in this order:
-  flat      a constant fits every K >= K0 (chi^2 p-value >= 0.01) for the smallest measured K0
+  flat:     a constant fits every K >= K0 (chi^2 p-value >= 0.01) for the smallest measured K0
             with at least 3 K values above it, and the constant does not move beyond 1 % or
             3 SE when K0's point is dropped;
-  steep     the last step (second-largest K to the largest) moves X by more than 1 % of X and
+  steep:    the last step (second-largest K to the largest) moves X by more than 1 % of X and
             more than 3 combined SE: the largest K is still on a steep slope, and X_inf is an
             extrapolation beyond the data;
-  no limit  the power law fails (p-value < 0.001), or p < 0.1, or p's error exceeds p;
-  limit     otherwise; "(forms disagree)" when the power law's X_inf and that of X_inf + b/K
+  no limit: the power law fails (p-value < 0.001), or p < 0.1, or p's error exceeds p;
+  limit:    otherwise; "(forms disagree)" when the power law's X_inf and that of X_inf + b/K
             differ by more than 3 combined SE (the limit then depends on the assumed form).
 The K that meets a precision eps is the smallest K with |a| K^-p <= eps |X_inf| (power law), or
 for a flat observable the smallest measured K from which every value is within eps of the
@@ -454,7 +454,7 @@ def main():
       f"value that diverges as α → 0: no K limit is fitted to it below α = {Y_ALPHA_MIN}. "
       "The estimator settings are constants of the code, not run options: the 1/|g_n| "
       "regularisation cutoff x_c = 0.1 v_E (`obs::kNormalSpeedCutoff`, docs/observables.md; the "
-      "raw B_0_0 used here does not depend on it) and the contact-value fit (a quadratic through "
+      "raw `B_0_0_raw` does not depend on it) and the contact-value fit (a quadratic through "
       "the first 10 bins of g(r), r < 1.2σ); a study of them needs a rebuild.\n")
 
     headline_at = len(L)
