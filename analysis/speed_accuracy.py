@@ -353,6 +353,8 @@ def fmt(m, s=None):
 def fmt_k(k):
     if k is None:
         return "–"
+    if k >= 1e5:
+        return f"{k:.1e}"
     return f"{k:.0f}" if k >= 10 else f"{k:.2g}"
 
 
