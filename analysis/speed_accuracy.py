@@ -27,15 +27,20 @@ The K verdict of an observable at a point, in this order:
             with at least 3 K values above it, and the constant does not move beyond 1 % or
             3 SE when K0's point is dropped;
   steep:    the last step (second-largest K to the largest) moves X by more than 1 % of X and
-            more than 3 combined SE: the largest K is still on a steep slope, and X_inf is an
-            extrapolation beyond the data;
+            more than 3 combined SE, in the direction of the step before it: the largest K is
+            still on a steep slope, and X_inf is an extrapolation beyond the data;
+  scatter:  neither a constant nor the power law fits, and the steps between successive K
+            (K >= 3) change sign at least twice: the values scatter beyond their error bars
+            (which then underestimate the error, e.g. slow cluster fluctuations) and no K trend
+            is resolved;
   no limit: the power law fails (p-value < 0.001), or p < 0.1, or p's error exceeds p;
   limit:    otherwise; "(forms disagree)" when the power law's X_inf and that of X_inf + b/K
             differ by more than 3 combined SE (the limit then depends on the assumed form).
 The K that meets a precision eps is the smallest K with |a| K^-p <= eps |X_inf| (power law), or
 for a flat observable the smallest measured K from which every value is within eps of the
-constant; it is not given when X_inf's own error exceeds eps |X_inf| ("precision not
-resolved") or when there is no limit.
+constant (or within 3 SE of it); it is not given when X_inf's own error, or for a flat
+observable the median SE from K0 on, exceeds eps |X_inf| ("precision not resolved"), or when
+there is no limit.
 """
 import argparse
 import math
@@ -286,13 +291,19 @@ def k_verdict(K, y, s):
     step = y[-1] - y[-2]
     step_se = math.hypot(s[-1], s[-2])
     out["last_step"] = (step, step_se)
-    steep = abs(step) > 0.01 * abs(y[-1]) and abs(step) > 3 * step_se
+    steps = np.diff(y[K >= FIT_K_MIN])
+    monotone_end = len(steps) >= 2 and steps[-1] * steps[-2] > 0
+    steep = abs(step) > 0.01 * abs(y[-1]) and abs(step) > 3 * step_se and monotone_end
+    sign_changes = int(np.sum(steps[1:] * steps[:-1] < 0))
     pw = out["power"]
     if out["flat"] is not None and out["flat"]["K0"] <= K[-3] and not steep:
         out["verdict"] = "flat"
         out["X_inf"], out["err"] = out["flat"]["X_inf"], out["flat"]["err"]
     elif pw is None or pw["pvalue"] < 1e-3 or pw["p"] < 0.1 or not pw["p_err"] < pw["p"]:
-        out["verdict"] = "steep, no limit" if steep else "no limit"
+        if not steep and sign_changes >= 2 and (pw is None or pw["pvalue"] < 1e-3):
+            out["verdict"] = "scatter"
+        else:
+            out["verdict"] = "steep, no limit" if steep else "no limit"
         if pw is not None:
             out["X_inf"], out["err"] = pw["X_inf"], pw["err"]
     else:
@@ -320,15 +331,15 @@ def k_needed(fit, K, y, s, eps):
     v = fit["verdict"]
     x_inf = fit["X_inf"]
     if v == "flat":
-        # every K >= K0 agrees with the constant; below K0 use the measured deviations
-        ok = [k for k, yy in zip(K, y) if abs(yy - x_inf) <= eps * abs(x_inf)]
-        if fit["err"] > eps * abs(x_inf):
+        # the measured values must resolve eps: the limit's error and the typical SE from K0 on
+        tail = K >= fit["flat"]["K0"]
+        if fit["err"] > eps * abs(x_inf) or np.median(s[tail]) > eps * abs(x_inf):
             return None, "precision not resolved"
+        # the smallest K from which every value is within eps of the limit (or within 3 SE of it)
         for i, k in enumerate(K):
-            if all(abs(yy - x_inf) <= eps * abs(x_inf) or kk >= fit["flat"]["K0"]
-                   for kk, yy in zip(K[i:], y[i:])):
+            if all(abs(yy - x_inf) <= max(eps * abs(x_inf), 3 * ss) for yy, ss in zip(y[i:], s[i:])):
                 return k, ""
-        return (ok[0] if ok else None), ""
+        return None, "precision not resolved"
     if v.split(" (")[0] in ("limit", "steep"):
         pw = fit["power"]
         if fit["err"] > eps * abs(x_inf):
@@ -856,7 +867,7 @@ def main():
                     continue
                 k, why = k_needed(f, K, y, s_, 0.01)
                 if k is None:
-                    if why != "precision not resolved":
+                    if why not in ("precision not resolved", "scatter"):
                         nolimit.add(label)
                 elif k > kmax:
                     kmax, kby = k, f"{label} at φ = {kn['phi']:g}"

@@ -458,9 +458,9 @@ class JobScripts(unittest.TestCase):
                               os.path.join(ROOT, "jobs", "scans", "paper-phi0.2.tsv")],
                              capture_output=True, text=True, check=True).stdout
         # 12 points x 8 replicas x (200 + 2000) x 5041 collisions at 1.33 us + 2 K x 43 ns each,
-        # K per row (the table's --kicks-per-collision: 1000 for 6 alphas, 100 for 3, 10 for 3)
+        # K per row (the table's --kicks-per-collision: 1000 for 7 alphas, 100 for 2, 10 for 3)
         collisions = 8 * 2200 * 5041
-        seconds = collisions * sum(n * (1.33e-6 + 2 * K * 43e-9) for n, K in ((6, 1000), (3, 100), (3, 10)))
+        seconds = collisions * sum(n * (1.33e-6 + 2 * K * 43e-9) for n, K in ((7, 1000), (2, 100), (3, 10)))
         self.assertIn(f"total {seconds / 3600:.2f} core-hours", out)
         out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"),
                               os.path.join(ROOT, "jobs", "scans", "paper-small-alpha-K100.tsv")],
