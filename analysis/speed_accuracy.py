@@ -876,9 +876,12 @@ def main():
             w(f"| {alpha:g} | {choice:g}{' (largest measured)' if choice == grid[-1] and (nolimit or not on_grid) else ''} "
               f"| {kby or '–'} | {', '.join(sorted(nolimit)) or '–'} |")
         w("")
-        paper = [("R0", 0.0, 0.2, 0.52, "R0 = 52 % (Sec. III E)"),
-                 ("b_coll", 0.0, 0.2, 0.75, "⟨b⟩ = 0.75"),
-                 ("c1sq_coll", 0.0, 0.2, 0.7, "⟨c1²⟩_coll = 0.7")]
+        # The paper's MD values at alpha = 0: R0 at phi = 0.2 (its Table and Sec. III E); <b> and
+        # <c1^2>_coll from its Sec. III (figures whose phi is not restated): both phi shown.
+        paper = [("R0", 0.0, 0.2, 0.52, "R0 = 52 % (Sec. III E, φ = 0.2)"),
+                 ("b_coll", 0.0, 0.05, 0.75, "⟨b⟩ ≈ 0.75"), ("b_coll", 0.0, 0.2, 0.75, "⟨b⟩ ≈ 0.75"),
+                 ("c1sq_coll", 0.0, 0.05, 0.7, "⟨c1²⟩_coll ≈ 0.7"),
+                 ("c1sq_coll", 0.0, 0.2, 0.7, "⟨c1²⟩_coll ≈ 0.7")]
         rows_out = []
         for name, alpha, phi, value, text in paper:
             for g in k_series:
