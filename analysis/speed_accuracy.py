@@ -53,8 +53,10 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from kickgas_results import read_result  # noqa: E402
 
-# (name in the file, label, fallback name). B_0_0 twice: the plain 1/g_n average (B_0_0_raw, whose
-# batch error bar the file marks unreliable: not fitted) and the regularised one (docs/observables.md).
+# (name in the file, label, fallback name). B_0_0 twice: the plain 1/g_n average (B_0_0; not fitted
+# where its verdict says its error bar is not meaningful) and its value at the cutoff 0.1 v_E
+# (B_0_0_cut0p1, docs/observables.md "Heavy tails"). Files written before the cutoff scan existed
+# name them B_0_0_raw and B_0_0; read_runs renames those.
 OBSERVABLES = [
     ("T_over_TE", "T/T_E", None),
     ("omega_over_omegaE", "ω/ω_E", None),
@@ -62,8 +64,8 @@ OBSERVABLES = [
     ("b_coll", "⟨b⟩", None),
     ("cos_psi12_coll", "⟨cos ψ12⟩", None),
     ("c1sq_coll", "⟨c1²⟩_coll", None),
-    ("B_0_0_raw", "B_0_0 (plain 1/g_n)", None),
-    ("B_0_0", "B_0_0 (regularised 1/g_n)", None),
+    ("B_0_0", "B_0_0 (plain 1/g_n)", None),
+    ("B_0_0_cut0p1", "B_0_0 (cutoff 0.1 v_E)", None),
     ("Y", "Y", None),
     ("R0", "R0", None),
     ("R1", "R1", None),
@@ -119,7 +121,11 @@ def read_runs(paths):
     for path in paths:
         res = read_result(path)
         par = res["parameters"]
-        guard_below = float(par.get("guard-below-alpha", "0.5"))
+        # The rotation guards act for alpha <= guard-max-alpha (files before it: alpha < guard-below-alpha).
+        if "guard-max-alpha" in par:
+            guard_acts = lambda a, lim=float(par["guard-max-alpha"]): a <= lim
+        else:
+            guard_acts = lambda a, lim=float(par.get("guard-below-alpha", "0.5")): a < lim
         walls = [float(np.sum(p.get("replica_table", {}).get("wall_seconds", [np.nan])))
                  for p in res["points"]]
         cpu = read_cpu(path + ".cpu")
@@ -127,7 +133,7 @@ def read_runs(paths):
             alpha = float(p["alpha"])
             guard = par.get("collapse-guard", "none")
             angle = float(par.get("rotation-max-angle", "2.5"))
-            if guard.startswith("rotation") and alpha >= guard_below:
+            if guard.startswith("rotation") and not guard_acts(alpha):
                 guard, angle = "inactive", 0.0   # the guard does not act at this alpha
             knobs = {
                 "alpha": alpha, "phi": float(p["phi"]), "dim": int(p["dim"]), "N": int(p["N"]),
@@ -137,8 +143,15 @@ def read_runs(paths):
                 "production": float(par.get("production", "nan")), "replicas": int(p["replicas"]),
             }
             values = {}
-            notes = {name: o.get("note", "") for name, o in p["observables"].items()}
-            for name, o in p["observables"].items():
+            obs = dict(p["observables"])
+            if "B_0_0_raw" in obs:  # an older file: B_0_0 was the regularised value, B_0_0_raw the plain one
+                obs["B_0_0_cut0p1"] = obs.pop("B_0_0")
+                obs["B_0_0"] = dict(obs.pop("B_0_0_raw"), stderr_meaningful=False)
+            # A verdict that calls the error bar not meaningful counts as "unreliable" (not fitted).
+            notes = {name: o.get("note", "") + ("; error bar unreliable: " + o.get("status", "")
+                                                 if o.get("stderr_meaningful", True) is False else "")
+                     for name, o in obs.items()}
+            for name, o in obs.items():
                 m, s = o.get("mean"), o.get("stderr")
                 if m is not None and s is not None and np.isfinite(m) and np.isfinite(s):
                     values[name] = (float(m), float(s))
@@ -461,14 +474,14 @@ def main():
       "`replicas/wall_seconds`); the machine was shared with other jobs, which leaves CPU time "
       "a few tens of percent noisy (caches, frequency); *error per core-second* is s = SE · √(core-seconds), the standard "
       "error one core-second of such runs would give (SE ∝ 1/√cost). B_0_0 appears twice: "
-      "`B_0_0_raw`, the plain 1/g_n average, whose batch error bar the result file marks "
-      "unreliable (a heavy tail; at small α the mean itself may not exist), shown but not fitted; "
-      "and `B_0_0`, the regularised average (docs/observables.md, Heavy tails), fitted. Y is a contact "
-      f"value that diverges as α → 0: no K limit is fitted to it below α = {Y_ALPHA_MIN}. "
-      "The estimator settings are constants of the code, not run options: the 1/|g_n| "
-      "regularisation cutoff x_c = 0.1 v_E (`obs::kNormalSpeedCutoff`, docs/observables.md; the "
-      "raw `B_0_0_raw` does not depend on it) and the contact-value fit (a quadratic through "
-      "the first 10 bins of g(r), r < 1.2σ); a study of them needs a rebuild.\n")
+      "`B_0_0`, the plain 1/g_n average, shown but not fitted where the file's verdict says its "
+      "error bar is not meaningful (a heavy tail: infinite variance, or a divergent mean; "
+      "docs/observables.md, Heavy tails); and `B_0_0_cut0p1`, the value with 1/g_n replaced by "
+      "2/x_c below x_c = 0.1 v_E, fitted (it is not the average where the plain one is flagged). "
+      f"Y is a contact value that diverges as α → 0: no K limit is fitted to it below α = {Y_ALPHA_MIN}. "
+      "The estimator settings are measured in every run rather than set: the cutoff scan "
+      "`B_0_0_cut0p1` … `_cut0p003` and the contact grids with their verdicts (docs/observables.md, "
+      "Heavy tails and Contact) are in each result file.\n")
 
     headline_at = len(L)
     # ---- K series
@@ -541,7 +554,7 @@ def main():
             for lab in pts:
                 row = [f for kn, _, n, f, *_ in summary_rows if n == name and point_label(kn) == lab]
                 cells.append(row[0]["verdict"] if row else
-                             ("diverges" if name == "Y" else "SE unreliable" if name.endswith("_raw") else "–"))
+                             ("diverges" if name == "Y" else "SE unreliable" if name == "B_0_0" else "–"))
             w(f"| {label} | " + " | ".join(cells) + " |")
         w("")
 
