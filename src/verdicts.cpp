@@ -13,6 +13,16 @@ void add_verdict(Verdicts& out, const std::string& name, const Verdict& v) {
   w.stderr_meaningful = w.stderr_meaningful && v.stderr_meaningful;
 }
 
+bool has_status(const Verdict& v, const std::string& status) {
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t end = v.status.find("; ", start);
+    if (v.status.compare(start, end == std::string::npos ? std::string::npos : end - start, status) == 0) return true;
+    if (end == std::string::npos) return false;
+    start = end + 2;
+  }
+}
+
 Verdicts diagnose(const PointResult& point) {
   Verdicts out;
   diagnose_heavy_tails(point, out);

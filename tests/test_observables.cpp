@@ -782,22 +782,22 @@ TEST(Structure, ContactVerdicts) {
     return v;
   };
   const Verdicts flat = verdicts(power_law_report(0.0, 8, 6));
-  EXPECT_EQ(flat.at("Y").status, "converged");
+  EXPECT_TRUE(has_status(flat.at("Y"), "converged"));
   EXPECT_TRUE(flat.at("Y").stderr_meaningful);
   EXPECT_NE(flat.at("Y").reason.find("fit-range systematic"), std::string::npos);
-  EXPECT_EQ(flat.at("Y_minus").status, "unresolved");  // no g_contact_log_minus rows
+  EXPECT_TRUE(has_status(flat.at("Y_minus"), "unresolved"));  // no g_contact_log_minus rows
   EXPECT_FALSE(flat.at("Y_minus").stderr_meaningful);
   EXPECT_EQ(flat.count("Y_plus"), 0u);  // no Y_plus series
   const Verdicts steep = verdicts(power_law_report(0.4, 8, 6));
   for (const char* name : {"Y", "Y_fit_systematic"}) {
-    EXPECT_EQ(steep.at(name).status, "divergent") << name;
+    EXPECT_TRUE(has_status(steep.at(name), "divergent")) << name;
     EXPECT_FALSE(steep.at(name).stderr_meaningful) << name;
     EXPECT_NE(steep.at(name).reason.find("local exponent 0.400"), std::string::npos) << steep.at(name).reason;
     EXPECT_NE(steep.at(name).reason.find("1e-06 <= r - sigma < 0.01"), std::string::npos) << steep.at(name).reason;
   }
   // Rising over [1e-6, 1e-2) but flat over its lowest two decades (below 1e-4, row 16).
   const Verdicts narrow = verdicts(power_law_report(0.4, 8, 6, 16));
-  EXPECT_EQ(narrow.at("Y").status, "narrow plateau");
+  EXPECT_TRUE(has_status(narrow.at("Y"), "narrow plateau"));
   EXPECT_FALSE(narrow.at("Y").stderr_meaningful);
   EXPECT_TRUE(verdicts(Report{}).empty());  // no contact profile: no verdict
 }
@@ -1104,7 +1104,7 @@ TEST(HeavyTails, FitRecoversTheExponent) {
 TEST(HeavyTails, VerdictsOnSyntheticDensities) {
   const Verdicts linear = diagnose(point_with(synthetic_log10_gn(2.0, 200000, 5)));
   ASSERT_TRUE(linear.contains("B_0_0"));
-  EXPECT_EQ(linear.at("B_0_0").status, "converged");
+  EXPECT_TRUE(has_status(linear.at("B_0_0"), "converged"));
   EXPECT_TRUE(linear.at("B_0_0").stderr_meaningful);
   EXPECT_NE(linear.at("B_0_0").reason.find("beta = "), std::string::npos);
   EXPECT_FALSE(linear.contains("B_1_1"));
@@ -1113,31 +1113,35 @@ TEST(HeavyTails, VerdictsOnSyntheticDensities) {
   const Verdicts flat = diagnose(point_with(synthetic_log10_gn(1.0, 200000, 5)));
   for (const char* name : {"B_0_0", "b_0_0", "chi_minus", "c1c2_dyn"}) {
     ASSERT_TRUE(flat.contains(name)) << name;
-    EXPECT_EQ(flat.at(name).status, "divergent") << name;
+    EXPECT_TRUE(has_status(flat.at(name), "divergent")) << name;
     EXPECT_FALSE(flat.at(name).stderr_meaningful) << name;
   }
   ASSERT_TRUE(flat.contains("B_0_0_cut0p01"));
-  EXPECT_EQ(flat.at("B_0_0_cut0p01").status, "cutoff-dependent");
+  EXPECT_TRUE(has_status(flat.at("B_0_0_cut0p01"), "cutoff-dependent"));
   EXPECT_TRUE(flat.at("B_0_0_cut0p01").stderr_meaningful);
 
   const Verdicts half = diagnose(point_with(synthetic_log10_gn(1.5, 200000, 5)));
-  EXPECT_EQ(half.at("B_0_0").status, "infinite variance");
+  EXPECT_TRUE(has_status(half.at("B_0_0"), "infinite variance"));
   EXPECT_FALSE(half.at("B_0_0").stderr_meaningful);
-  EXPECT_EQ(half.at("B_0_0_cut0p01").status, "cutoff-dependent");
+  EXPECT_TRUE(has_status(half.at("B_0_0_cut0p01"), "cutoff-dependent"));
 
   const Verdicts few = diagnose(point_with(synthetic_log10_gn(2.0, 5000, 5)));  // ~50 below 0.1
-  EXPECT_EQ(few.at("B_0_0").status, "undetermined");
+  EXPECT_TRUE(has_status(few.at("B_0_0"), "undetermined"));
   EXPECT_FALSE(few.at("B_0_0").stderr_meaningful);
 
   PointResult none = point_with(Histogram{});
   none.merged.histograms.clear();
-  EXPECT_EQ(diagnose(none).at("B_0_0").status, "undetermined");
+  EXPECT_TRUE(has_status(diagnose(none).at("B_0_0"), "undetermined"));
 
   // The summary shows the divergent value with its status, not with "+-".
   PointResult shown = point_with(synthetic_log10_gn(1.0, 200000, 5));
   const std::string json = summary_json({shown});
   EXPECT_NE(json.find("\"B_0_0\": {\"mean\": 1.5, \"stderr\": 0.5, \"status\": \"divergent\""), std::string::npos) << json;
-  EXPECT_NE(summary_table({shown}).find("  B_0_0: divergent ("), std::string::npos);
+  // Flagged statistics sharing a diagnosis are listed on one line: "  B_0_0, B_1_0, ...: divergent (...)".
+  const std::string table = summary_table({shown});
+  const std::size_t line = table.find("\n  B_0_0");
+  ASSERT_NE(line, std::string::npos) << table;
+  EXPECT_NE(table.substr(line, table.find('\n', line + 1) - line).find(": divergent ("), std::string::npos) << table;
 }
 
 // The histogram merges exactly, so the verdict of a point does not depend on how its collisions

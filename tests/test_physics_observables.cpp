@@ -113,7 +113,7 @@ void expect_flat_at_contact(const Measured& r, double chiE) {
   const Verdicts v = diagnose(p);
   ASSERT_TRUE(v.count("Y"));
   std::printf("  Y verdict: %s (%s)\n", v.at("Y").status.c_str(), v.at("Y").reason.c_str());
-  EXPECT_EQ(v.at("Y").status, "converged");
+  EXPECT_TRUE(has_status(v.at("Y"), "converged"));
   EXPECT_TRUE(v.at("Y").stderr_meaningful);
   expect_within(r, "Y_fit_systematic", 0.0, 0.03);
   const auto e = obs::fit_contact_exponent(r.report, "");
@@ -209,7 +209,7 @@ TEST(ElasticLimit, CollisionalStatisticsAreMolecularChaos) {
   for (const char* name : {"B_0_0", "b_4_0", "chi_minus", "c1c2_dyn_minus", "c1c2_over_gcos_coll"}) {
     ASSERT_TRUE(r.verdicts.contains(name)) << name;
     const Verdict& v = r.verdicts.at(name);
-    EXPECT_EQ(v.status, "converged") << name << ": " << v.reason;
+    EXPECT_TRUE(has_status(v, "converged")) << name << ": " << v.reason;
     EXPECT_TRUE(v.stderr_meaningful) << name;
   }
   std::printf("  verdict: %s\n", r.verdicts.at("B_0_0").reason.c_str());
@@ -298,12 +298,12 @@ TEST(StronglyInelastic, AveragesOfTheInverseNormalSpeedHaveNoErrorBar) {
   for (const char* name : {"B_0_0", "b_0_0", "B_2_0", "chi_minus", "c1c2_dyn_minus", "c1c2_dyn", "c1c2_over_gcos_coll"}) {
     ASSERT_TRUE(r.verdicts.contains(name)) << name;
     const Verdict& v = r.verdicts.at(name);
-    EXPECT_TRUE(v.status == "divergent" || v.status == "infinite variance") << name << ": " << v.reason;
+    EXPECT_TRUE(has_status(v, "divergent") || has_status(v, "infinite variance")) << name << ": " << v.reason;
     EXPECT_FALSE(v.stderr_meaningful) << name;
   }
   std::printf("  verdict: %s: %s\n", r.verdicts.at("B_0_0").status.c_str(), r.verdicts.at("B_0_0").reason.c_str());
   ASSERT_TRUE(r.verdicts.contains("B_0_0_cut0p01"));
-  EXPECT_EQ(r.verdicts.at("B_0_0_cut0p01").status, "cutoff-dependent");
+  EXPECT_TRUE(has_status(r.verdicts.at("B_0_0_cut0p01"), "cutoff-dependent"));
   EXPECT_TRUE(r.verdicts.at("B_0_0_cut0p01").stderr_meaningful);
   // The scan: each cut value several of its standard errors above the one at the next larger
   // cutoff, and far below the plain mean.
@@ -353,7 +353,7 @@ TEST(ContactDivergence, CompletelyInelasticHasNoPlateau) {
   for (const char* name : {"Y", "Y_plus", "Y_fit_systematic", "c1c2_contact"}) {
     ASSERT_TRUE(v.count(name)) << name;
     std::printf("  %s: %s (%s)\n", name, v.at(name).status.c_str(), v.at(name).reason.c_str());
-    EXPECT_EQ(v.at(name).status, "divergent") << name;
+    EXPECT_TRUE(has_status(v.at(name), "divergent")) << name;
     EXPECT_FALSE(v.at(name).stderr_meaningful) << name;
   }
   struct Band {

@@ -25,6 +25,9 @@ using Verdicts = std::map<std::string, Verdict>;  // by series name
 // ("a; b") and a meaningful error bar only if all agree.
 void add_verdict(Verdicts& out, const std::string& name, const Verdict& v);
 
+// Whether one of v's statuses ("a; b" when several diagnostics judged it) is `status`.
+bool has_status(const Verdict& v, const std::string& status);
+
 // Every diagnostic below, applied to one point (its model, units, replica rows and merged report).
 Verdicts diagnose(const PointResult& point);
 
