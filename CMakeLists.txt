@@ -23,6 +23,7 @@ if(NOT HDF5_IS_PARALLEL)
 endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_package(nlohmann_json 3 REQUIRED)
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 
 add_library(kickgas_core
@@ -49,7 +50,7 @@ add_library(kickgas_core
 target_include_directories(kickgas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(kickgas_core SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR})
 target_link_libraries(kickgas_core PUBLIC Eigen3::Eigen Boost::program_options HDF5::HDF5 MPI::MPI_C
-                      PRIVATE kickgas_warnings)
+                      PRIVATE nlohmann_json::nlohmann_json kickgas_warnings)
 target_compile_definitions(kickgas_core PUBLIC KICKGAS_VERSION="${PROJECT_VERSION}" OMPI_SKIP_MPICXX=1)
 # No errno from math functions (kickgas never reads it): std::sqrt becomes one instruction
 # instead of an instruction, a test and a library call for negative arguments. Same results.

@@ -7,7 +7,7 @@ packages=(
   openmpi-bin libopenmpi-dev
   libhdf5-openmpi-dev hdf5-tools
   libeigen3-dev libboost-program-options-dev
-  libgtest-dev librandom123-dev
+  libgtest-dev librandom123-dev nlohmann-json3-dev
   python3-h5py python3-numpy python3-matplotlib
 )
 if [ "${KICKGAS_WITH_SLURM:-0}" = 1 ]; then

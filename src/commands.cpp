@@ -19,6 +19,7 @@
 #include "kickgas/result_file.hpp"
 #include "kickgas/results.hpp"
 #include "kickgas/target.hpp"
+#include "json_text.hpp"
 
 namespace kickgas {
 
@@ -385,9 +386,8 @@ int plan_command(int argc, const char* const* argv) {
     return 2;
   }
   double total_core_seconds = 0.0;
-  std::ostringstream text, js;
-  js.precision(6);
-  js << "{\"pilot\": \"" << pilot << "\", \"points\": [";
+  std::ostringstream text;
+  nlohmann::ordered_json plan_points = nlohmann::ordered_json::array();
   text << std::left << std::setw(7) << "alpha" << std::setw(7) << "phi" << std::setw(8) << "pilot_R" << std::setw(9)
        << "plan_R" << std::setw(14) << "core-s/repl" << std::setw(12) << "core-hours" << "targets (relative stderr now -> target)\n";
   int status = 0;
@@ -409,22 +409,27 @@ int plan_command(int argc, const char* const* argv) {
     text << std::left << std::setw(7) << pt.model.alpha << std::setw(7) << pt.model.phi << std::setw(8) << n0
          << std::setw(9) << replicas << std::setw(14) << std::setprecision(3) << per_replica << std::setw(12)
          << core_seconds / 3600.0;
-    js << (p ? ",\n  " : "\n  ") << "{\"alpha\": " << pt.model.alpha << ", \"phi\": " << pt.model.phi
-       << ", \"pilot_replicas\": " << n0 << ", \"replicas\": " << replicas << ", \"core_seconds_per_replica\": "
-       << per_replica << ", \"core_seconds\": " << core_seconds << ", \"resolved\": " << (a.resolved ? "true" : "false")
-       << ", \"targets\": {";
+    nlohmann::ordered_json plan_targets = nlohmann::ordered_json::object();
     for (std::size_t k = 0; k < a.checks.size(); ++k) {
       const auto& c = a.checks[k];
       // The figure of merit: SE sqrt(production collisions), constant when the SE is set by statistics.
       const double merit = c.stderr_of_mean * std::sqrt(static_cast<double>(production));
       text << (k ? ", " : "") << c.name << " " << std::setprecision(3) << c.relative << " -> " << c.target;
       if (!c.resolved) text << " (not resolved by the pilot)";
-      js << (k ? ", " : "") << "\"" << c.name << "\": {\"target\": " << c.target << ", \"relative_stderr\": "
-         << (std::isfinite(c.relative) ? shortest(c.relative) : "null") << ", \"stderr_sqrt_collisions\": "
-         << (std::isfinite(merit) ? shortest(merit) : "null") << ", \"replicas_needed\": " << c.replicas_needed << "}";
+      plan_targets[c.name] = {{"target", c.target},
+                              {"relative_stderr", c.relative},
+                              {"stderr_sqrt_collisions", merit},
+                              {"replicas_needed", c.replicas_needed}};
     }
     text << "\n";
-    js << "}}";
+    plan_points.push_back({{"alpha", pt.model.alpha},
+                           {"phi", pt.model.phi},
+                           {"pilot_replicas", n0},
+                           {"replicas", replicas},
+                           {"core_seconds_per_replica", per_replica},
+                           {"core_seconds", core_seconds},
+                           {"resolved", a.resolved},
+                           {"targets", plan_targets}});
     if (!a.resolved) {
       std::cerr << "kickgas plan: error: at alpha=" << shortest(pt.model.alpha) << " phi=" << shortest(pt.model.phi)
                 << " the pilot does not resolve every target (absent, or mean within " << kResolvedMeanStderrs
@@ -432,10 +437,14 @@ int plan_command(int argc, const char* const* argv) {
       status = 2;
     }
   }
-  js << "\n], \"core_seconds\": " << total_core_seconds << ", \"core_hours\": " << total_core_seconds / 3600.0
-     << ", \"ranks\": " << ranks << ", \"wall_seconds\": " << total_core_seconds / ranks << "}\n";
   if (json) {
-    std::cout << js.str();
+    const nlohmann::ordered_json plan = {{"pilot", pilot},
+                                         {"points", plan_points},
+                                         {"core_seconds", total_core_seconds},
+                                         {"core_hours", total_core_seconds / 3600.0},
+                                         {"ranks", ranks},
+                                         {"wall_seconds", total_core_seconds / ranks}};
+    std::cout << json_text(plan);
   } else {
     std::cout << text.str() << "total: " << std::setprecision(3) << total_core_seconds / 3600.0 << " core-hours ("
               << total_core_seconds << " core-seconds); on " << ranks << " rank(s) about " << total_core_seconds / ranks

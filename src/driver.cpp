@@ -383,27 +383,23 @@ int run_command(int argc, const char* const* argv) {
                   << ": relative stderr " << std::setprecision(3) << c.relative << " (target " << c.target << ", "
                   << points[p].replicas.size() << " replicas) " << (c.reached ? "reached" : "NOT reached") << "\n";
   }
-  std::vector<std::string> point_members(cfg.points());
-  for (int p = 0; p < cfg.points(); ++p) {
-    double core_seconds = 0.0;
-    for (const auto& r : points[p].replicas) core_seconds += r.outcome.wall_seconds;
-    std::ostringstream m;
-    m.precision(17);
-    m << "\"core_seconds\": " << core_seconds << ", \"collisions_with_equilibration\": "
-      << task_collisions[p] * points[p].replicas.size();
-    if (target_mode) m << ", " << target_json(assessment[p]);
-    point_members[p] = m.str();
-  }
-  std::ostringstream run_member;
-  run_member << "\"mode\": \"" << (target_mode ? "target" : "fixed") << "\", \"rounds\": " << rounds
-             << ", \"stopped_by_walltime\": " << (stopped_by_walltime ? "true" : "false")
-             << ", \"machine_dependent\": " << (stopped_by_walltime ? "true" : "false");
+  RunReport report;
+  report.target_mode = target_mode;
+  report.rounds = rounds;
+  report.stopped_by_walltime = stopped_by_walltime;
   if (stopped_by_walltime)
-    run_member << ", \"note\": \"cut by --max-walltime " << number(cfg.max_walltime)
-               << " s: which replicas finished depends on the machine's speed and load, so these numbers are not "
-                  "reproducible; rerun with --resume and a larger --max-walltime to continue\"";
+    report.note = "cut by --max-walltime " + number(cfg.max_walltime) +
+                  " s: which replicas finished depends on the machine's speed and load, so these numbers are not "
+                  "reproducible; rerun with --resume and a larger --max-walltime to continue";
+  for (int p = 0; p < cfg.points(); ++p) {
+    PointRunReport m;
+    for (const auto& r : points[p].replicas) m.core_seconds += r.outcome.wall_seconds;
+    m.collisions_with_equilibration = task_collisions[p] * points[p].replicas.size();
+    if (target_mode) m.target = assessment[p];
+    report.points.push_back(m);
+  }
   try {
-    if (!cfg.summary_json.empty()) write_file_atomically(cfg.summary_json, summary_json(points, point_members, run_member.str()));
+    if (!cfg.summary_json.empty()) write_file_atomically(cfg.summary_json, summary_json(points, report));
   } catch (const std::exception& e) {
     std::cerr << "kickgas run: error: " << e.what() << "\n";
     return kIoError;

@@ -1,9 +1,9 @@
 #include "kickgas/results.hpp"
 
 #include "kickgas/verdicts.hpp"
+#include "json_text.hpp"
 
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -40,72 +40,92 @@ Verdicts point_verdicts(const PointResult& point) { return diagnose(point); }
 
 namespace {
 
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+std::string dump(const nlohmann::ordered_json& value) {
+  return value.dump(-1, ' ', true, nlohmann::ordered_json::error_handler_t::replace);
 }
 
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) { out += ' '; continue; }
-    out += c;
+nlohmann::ordered_json target_members(const PointTarget& target) {
+  nlohmann::ordered_json stderrs = nlohmann::ordered_json::object();
+  for (const auto& c : target.checks)
+    stderrs[c.name] = {{"target", c.target},
+                       {"mean", c.mean},
+                       {"stderr", c.stderr_of_mean},
+                       {"relative_stderr", c.relative},
+                       {"reached", c.reached}};
+  return {{"target_reached", target.reached}, {"target_stderr", stderrs}};
+}
+
+nlohmann::ordered_json point_json(const PointResult& pt) {
+  nlohmann::ordered_json j = {{"alpha", pt.model.alpha},      {"phi", pt.model.phi},
+                              {"N", pt.model.N},              {"dim", pt.model.dim},
+                              {"K", pt.model.kicks_per_collision}, {"replicas", pt.replicas.size()},
+                              {"collisions", pt.collisions()}};
+  nlohmann::ordered_json errors = nlohmann::ordered_json::array();
+  for (const auto& r : pt.replicas)
+    if (r.outcome.failed) errors.push_back(r.outcome.error);
+  if (!errors.empty()) j["errors"] = errors;
+  nlohmann::ordered_json observables = nlohmann::ordered_json::object();
+  const Verdicts verdicts = point_verdicts(pt);
+  for (const auto& [name, est] : point_estimates(pt)) {
+    nlohmann::ordered_json o = {{"mean", est.mean}, {"stderr", est.stderr_of_mean}};
+    if (auto v = verdicts.find(name); v != verdicts.end()) {
+      o["status"] = v->second.status;
+      o["reason"] = v->second.reason;
+      o["stderr_meaningful"] = v->second.stderr_meaningful;
+    }
+    observables[name] = o;
   }
-  return out + "\"";
+  j["observables"] = observables;
+  if (!pt.merged.notes.empty()) {
+    nlohmann::ordered_json notes = nlohmann::ordered_json::object();
+    for (const auto& [k, v] : pt.merged.notes) notes[k] = v;
+    j["notes"] = notes;
+  }
+  return j;
 }
 
 }  // namespace
 
-std::string summary_json(const std::vector<PointResult>& points, const std::vector<std::string>& point_members,
-                         const std::string& run_members) {
-  std::ostringstream s;
-  s << "{";
-  if (!run_members.empty()) s << "\"run\": {" << run_members << "},\n ";
-  s << "\"points\": [";
-  for (std::size_t p = 0; p < points.size(); ++p) {
-    const auto& pt = points[p];
-    s << (p ? ",\n  " : "\n  ") << "{\"alpha\": " << json_number(pt.model.alpha)
-      << ", \"phi\": " << json_number(pt.model.phi) << ", \"N\": " << pt.model.N
-      << ", \"dim\": " << pt.model.dim << ", \"K\": " << json_number(pt.model.kicks_per_collision)
-      << ", \"replicas\": " << pt.replicas.size() << ", \"collisions\": " << pt.collisions();
-    std::vector<std::string> errors;
-    for (const auto& r : pt.replicas)
-      if (r.outcome.failed) errors.push_back(r.outcome.error);
-    if (!errors.empty()) {
-      s << ", \"errors\": [";
-      for (std::size_t e = 0; e < errors.size(); ++e) s << (e ? ", " : "") << json_string(errors[e]);
-      s << "]";
+std::string json_text(const nlohmann::ordered_json& object) {
+  std::string s = "{";
+  bool first = true;
+  for (const auto& [key, value] : object.items()) {
+    s += (first ? "" : ",\n") + dump(key) + ":";
+    first = false;
+    if (!value.is_array()) {
+      s += dump(value);
+      continue;
     }
-    s << ", \"observables\": {";
-    bool first = true;
-    const Verdicts verdicts = point_verdicts(pt);
-    for (const auto& [name, est] : point_estimates(pt)) {
-      s << (first ? "" : ", ") << json_string(name) << ": {\"mean\": " << json_number(est.mean)
-        << ", \"stderr\": " << json_number(est.stderr_of_mean);
-      if (auto v = verdicts.find(name); v != verdicts.end())
-        s << ", \"status\": " << json_string(v->second.status) << ", \"reason\": " << json_string(v->second.reason)
-          << ", \"stderr_meaningful\": " << (v->second.stderr_meaningful ? "true" : "false");
-      s << "}";
-      first = false;
-    }
-    s << "}";
-    if (!pt.merged.notes.empty()) {
-      s << ", \"notes\": {";
-      bool f = true;
-      for (const auto& [k, v] : pt.merged.notes) {
-        s << (f ? "" : ", ") << json_string(k) << ": " << json_string(v);
-        f = false;
-      }
-      s << "}";
-    }
-    if (p < point_members.size() && !point_members[p].empty()) s << ", " << point_members[p];
-    s << "}";
+    s += "[";
+    for (std::size_t k = 0; k < value.size(); ++k) s += (k ? ",\n" : "\n") + dump(value[k]);
+    s += "\n]";
   }
-  s << "\n]}\n";
-  return s.str();
+  return s + "}\n";
+}
+
+std::string summary_json(const std::vector<PointResult>& points, const std::optional<RunReport>& run) {
+  nlohmann::ordered_json summary = nlohmann::ordered_json::object();
+  if (run) {
+    nlohmann::ordered_json r = {{"mode", run->target_mode ? "target" : "fixed"},
+                                {"rounds", run->rounds},
+                                {"stopped_by_walltime", run->stopped_by_walltime},
+                                {"machine_dependent", run->stopped_by_walltime}};
+    if (!run->note.empty()) r["note"] = run->note;
+    summary["run"] = r;
+  }
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    nlohmann::ordered_json j = point_json(points[p]);
+    if (run && p < run->points.size()) {
+      const PointRunReport& m = run->points[p];
+      j["core_seconds"] = m.core_seconds;
+      j["collisions_with_equilibration"] = m.collisions_with_equilibration;
+      if (m.target) j.update(target_members(*m.target));
+    }
+    list.push_back(std::move(j));
+  }
+  summary["points"] = std::move(list);
+  return json_text(summary);
 }
 
 void write_file_atomically(const std::string& path, const std::string& contents) {

@@ -2,24 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <sstream>
 
 #include "kickgas/config.hpp"
 #include "kickgas/results.hpp"
 
 namespace kickgas {
-
-namespace {
-
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-}  // namespace
 
 std::vector<TargetStderr> parse_target_stderr(const std::string& text) {
   std::vector<TargetStderr> out;
@@ -91,20 +79,6 @@ int next_round_replicas(int current, const PointTarget& target) {
   if (target.reached || !target.resolved || current >= kTargetMaxReplicas) return current;
   const int capped = static_cast<int>(std::min<long>(static_cast<long>(current) * kTargetMaxGrowth, kTargetMaxReplicas));
   return std::clamp(target.replicas_needed, current + 1, std::max(capped, current + 1));
-}
-
-std::string target_json(const PointTarget& target) {
-  std::ostringstream s;
-  s << "\"target_reached\": " << (target.reached ? "true" : "false") << ", \"target_stderr\": {";
-  for (std::size_t k = 0; k < target.checks.size(); ++k) {
-    const auto& c = target.checks[k];
-    s << (k ? ", " : "") << "\"" << c.name << "\": {\"target\": " << json_number(c.target)
-      << ", \"mean\": " << json_number(c.mean) << ", \"stderr\": " << json_number(c.stderr_of_mean)
-      << ", \"relative_stderr\": " << json_number(c.relative) << ", \"reached\": " << (c.reached ? "true" : "false")
-      << "}";
-  }
-  s << "}";
-  return s.str();
 }
 
 }  // namespace kickgas

@@ -24,6 +24,8 @@ kickgas_test(test_physics SOURCES test_physics.cpp LABEL physics FAST_FILTER "Fa
 kickgas_test(test_observables SOURCES test_observables.cpp LABEL unit)
 kickgas_test(test_physics_observables SOURCES test_physics_observables.cpp LABEL physics FAST_FILTER "DrivenState.*:StronglyInelastic.*:ContactDivergence.*")
 kickgas_test(test_result_file SOURCES test_result_file.cpp LABEL unit)
+kickgas_test(test_summary_json SOURCES test_summary_json.cpp LABEL unit)
+target_link_libraries(test_summary_json PRIVATE nlohmann_json::nlohmann_json)
 # Validation against the paper, kinetic theory and the hard-sphere equation of state; the fast
 # subsets (FastDriven.*, Fast3D.*) run in CI. The rotation guards on a two-particle encounter.
 kickgas_test(test_physics_driven SOURCES test_physics_driven.cpp LABEL physics FAST_FILTER "FastDriven.*")

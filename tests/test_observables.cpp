@@ -1136,7 +1136,7 @@ TEST(HeavyTails, VerdictsOnSyntheticDensities) {
   // The summary shows the divergent value with its status, not with "+-".
   PointResult shown = point_with(synthetic_log10_gn(1.0, 200000, 5));
   const std::string json = summary_json({shown});
-  EXPECT_NE(json.find("\"B_0_0\": {\"mean\": 1.5, \"stderr\": 0.5, \"status\": \"divergent\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"B_0_0\":{\"mean\":1.5,\"stderr\":0.5,\"status\":\"divergent\""), std::string::npos) << json;
   EXPECT_NE(summary_table({shown}).find("  B_0_0: divergent ("), std::string::npos);
 }
 

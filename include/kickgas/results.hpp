@@ -1,6 +1,8 @@
 #pragma once
 // Merged results per (alpha, phi) point, the summary JSON and the summary table.
+#include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -8,6 +10,7 @@
 #include "kickgas/params.hpp"
 #include "kickgas/run.hpp"
 #include "kickgas/statistics.hpp"
+#include "kickgas/target.hpp"
 #include "kickgas/verdicts.hpp"
 
 namespace kickgas {
@@ -41,12 +44,27 @@ std::map<std::string, Estimate> point_estimates(const PointResult& point);
 // error bar is not meaningful with its status instead of "+-".
 Verdicts point_verdicts(const PointResult& point);
 
-// {"points": [{"alpha", "phi", "N", "K", "replicas", "collisions", "observables": {NAME: {"mean",
-// "stderr"[, "status", "reason", "stderr_meaningful"]}}}]}, written to a temporary file and renamed.
-// point_members[p], when given, is added to point p's object and run_members, when not empty, as
-// a top-level "run" object (JSON member lists, "key": value, ...: the driver's target-mode report).
-std::string summary_json(const std::vector<PointResult>& points, const std::vector<std::string>& point_members = {},
-                         const std::string& run_members = "");
+// The driver's report of a `kickgas run` (docs/jobs.md): the summary JSON's "run" object and, per
+// point, the cost and the --target-stderr members.
+struct PointRunReport {
+  double core_seconds = 0.0;  // the replicas' wall_seconds, summed
+  std::uint64_t collisions_with_equilibration = 0;
+  std::optional<PointTarget> target;  // in target mode
+};
+struct RunReport {
+  bool target_mode = false;
+  int rounds = 0;
+  bool stopped_by_walltime = false;  // then also "machine_dependent"
+  std::string note;                  // written when not empty
+  std::vector<PointRunReport> points;  // one per point, in point order
+};
+
+// The summary JSON (docs/output-format.md): {"run": {...}, "points": [{"alpha", "phi", "N", "dim",
+// "K", "replicas", "collisions", ["errors",] "observables": {NAME: {"mean", "stderr"[, "status",
+// "reason", "stderr_meaningful"]}}[, "notes"][, the run report's members]}]}, one point per line;
+// "run" and the per-point run members only when run is given. Non-finite numbers are null.
+std::string summary_json(const std::vector<PointResult>& points, const std::optional<RunReport>& run = std::nullopt);
+// Writes contents to a temporary file beside path and renames it to path.
 void write_file_atomically(const std::string& path, const std::string& contents);
 std::string summary_table(const std::vector<PointResult>& points);
 

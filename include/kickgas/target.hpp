@@ -61,8 +61,4 @@ PointTarget assess_target(const PointResult& point, const std::vector<TargetStde
 // kTargetMaxReplicas.
 int next_round_replicas(int current, const PointTarget& target);
 
-// The checks as a JSON object member list: "target_reached": ..., "target_stderr": {NAME:
-// {"target", "mean", "stderr", "relative_stderr", "reached"}}.
-std::string target_json(const PointTarget& target);
-
 }  // namespace kickgas
