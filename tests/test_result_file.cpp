@@ -433,7 +433,7 @@ TEST(ResultFile, SummaryStatesK) {
     EXPECT_EQ(summary_command(static_cast<int>(argv.size()), argv.data()), 0);
     const std::string out = ::testing::internal::GetCapturedStdout();
     if (json) {
-      EXPECT_NE(out.find("{\"alpha\": 0.69999999999999996, \"phi\": 0.29999999999999999, \"N\": 16, \"dim\": 2, \"K\": 3.5,"),
+      EXPECT_NE(out.find("{\"alpha\":0.7,\"phi\":0.3,\"N\":16,\"dim\":2,\"K\":3.5,"),
                 std::string::npos) << out;
     } else {
       EXPECT_EQ(out.rfind("alpha  phi    K      N", 0), 0u) << out;
