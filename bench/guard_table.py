@@ -56,7 +56,7 @@ def main():
     print("| alpha | phi | guard | outcome | omega/omega_E | B00 | <b> | R0 |")
     print("|---|---|---|---|---|---|---|---|")
     for r in sorted(rows, key=lambda r: (r[1], r[0], [g for g, _ in GUARDS].index(r[2]))):
-        print("| " + " | ".join(str(x) for x in r) + " |")
+        print("| " + " | ".join(f"{x:g}" if isinstance(x, float) else str(x) for x in r) + " |")
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ import json, sys
 k = sys.argv[1]
 for p in json.load(open(f"bulk_K{k}.json"))["points"]:
     o = p["observables"]
-    print(p["alpha"], p["phi"], o["omega_over_omegaE"]["mean"] * (1 - o["R0"]["mean"]))
+    print(f"{p['alpha']:g} {p['phi']:g}", o["omega_over_omegaE"]["mean"] * (1 - o["R0"]["mean"]))
 PY
   while read a phi rate; do
     nice -n 10 $K pair --alpha $a --phi $phi --kicks-per-collision $k "${common[@]}" --interruption-rate $rate \
