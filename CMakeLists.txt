@@ -32,6 +32,7 @@ add_library(kickgas_core
   src/lattice.cpp
   src/observables.cpp
   src/config.cpp
+  src/options.cpp
   src/results.cpp
   src/run.cpp
   src/driver.cpp

@@ -17,51 +17,12 @@ namespace kickgas {
 
 namespace {
 
-std::vector<double> parse_list(const std::string& option, const std::string& text) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    while (used < item.size() && std::isspace(static_cast<unsigned char>(item[used]))) ++used;
-    if (used == 0 || used != item.size() || !std::isfinite(v))
-      throw UsageError("--" + option + " " + text + ": '" + item + "' is not a number; expected a comma-separated list of numbers");
-    out.push_back(v);
-  }
-  if (out.empty()) throw UsageError("--" + option + ": empty list");
-  return out;
-}
-
 std::vector<std::string> parse_names(const std::string& text) {
   std::vector<std::string> out;
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) if (!item.empty()) out.push_back(item);
   return out;
-}
-
-template <class T>
-void require(const std::string& option, T value, bool ok, const std::string& allowed) {
-  if (!ok) {
-    std::ostringstream msg;
-    msg << "--" << option << " " << value << ": out of range; allowed " << allowed;
-    throw UsageError(msg.str());
-  }
-}
-
-void require_writable_parent(const std::string& option, const std::string& path) {
-  if (path.empty()) return;
-  const std::filesystem::path p(path);
-  const auto dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
-  std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec))
-    throw UsageError("--" + option + " " + path + ": directory '" + dir.string() + "' does not exist");
 }
 
 }  // namespace
@@ -120,38 +81,15 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
     ("quiet", po::bool_switch(&cfg.quiet), "no progress reports");
   // clang-format on
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, opts), vm);
-    if (vm.count("help")) {
-      std::cout << "usage: kickgas run [options]\n\n" << opts << "\n"
-                << "exit status: 0 done (with --target-stderr: every target reached); 2 bad input (nothing written);\n"
-                   "  3 a replica stopped with an error (the other results are written); 4 I/O error;\n"
-                   "  5 interrupted by SIGTERM/SIGUSR1 (checkpoints written: rerun with --resume);\n"
-                   "  6 --max-walltime reached first (the finished replicas are written, the others checkpointed:\n"
-                   "    rerun with --resume and a larger --max-walltime to continue), or a target not reached\n"
-                   "    with 100000 replicas at a point\n";
-      return false;
-    }
-    if (vm.count("config")) {
-      const auto path = vm["config"].as<std::string>();
-      std::ifstream in(path);
-      if (!in) throw UsageError("--config " + path + ": cannot open the file for reading");
-      po::store(po::parse_config_file(in, opts), vm);
-    }
-    po::notify(vm);
-  } catch (const po::error& e) {
-    throw UsageError(std::string(e.what()) + " (see kickgas run --help)");
-  }
-  for (const auto& [key, value] : vm) {
-    std::ostringstream s;
-    const auto& any = value.value();
-    if (auto* v = boost::any_cast<std::string>(&any)) s << *v;
-    else if (auto* i = boost::any_cast<int>(&any)) s << *i;
-    else if (auto* d = boost::any_cast<double>(&any)) s.precision(17), s << *d;
-    else if (auto* u = boost::any_cast<std::uint64_t>(&any)) s << *u;
-    else if (auto* b = boost::any_cast<bool>(&any)) s << (*b ? "true" : "false");
-    cfg.as_text[key] = s.str();
-  }
+  const std::string exit_statuses =
+      "exit status: 0 done (with --target-stderr: every target reached); 2 bad input (nothing written);\n"
+      "  3 a replica stopped with an error (the other results are written); 4 I/O error;\n"
+      "  5 interrupted by SIGTERM/SIGUSR1 (checkpoints written: rerun with --resume);\n"
+      "  6 --max-walltime reached first (the finished replicas are written, the others checkpointed:\n"
+      "    rerun with --resume and a larger --max-walltime to continue), or a target not reached\n"
+      "    with 100000 replicas at a point\n";
+  if (!read_options(argc, argv, opts, "run", exit_statuses, vm)) return false;
+  cfg.as_text = options_as_text(vm);
 
   cfg.alphas = parse_list("alpha", alphas);
   cfg.phis = parse_list("phi", phis);

@@ -8,17 +8,12 @@
 #include <string>
 #include <vector>
 
+#include "kickgas/options.hpp"
 #include "kickgas/params.hpp"
 #include "kickgas/run.hpp"
 #include "kickgas/target.hpp"
 
 namespace kickgas {
-
-// Bad input: the driver prints the message and exits with status 2.
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 enum class DrivePolicy { Auto, Always, Never };
 
