@@ -43,6 +43,7 @@ struct PairConfig {
   std::uint64_t seed = 1;
   std::string summary_json, output;
   bool quiet = false;
+  bool overwrite = false;  // --overwrite: an existing --output may be replaced
   std::map<std::string, std::string> as_text;
 
   int points() const { return static_cast<int>(alphas.size() * phis.size()); }
@@ -84,7 +85,8 @@ bool parse_pair_options(int argc, const char* const* argv, PairConfig& cfg) {
     ("velocity-cutoff", po::value(&sc.guard.velocity_cutoff)->default_value(0.0), "velocity-cutoff: elastic when |g.n| < V; viscoelastic: velocity scale V; > 0 for those guards")
     ("tc-time", po::value(&sc.guard.tc_time)->default_value(0.0), "tc: elastic when the pair collided within this time; > 0 for tc")
     ("summary-json", po::value(&cfg.summary_json), "write the summary JSON here")
-    ("output", po::value(&cfg.output), "write the HDF5 result file here")
+    ("output", po::value(&cfg.output), "write the HDF5 result file here (an existing file is refused without --overwrite)")
+    ("overwrite", po::bool_switch(&cfg.overwrite), "--output may replace an existing file")
     ("quiet", po::bool_switch(&cfg.quiet), "no run summary on stderr");
   // clang-format on
   po::variables_map vm;
@@ -137,6 +139,8 @@ bool parse_pair_options(int argc, const char* const* argv, PairConfig& cfg) {
     require("tc-time", sc.guard.tc_time, sc.guard.tc_time > 0.0 && std::isfinite(sc.guard.tc_time), "> 0 with --collapse-guard tc");
   require_writable_parent("summary-json", cfg.summary_json);
   require_writable_parent("output", cfg.output);
+  if (std::error_code ec; !cfg.output.empty() && !cfg.overwrite && std::filesystem::exists(cfg.output, ec))
+    throw UsageError("--output " + cfg.output + ": the file exists; pass --overwrite to replace it");
   return true;
 }
 

@@ -42,5 +42,7 @@ expect_bad --separation-radius --interruption radius --separation-radius 0.5
 expect_bad --collapse-guard --collapse-guard spin
 expect_bad --kicks-per-collision --kicks-per-collision 0
 expect_bad --output --output /nonexistent/x.h5
+: > "$work/exists.h5"
+expect_bad "$work/exists.h5" --output "$work/exists.h5"   # an existing file is refused without --overwrite
 expect_bad --phi --phi 0
 echo "pair test (bad input): ok"
