@@ -16,6 +16,7 @@
 #include <utility>
 
 #include "kickgas/config.hpp"
+#include "kickgas/pair_command.hpp"
 #include "kickgas/result_file.hpp"
 #include "kickgas/results.hpp"
 #include "kickgas/target.hpp"
@@ -269,14 +270,16 @@ int summary_command(int argc, const char* const* argv) {
     return 2;
   }
   std::vector<PointResult> points;
+  RunConfigParams params;
   try {
-    RunConfigParams params;
     points = read_result_file(files[0], params);
   } catch (const std::exception& e) {
     std::cerr << "kickgas summary: error: cannot read " << e.what() << "\n";
     return 2;
   }
-  std::cout << (json ? summary_json(points) : summary_table(points));
+  const auto command = params.options.find("command");
+  const bool pair_scene = command != params.options.end() && command->second == "pair";
+  std::cout << (json ? summary_json(points) : pair_scene ? pair_summary_table(points) : summary_table(points));
   return 0;
 }
 

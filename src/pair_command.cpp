@@ -154,7 +154,9 @@ std::vector<char> allgather_bytes(const std::vector<char>& mine, int ranks) {
   return all;
 }
 
-std::string pair_table(const std::vector<PointResult>& points) {
+}  // namespace
+
+std::string pair_summary_table(const std::vector<PointResult>& points) {
   const char* names[] = {"R0", "pair_collisions", "pair_alpha_eff", "pair_inelasticity_eff", "pair_deflection"};
   std::ostringstream s;
   s << std::left << std::setw(7) << "alpha" << std::setw(7) << "phi" << std::setw(7) << "K" << std::setw(5) << "R"
@@ -178,8 +180,6 @@ std::string pair_table(const std::vector<PointResult>& points) {
   }
   return s.str();
 }
-
-}  // namespace
 
 int pair_command(int argc, const char* const* argv) {
   int rank = 0, ranks = 1;
@@ -245,7 +245,7 @@ int pair_command(int argc, const char* const* argv) {
     }
   }
   if (rank != 0) return io_failed ? kIoError : kDone;
-  std::cout << pair_table(points);
+  std::cout << pair_summary_table(points);
   try {
     if (!cfg.summary_json.empty()) write_file_atomically(cfg.summary_json, summary_json(points));
   } catch (const std::exception& e) {

@@ -16,7 +16,9 @@ mpiexec -n 1 "$kickgas" "${args[@]}" --replicas 4 --output "$work/one.h5" --summ
 mpiexec -n 2 --oversubscribe "$kickgas" "${args[@]}" --replicas 4 --output "$work/two.h5" --summary-json "$work/two.json" > /dev/null
 /usr/bin/python3 "$here/compare_results.py" "$work/one.h5" "$work/two.h5"
 cmp "$work/one.json" "$work/two.json"
-"$kickgas" "${args[@]}" --replicas 2 --output "$work/a.h5" > /dev/null
+"$kickgas" "${args[@]}" --replicas 2 --output "$work/a.h5" > "$work/a.txt"
+# kickgas summary of a pair file prints the scene's table, as the run did.
+"$kickgas" summary "$work/a.h5" | cmp - "$work/a.txt"
 "$kickgas" "${args[@]}" --replicas 2 --first-replica 2 --output "$work/b.h5" > /dev/null
 "$kickgas" merge -o "$work/ab.h5" "$work/a.h5" "$work/b.h5" > /dev/null
 /usr/bin/python3 "$here/compare_results.py" "$work/one.h5" "$work/ab.h5"
