@@ -3,7 +3,8 @@
 
 The same formulas as include/kickgas/theory.hpp / src/theory.cpp, derived in docs/theory.md, with
 the paper's misprints corrected (docs/theory.md, "Corrections to the paper"). Equation labels are
-the paper's \\label names (Pagonabarraga, Trizac, van Noije & Ernst, /work/shared/reference).
+the paper's \\label names (Pagonabarraga, Trizac, van Noije & Ernst, Phys. Rev. E 65, 011303
+(2002), arXiv:cond-mat/0107570).
 
 Units: sigma = 1, m = 1; reduced velocities c = v / v0, v0 = sqrt(2T/m). d is 2 or 3 (anything
 else raises ValueError). "Molecular chaos" (mc) means f2 = chi f f with f the Sonine form

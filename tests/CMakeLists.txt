@@ -33,11 +33,11 @@ kickgas_test(test_physics_3d SOURCES test_physics_3d.cpp LABEL physics FAST_FILT
 kickgas_test(test_guards SOURCES test_guards.cpp LABEL unit)
 kickgas_test(test_pair_scene SOURCES test_pair_scene.cpp LABEL unit)
 
-# Checkpoint/restart: bit-identical results after SIGTERM and SIGKILL (lead's test).
+# Checkpoint/restart: bit-identical results after SIGTERM and SIGKILL.
 add_test(NAME checkpoint_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:kickgas>)
 set_tests_properties(checkpoint_resume PROPERTIES LABELS "unit" TIMEOUT 300)
 
-# Same configuration and seed on 1 and 2 ranks: bit-identical result files (lead's test).
+# Same configuration and seed on 1 and 2 ranks: bit-identical result files.
 add_test(NAME ranks_bit_identical COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/ranks_test.sh $<TARGET_FILE:kickgas>)
 set_tests_properties(ranks_bit_identical PROPERTIES LABELS "unit" TIMEOUT 300)
 # kickgas pair: 1 vs 2 ranks, merge of halves, bad input.
@@ -63,11 +63,11 @@ add_test(NAME slurm COMMAND ${CMAKE_SOURCE_DIR}/tests/slurm/run_slurm_test.sh)
 set_tests_properties(slurm PROPERTIES LABELS slurm TIMEOUT 900 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
                      ENVIRONMENT "KICKGAS_BINARY=$<TARGET_FILE:kickgas>")
 
-# The extremes suite (lead's): FastExtremes.* also run in CI (label "fast").
+# The extremes suite: FastExtremes.* also run in CI (label "fast").
 kickgas_test(test_extremes SOURCES test_extremes.cpp LABEL extremes FAST_FILTER "FastExtremes.*")
 
 # The result file written collectively by 2 ranks: test_result_file's Parallel.* tests under
-# mpiexec (result-file helper's test; the binary has its own main with MPI_Init).
+# mpiexec (the binary has its own main with MPI_Init).
 add_test(NAME result_file_2ranks
          COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe
                  $<TARGET_FILE:test_result_file> --gtest_filter=Parallel.*)

@@ -1,8 +1,9 @@
 #pragma once
 // Kinetic-theory predictions for the randomly driven inelastic hard-sphere fluid: Enskog reference
 // state, Sonine coefficient a2, hemisphere moments M_nm, molecular-chaos collisional averages and
-// distributions. Equation labels refer to Pagonabarraga, Trizac, van Noije & Ernst (the paper in
-// /work/shared/reference); docs/theory.md derives every formula and lists the paper's misprints.
+// distributions. Equation labels refer to Pagonabarraga, Trizac, van Noije & Ernst, Phys. Rev. E
+// 65, 011303 (2002), arXiv:cond-mat/0107570; docs/theory.md derives every formula and lists the
+// paper's misprints.
 //
 // Units: sigma = 1, m = 1. d is the dimension (2 or 3; anything else throws std::invalid_argument).
 // Reduced velocities c = v / v0 with v0 = sqrt(2T/m); g = c1 - c2, G = (c1 + c2)/2, sigma-hat the unit
