@@ -162,9 +162,7 @@ int run_command(int argc, const char* const* argv) {
   std::vector<PointResult> points(cfg.points());
   for (int p = 0; p < cfg.points(); ++p) {
     const ModelParams m = cfg.point_model(p);
-    task_collisions[p] = static_cast<std::uint64_t>(cfg.control.equilibration * m.N) +
-                         static_cast<std::uint64_t>(cfg.control.production * m.N / cfg.control.batches) *
-                             static_cast<std::uint64_t>(cfg.control.batches);
+    task_collisions[p] = replica_collisions(m, cfg.control);
     points[p].index = p;
     points[p].model = m;
     points[p].units = derive_units(m);

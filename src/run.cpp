@@ -107,9 +107,9 @@ class ReplicaImpl final : public Replica::Impl {
     ObserverContext ctx{model, units_, {}};
     for (double t : control.snapshot_times) ctx.snapshot_times.push_back(t / units_.omega_E);
     observers_ = make_observers<D>(control.observables, ctx);
-    eq_target_ = static_cast<std::uint64_t>(control.equilibration * model.N);
+    eq_target_ = equilibration_collisions(model, control);
     per_batch_ = control.production * model.N / control.batches;
-    target = eq_target_ + static_cast<std::uint64_t>(per_batch_ * control.batches);
+    target = replica_collisions(model, control);
   }
 
   bool advance(const std::function<bool()>& should_pause) override {
@@ -294,6 +294,15 @@ bool Replica::advance(const std::function<bool()>& should_pause) { return impl_-
 bool Replica::finished() const { return impl_->phase == Phase::Finished; }
 std::uint64_t Replica::collisions_done() const { return impl_->done; }
 std::uint64_t Replica::collisions_target() const { return impl_->target; }
+
+std::uint64_t equilibration_collisions(const ModelParams& model, const RunControl& control) {
+  return static_cast<std::uint64_t>(control.equilibration * model.N);
+}
+
+std::uint64_t replica_collisions(const ModelParams& model, const RunControl& control) {
+  const double per_batch = control.production * model.N / control.batches;
+  return equilibration_collisions(model, control) + static_cast<std::uint64_t>(per_batch * control.batches);
+}
 ReplicaOutcome Replica::outcome() const {
   if (!finished()) throw std::logic_error("replica outcome asked before it finished");
   return impl_->result;

@@ -29,6 +29,12 @@ struct RunControl {
   int collapse_burst_limit = 20000;      // watchdog (see EngineConfig)
 };
 
+// Pair collisions a replica runs: equilibration * N, then the production's batches, each ending
+// at the collision count c_start + floor(production * N / batches * (k + 1)). The one formula for
+// the replica, the driver's progress and cost figures, and the summary.
+std::uint64_t equilibration_collisions(const ModelParams& model, const RunControl& control);
+std::uint64_t replica_collisions(const ModelParams& model, const RunControl& control);
+
 struct ReplicaOutcome {
   Report report;                        // per-batch series and histograms of this replica
   std::uint64_t collisions = 0;         // production collisions
@@ -56,7 +62,7 @@ class Replica {
   bool advance(const std::function<bool()>& should_pause);
   bool finished() const;
   std::uint64_t collisions_done() const;   // equilibration + production so far
-  std::uint64_t collisions_target() const;
+  std::uint64_t collisions_target() const;  // replica_collisions(model, control)
   ReplicaOutcome outcome() const;          // valid once finished
 
   // A checkpoint restarts from the last batch boundary of the production run (or from the
