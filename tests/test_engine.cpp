@@ -185,9 +185,8 @@ TEST(Overlaps, NoneAtContactOrBetweenWindows) {
 
 // Dilute gas, windows of 8 mean free times: free flights cross the box, so a pair's nearest
 // periodic image changes between a particle's last collision and a prediction made at a cell
-// crossing. Predicting with the image of that older time missed collisions (overlaps of 0.2
-// sigma, found when windows became longer than a mean free time); the image is now the one at
-// the prediction time.
+// crossing. Predicting with the image of that older time would miss collisions (overlaps of
+// 0.2 sigma), so the image is the one at the prediction time.
 TEST(Overlaps, NoneWhenFreeFlightsCrossTheBox) {
   Engine<2> e = elastic_engine(200, 0.02, 1);
   Recorder<2> rec;

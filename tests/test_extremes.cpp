@@ -212,8 +212,8 @@ TEST(FastExtremes, TwoParticleSceneIsAllR0) {
   for (double x : o.report.series.at("R1")) EXPECT_EQ(x, 0.0);
 }
 
-// N = 10^6: runs, and its engine memory stays near the measured 200 bytes per particle
-// (bound: 25 % above it; not in CI: about a minute).
+// N = 10^6: runs, and its engine memory per particle stays near the figure measured with this
+// test (docs/performance.md, Memory; bound: about 25 % above it; not in CI: about a minute).
 TEST(Extremes, MillionParticles) {
   ModelParams m;
   m.N = 1000000;
