@@ -824,7 +824,7 @@ def fig_speed_distribution(key, gp, tag):
            "to the tail: black, Maxwellian; thin coloured lines, the first Sonine correction "
            "Omega_d c^{d-1} phi(c)[1 + a2 S2(c^2)] with a2 from eq. a2 (eq. expansion). The paper predicts an "
            "overpopulated tail exp(-C c^{3/2}).")
-    return _distribution_figure(key, gp, tag, k, "P_c", "Speed distribution", cap, "c",
+    return _distribution_figure(key, gp, tag, k, "f_c", "Speed distribution", cap, "c",
                                 lambda c: kt.P_speed(c, 0.0, d), logy=True,
                                 per_alpha_theory=lambda x, p: kt.P_speed(x, float(kt.a2_sonine(p["alpha"], d)), d))
 
@@ -951,35 +951,32 @@ def _point_tag(p):
 
 
 def fig_snapshots(res):
-    """Fig. 14: several snapshots of one point: consecutive frames when the file has a time
-    sequence (a snapshot group), else the final states of up to four replicas (kickgas's
+    """Fig. 14: several snapshots of one point: the final states of up to four replicas (kickgas's
     "snapshot" observable keeps the final production state of each replica)."""
     sel, total = _snapshot_points(res["points"])
     multi = [p for p in sel if np.atleast_2d(p["snapshot"]["x"]).shape[0] > 1]
     cap = ("Fig. 14. Snapshots of the whole box, disks at real scale, lengths in units of the box length. "
-           "The paper shows four consecutive frames 50 collisions per particle apart; a file with a time "
-           "sequence gives consecutive frames, a kickgas result file the final states of up to four "
-           "independent replicas (the panel titles say which).")
+           "The paper shows four consecutive frames 50 collisions per particle apart; here the final "
+           "states of up to four independent replicas.")
     if not multi:
         return [FigureResult("fig14_snapshots", "Snapshots", cap,
-                             skipped="no point with several snapshots (a time sequence or several replicas)")]
+                             skipped="no point with snapshots of several replicas")]
     out = []
     for p in multi:
         snap = p["snapshot"]
         x, y, _, _ = _frames(snap)
-        L = float(snap.get("attr_box_length", p.get("box_length", 1.0)))
+        L = float(p.get("box_length", 1.0))
         nf = min(4, x.shape[0])
         fig, axes = plt.subplots(1, nf, figsize=(3.2 * nf, 3.4))
         axes = np.atleast_1d(axes)
-        times = snap.get("time", snap.get("times"))
-        kind = snap.get("frame_kind", "time")
+        times = snap.get("time")
         for i, ax in enumerate(axes):
             _disks(ax, x[i], y[i], L)
             t = f", t={np.atleast_1d(times)[i]:.4g}" if times is not None and np.size(times) > i else ""
-            ax.set_title(f"{'replica' if kind == 'replica' else 'frame'} {i}{t}", fontsize=9)
+            ax.set_title(f"replica {i}{t}", fontsize=9)
             ax.tick_params(labelsize=7)
-        what = "final states of independent replicas" if kind == "replica" else "consecutive frames"
-        fig.suptitle(f"alpha={p['alpha']:g}, phi={p['phi']:g}, N={p.get('N')}: {what}", fontsize=10)
+        fig.suptitle(f"alpha={p['alpha']:g}, phi={p['phi']:g}, N={p.get('N')}: final states of independent "
+                     "replicas", fontsize=10)
         fig.tight_layout()
         out.append(FigureResult(f"fig14_snapshots_{_point_tag(p)}", f"Snapshots, alpha={p['alpha']:g}, "
                                 f"phi={p['phi']:g}", cap, fig))
@@ -995,7 +992,7 @@ def fig_cold_hot(res):
            "colour scale shared), lengths in units of the box length. Cold dense regions show as clusters "
            "on the left at small alpha.")
     if not sel:
-        return [FigureResult("fig15_cold_hot", "Cold and hot halves", cap, skipped="no snapshot group")]
+        return [FigureResult("fig15_cold_hot", "Cold and hot halves", cap, skipped="no snapshot")]
     out = []
     for p in sel:
         x, y, vx, vy = _frames(p["snapshot"])
@@ -1003,7 +1000,7 @@ def fig_cold_hot(res):
             out.append(FigureResult(f"fig15_cold_hot_{_point_tag(p)}", "Cold and hot halves", cap,
                                     skipped="snapshot without velocities"))
             continue
-        L = float(p["snapshot"].get("attr_box_length", p.get("box_length", 1.0)))
+        L = float(p.get("box_length", 1.0))
         e = 0.5 * (vx[-1] ** 2 + vy[-1] ** 2)
         if "vz" in p["snapshot"]:
             e = e + 0.5 * np.atleast_2d(p["snapshot"]["vz"])[-1] ** 2

@@ -12,24 +12,21 @@
     p["histograms"]["P_b"]                       # Histogram: edges, counts, density, density_err
     p["profiles"]["g_r"]                         # Profile: r, value, error (g(r), <c1.c2>(r))
     p["contact"]["log"]["_plus"]                 # Profile in r - sigma near contact (contact_profile)
-    p["snapshot"]                                # {"x", "y", "vx", "vy", "frame_kind"} or None
+    p["snapshot"]                                # {"x", "y", "vx", "vy", "time"}: [R, N], or None
     p["notes"]                                   # the point's notes group: {name: text}
 
-Names are canonical: the tables OBSERVABLE_ALIASES and HISTOGRAM_ALIASES below map every
-spelling the writer may use onto one name (this is the only place that knows them). Anything the
-file lacks is simply absent from the dicts; nothing here raises for a missing optional group.
+Names are those kickgas writes (docs/output-format.md, docs/observables.md). Anything the file
+lacks is simply absent from the dicts; nothing here raises for a missing optional group.
 
 Histogram counts become densities by dividing by total * (bin width), with total = sum(counts)
 + underflow + overflow (so the density integrates to the in-range fraction); the error bar of a
 bin is sqrt(counts) / (total * width) (Poisson).
 
-Functions of r (g_r, g_r_minus, g_r_plus, c1c2_r) come, in this order of preference, from
-replicas/arrays/NAME (per-batch rows of already normalised values, as kickgas's "structure"
-observable writes them: the profile is the mean of all rows of all replicas and its error bar
-the standard error of that mean; the r grid is read from the note "rows of B bins, r_k = r0 + dr
-(k + 1/2)"), from a profiles/NAME group (r, value, error), or from a pair-distance histogram
-(pair_profile()). Snapshots come from replicas/arrays/snapshot_{x,y,z,vx,vy,vz} (the final state
-of each replica, one row each) or from a snapshot group {x, y, vx, vy} (frames in time).
+Functions of r (g_r, g_r_minus, g_r_plus, c1c2_r) come from replicas/arrays/NAME (per-batch rows
+of already normalised values, as kickgas's "structure" observable writes them): the profile is
+the mean of all rows of all replicas and its error bar the standard error of that mean; the r
+grid is read from the note "rows of B bins, r_k = r0 + dr (k + 1/2)". Snapshots come from
+replicas/arrays/snapshot_{x,y,z,vx,vy,vz} (the final state of each replica, one row each).
 """
 import math
 import os
@@ -39,7 +36,7 @@ import warnings
 import h5py
 import numpy as np
 
-# ---- The mapping table: canonical name -> spellings accepted in the file --------------------
+# ---- The observables kickgas writes (docs/observables.md) -----------------------------------
 
 THERMO = ["T", "omega", "T_over_TE", "omega_over_omegaE", "omega_over_omegaE_T", "Z",
           "energy_balance", "a2", "collisions_per_second", "ns_per_particle_kick"]
@@ -54,82 +51,12 @@ STRUCTURE = ["Y", "Y_minus", "Y_plus", "chi_minus", "c1c2_contact", "c1c2_dyn", 
 B_NAMES = [f"B_{n}_{m}" for n in range(5) for m in range(5)]
 SMALL_B_NAMES = [f"b_{n}_{m}" for n in range(5) for m in range(5)]
 
-OBSERVABLE_ALIASES = {name: [name] for name in THERMO + COLLISIONAL + STRUCTURE}
-OBSERVABLE_ALIASES.update({name: [name, name.replace("_", "", 1).replace("_", "")] for name in B_NAMES})
-OBSERVABLE_ALIASES.update({name: [name, "b" + name[2] + name[4]] for name in SMALL_B_NAMES})
-OBSERVABLE_ALIASES.update({
-    "T_over_TE": ["T_over_TE", "T_over_T_E", "T_TE"],
-    "omega_over_omegaE": ["omega_over_omegaE", "omega_over_omega_E"],
-    "omega_over_omegaE_T": ["omega_over_omegaE_T", "omega_over_omega_E_T", "omega_over_omegaE_of_T"],
-    "Z": ["Z", "pressure_Z", "p_over_nT"],
-    "g2_coll": ["g2_coll", "g_sq_coll", "gsq_coll"],
-    "G2_coll": ["G2_coll", "G_sq_coll", "Gsq_coll"],
-    "gstar2_coll": ["gstar2_coll", "gstar_sq_coll", "gstarsq_coll"],
-    "c1sq_coll": ["c1sq_coll", "c1_sq_coll", "c1_squared_coll", "c2_coll"],
-    "c1c2_coll": ["c1c2_coll", "c1_dot_c2_coll"],
-    "c1starc2star_coll": ["c1starc2star_coll", "c1star_dot_c2star_coll", "c1sc2s_coll"],
-    "cos_psi12_coll": ["cos_psi12_coll", "cospsi12_coll"],
-    "psi12_deg_coll": ["psi12_deg_coll", "psi12_coll", "psi12_degrees_coll"],
-    "sqrt1mb2_coll": ["sqrt1mb2_coll", "sqrt_1mb2_coll", "cos_theta_coll", "abs_cos_theta_coll"],
-    "c1c2_over_g_coll": ["c1c2_over_g_coll", "c1c2_g_coll"],
-    "c1c2_over_gcos_coll": ["c1c2_over_gcos_coll", "c1c2_over_gn_coll", "c1c2_over_abs_gn_coll"],
-    "Y_minus": ["Y_minus", "Ym", "Y_m"],
-    "Y_plus": ["Y_plus", "Yp", "Y_p"],
-    "chi_minus": ["chi_minus", "chim", "chi_m"],
-    "c1c2_contact": ["c1c2_contact", "c1c2_r_contact", "c1c2_sigma"],
-    "c1c2_dyn": ["c1c2_dyn", "c1c2_dynamic"],
-    "c1c2_dyn_minus": ["c1c2_dyn_minus", "c1c2_dynamic_minus", "c1c2_dyn_pre"],
-    "R0": ["R0", "recollision_R0", "R_0"],
-    "R1": ["R1", "recollision_R1", "R_1"],
-})
-
-HISTOGRAM_ALIASES = {
-    "P_g": ["P_g", "P_r", "P_rel", "P_relative_speed", "g_coll"],
-    "P_G": ["P_G", "P_CM", "P_cm", "P_cm_speed", "G_coll"],
-    "P_v": ["P_v", "P_c1", "P_colliding_speed", "P_v_coll", "c1_coll"],
-    "P_b": ["P_b", "P_impact_parameter", "b"],
-    "P_cos_psi12": ["P_cos_psi12", "P_cospsi12", "cos_psi12"],
-    "P_psi12": ["P_psi12", "psi12"],
-    "P_c1c2": ["P_c1c2", "P_c1_dot_c2", "c1c2"],
-    "P_c": ["P_c", "f_c", "P_speed", "speed"],
-    "g_r": ["g_r", "gr", "g_of_r", "pair_distance"],
-    "g_r_minus": ["g_r_minus", "g_minus_r", "gr_minus", "g_r_approaching", "g_r_pre"],
-    "g_r_plus": ["g_r_plus", "g_plus_r", "gr_plus", "g_r_receding", "g_r_post"],
-    "c1c2_r": ["c1c2_r", "c1c2_of_r", "c1_dot_c2_r"],
-}
-
-PAIR_HISTOGRAMS = ("g_r", "g_r_minus", "g_r_plus")   # normalised as g(r), not as densities
-PROFILE_HISTOGRAMS = PAIR_HISTOGRAMS + ("c1c2_r",)
+PROFILE_ARRAYS = ("g_r", "g_r_minus", "g_r_plus", "c1c2_r")   # per-batch rows of a function of r
 
 POINT_ATTRS = {"alpha": float, "phi": float, "N": int, "dim": int, "kicks_per_collision": float,
                "driven": int, "chi_E": float, "omega_E": float, "xi0_squared": float,
                "box_length": float, "number_density": float, "injected_power": float,
                "collisions": int, "replicas": int}
-
-
-def _key(name):
-    return re.sub(r"[^0-9A-Za-z]", "", name)
-
-
-def _build_lookup(table):
-    lookup = {}
-    for canonical, spellings in table.items():
-        for s in spellings:
-            lookup.setdefault(_key(s), canonical)
-    return lookup
-
-
-_OBS_LOOKUP = _build_lookup(OBSERVABLE_ALIASES)
-_HIST_LOOKUP = _build_lookup(HISTOGRAM_ALIASES)
-
-
-def canonical_observable(name):
-    """Canonical name for an observable spelled `name` in the file (unknown names pass through)."""
-    return _OBS_LOOKUP.get(_key(name), name)
-
-
-def canonical_histogram(name):
-    return _HIST_LOOKUP.get(_key(name), name)
 
 
 def _text(value):
@@ -219,75 +146,10 @@ def _read_histogram(name, grp):
     datasets = {k: grp[k][()] for k in grp.keys() if isinstance(grp[k], h5py.Dataset)}
     counts = datasets.get("counts")
     if counts is None:
-        for alt in ("values", "mean", "sum"):
-            if alt in datasets:
-                counts = np.zeros(np.asarray(datasets[alt]).shape[0])
-                break
-    if counts is None:
         raise ValueError(f"histogram {name}: no counts dataset")
     h = Histogram(name, counts, edges=datasets.get("edges"), lo=attrs.get("lo"), hi=attrs.get("hi"),
                   underflow=attrs.get("underflow", 0), overflow=attrs.get("overflow", 0), attrs=attrs)
-    h.extra = {k: np.asarray(v, float) for k, v in datasets.items() if k not in ("counts", "edges")}
     return h
-
-
-def pair_profile(h, point):
-    """g(r) (or g(-)(r), g(+)(r)) from a pair-distance histogram, first rule that applies:
-
-    1. a dataset `values` (already g(r)), optional `errors`;
-    2. attribute `norm`: g = counts * norm;
-    3. attribute `samples` (number of configurations histogrammed) with unordered pairs counted
-       once: g = counts / (samples (N/2) n V_shell), V_shell the shell area (2D) or volume (3D);
-       for the approaching / receding halves (g_r_minus, g_r_plus) times 2, so that
-       g = (g(-) + g(+))/2 as in eq. sumY;
-    4. otherwise counts / V_shell scaled so that the outer 20 % of the range averages 1 (an
-       approximation, flagged in `method`).
-    Error bars: the Poisson error of the counts, propagated with the same factor."""
-    r = h.centers
-    d = int(point.get("dim", 2))
-    if d == 2:
-        shell = np.pi * (h.edges[1:] ** 2 - h.edges[:-1] ** 2)
-    else:
-        shell = 4.0 / 3.0 * np.pi * (h.edges[1:] ** 3 - h.edges[:-1] ** 3)
-    half = 2.0 if h.name in ("g_r_minus", "g_r_plus") else 1.0
-    if "values" in h.extra:
-        err = h.extra.get("errors", h.extra.get("stderr"))
-        return Profile(h.name, r, h.extra["values"], err, "values stored in the file", h.edges)
-    norm = h.attrs.get("norm", h.attrs.get("normalization"))
-    if norm is not None and np.isfinite(float(norm)):
-        f = float(norm)
-        return Profile(h.name, r, h.counts * f, np.sqrt(h.counts) * f, "counts x stored norm", h.edges)
-    samples = h.attrs.get("samples", h.attrs.get("configurations"))
-    N = point.get("N")
-    n = point.get("number_density")
-    if samples and N and n:
-        ideal = float(samples) * 0.5 * float(N) * float(n) * shell / half
-        return Profile(h.name, r, h.counts / ideal, np.sqrt(h.counts) / ideal,
-                       "counts / ideal-gas pair count (samples attribute)", h.edges)
-    raw = h.counts / shell
-    tail = raw[int(0.8 * raw.shape[0]):]
-    scale = tail.mean() if tail.size and tail.mean() > 0 else 1.0
-    return Profile(h.name, r, raw / scale, np.sqrt(h.counts) / shell / scale,
-                   "APPROXIMATE: normalised so that the outer 20% of the range averages 1", h.edges)
-
-
-def value_profile(h):
-    """<c1.c2>(r) from a histogram group: `mean` (+ `stderr`), or `sum` / counts
-    (+ `sum_sq` for the error), or `values`. None when the group holds only counts."""
-    r = h.centers
-    if "mean" in h.extra:
-        return Profile(h.name, r, h.extra["mean"], h.extra.get("stderr"), "mean stored in the file", h.edges)
-    if "values" in h.extra:
-        return Profile(h.name, r, h.extra["values"], h.extra.get("errors"), "values stored in the file", h.edges)
-    if "sum" in h.extra:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mean = h.extra["sum"] / h.counts
-            err = None
-            if "sum_sq" in h.extra:
-                var = h.extra["sum_sq"] / h.counts - mean ** 2
-                err = np.sqrt(np.maximum(var, 0.0) / h.counts)
-        return Profile(h.name, r, mean, err, "sum / counts", h.edges)
-    return None
 
 
 def extrapolate_to_contact(profile, contact=1.0, nbins=4, fit_range=0.15):
@@ -327,28 +189,12 @@ def _rows(p, key):
     return out
 
 
-def array_profile(canon, p, key):
+def array_profile(p, key):
     """Profile from per-batch rows of bins (replicas/arrays/NAME, see the module docstring)."""
-    note = p["notes"].get(key, "")
-    m = _ROWS_NOTE.search(note)
-    method = "mean of the per-batch rows of all replicas"
-    if m:
-        bins, r0, dr = int(m.group(1)), float(m.group(2)), float(m.group(3))
-    else:
-        batches = None
-        for s in ("T", "omega", "Z"):
-            if s in p["series"]:
-                batches = p["series"][s]
-                break
-        rows = _rows(p, key)
-        if batches is None or not rows:
-            return None
-        nb = int(np.count_nonzero(np.isfinite(batches[0])))
-        if nb == 0 or rows[0].size % nb:
-            return None
-        bins, r0 = rows[0].size // nb, 1.0
-        dr = 3.0 / bins
-        method += "; ASSUMED r in [1, 4) (no bin note)"
+    m = _ROWS_NOTE.search(p["notes"].get(key, ""))
+    if not m:
+        return None
+    bins, r0, dr = int(m.group(1)), float(m.group(2)), float(m.group(3))
     rows = [x for x in _rows(p, key) if x.size % bins == 0]
     if not rows:
         return None
@@ -360,7 +206,8 @@ def array_profile(canon, p, key):
         err = np.nanstd(data, axis=0, ddof=1) / np.sqrt(np.maximum(count, 1))
     err[count < 2] = np.nan
     edges = r0 + dr * np.arange(bins + 1)
-    return Profile(canon, 0.5 * (edges[:-1] + edges[1:]), value, err, f"{method} ({data.shape[0]} rows)", edges)
+    return Profile(key, 0.5 * (edges[:-1] + edges[1:]), value, err,
+                   f"mean of the per-batch rows of all replicas ({data.shape[0]} rows)", edges)
 
 
 # Near-contact grids of the structure observable in delta = r - sigma (docs/observables.md,
@@ -402,7 +249,7 @@ def contact_profile(p, grid, side=""):
 
 
 def snapshot_from_arrays(p):
-    """{x, y[, z], vx, vy[, vz], time, frame_kind="replica"}: one frame per replica, or None."""
+    """{x, y[, z], vx, vy[, vz], time}: one frame per replica, or None."""
     names = {"x": "snapshot_x", "y": "snapshot_y", "z": "snapshot_z",
              "vx": "snapshot_vx", "vy": "snapshot_vy", "vz": "snapshot_vz"}
     if not all(names[k] in p["arrays"] for k in ("x", "y")):
@@ -414,31 +261,10 @@ def snapshot_from_arrays(p):
     snap = {k: np.array(r[:n]) for k, r in rows.items()}
     if "snapshot_time" in p["arrays"]:
         snap["time"] = np.array([t[0] for t in _rows(p, "snapshot_time")[:n]])
-    snap["frame_kind"] = "replica"
-    snap["attr_box_length"] = p.get("box_length", 1.0)
     return snap
 
 
 # ---- Points and files ------------------------------------------------------------------
-
-def _read_snapshot(grp):
-    snap = {}
-    for key in ("x", "y", "z", "vx", "vy", "vz", "time", "times"):
-        if key in grp and isinstance(grp[key], h5py.Dataset):
-            snap[key] = np.asarray(grp[key][()], float)
-    for key in ("positions", "velocities"):
-        if key in grp and isinstance(grp[key], h5py.Dataset):
-            arr = np.asarray(grp[key][()], float)   # [..., N, d]
-            names = ("x", "y", "z") if key == "positions" else ("vx", "vy", "vz")
-            for k in range(arr.shape[-1]):
-                snap.setdefault(names[k], arr[..., k])
-    for key, value in grp.attrs.items():
-        snap.setdefault("attr_" + key, _scalar(value))
-    if not all(k in snap for k in ("x", "y")):
-        return None
-    snap["frame_kind"] = "time"
-    return snap
-
 
 def read_point(grp, name=None):
     """One (alpha, phi) point group as a dict (see the module docstring)."""
@@ -464,7 +290,7 @@ def read_point(grp, name=None):
                 p["replica_table"][key] = np.asarray(rg[key][()])
         if "series" in rg:
             for key in rg["series"].keys():
-                p["series"][canonical_observable(key)] = np.atleast_2d(np.asarray(rg["series"][key][()], float))
+                p["series"][key] = np.atleast_2d(np.asarray(rg["series"][key][()], float))
         if "arrays" in rg:
             for key in rg["arrays"].keys():
                 arr = np.asarray(rg["arrays"][key][()], float)
@@ -486,7 +312,7 @@ def read_point(grp, name=None):
             if "status" in ds.attrs:  # the point's verdict on this statistic (docs/observables.md)
                 entry["reason"] = _text(ds.attrs.get("reason", ""))
                 entry["stderr_meaningful"] = bool(_scalar(ds.attrs.get("stderr_meaningful", 1)))
-            p["observables"][canonical_observable(key)] = entry
+            p["observables"][key] = entry
     # Observables present only as series get their mean and standard error from the series.
     for key, s in p["series"].items():
         if key not in p["observables"]:
@@ -501,44 +327,20 @@ def read_point(grp, name=None):
     p["problems"] = []
     if "histograms" in grp:
         for key in grp["histograms"].keys():
-            canon = canonical_histogram(key)
             try:
-                p["histograms"][canon] = _read_histogram(canon, grp["histograms"][key])
+                p["histograms"][key] = _read_histogram(key, grp["histograms"][key])
             except (ValueError, KeyError) as exc:
                 p["problems"].append(f"histogram {key}: {exc}")
     for key in p["arrays"]:
-        canon = canonical_histogram(key)
-        if canon in PROFILE_HISTOGRAMS:
-            prof = array_profile(canon, p, key)
+        if key in PROFILE_ARRAYS:
+            prof = array_profile(p, key)
             if prof is not None:
-                p["profiles"][canon] = prof
+                p["profiles"][key] = prof
             else:
-                p["problems"].append(f"arrays/{key}: cannot split the rows into bins")
-    for canon in PAIR_HISTOGRAMS:
-        if canon in p["histograms"] and canon not in p["profiles"]:
-            p["profiles"][canon] = pair_profile(p["histograms"][canon], p)
-    if "c1c2_r" in p["histograms"] and "c1c2_r" not in p["profiles"]:
-        prof = value_profile(p["histograms"]["c1c2_r"])
-        if prof is not None:
-            p["profiles"]["c1c2_r"] = prof
-        else:
-            p["problems"].append("c1c2_r holds only counts: <c1.c2>(r) needs a mean or sum dataset")
-    if "profiles" in grp:
-        for key in grp["profiles"].keys():
-            g = grp["profiles"][key]
-            canon = canonical_histogram(key)
-            r = g["r"][()] if "r" in g else None
-            val = g["value"][()] if "value" in g else (g["mean"][()] if "mean" in g else None)
-            if r is not None and val is not None:
-                err = g["error"][()] if "error" in g else (g["stderr"][()] if "stderr" in g else None)
-                p["profiles"][canon] = Profile(canon, r, val, err, "profile stored in the file")
+                p["problems"].append(f"arrays/{key}: no note \"rows of B bins, ...\" or rows not of B bins")
     p["contact"] = {grid: {side: prof for side in ("", "_minus", "_plus")
                            if (prof := contact_profile(p, grid, side)) is not None} for grid in ("log", "fine")}
     p["snapshot"] = snapshot_from_arrays(p)
-    for key in ("snapshot", "snapshots"):
-        if p["snapshot"] is None and key in grp and isinstance(grp[key], h5py.Group):
-            p["snapshot"] = _read_snapshot(grp[key])
-            break
     return p
 
 
@@ -578,7 +380,7 @@ def read_result(path):
 
 
 def observable(point, name):
-    """(mean, stderr) of a canonical observable, or None."""
+    """(mean, stderr) of an observable, or None."""
     o = point["observables"].get(name)
     if o is None or not np.isfinite(o["mean"]):
         return None

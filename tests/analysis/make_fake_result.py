@@ -3,7 +3,7 @@
 the analysis without a simulation.
 
     make_fake_result.py OUT.h5 [--alpha 0.1,0.3,...] [--phi 0.05,0.2] [--N 1000] [--replicas 2]
-                        [--batches 8] [--thermo-only] [--seed 1] [--layout arrays|histograms]
+                        [--batches 8] [--thermo-only] [--seed 1]
 
 The values are NOT physics: they are smooth functions of alpha shaped after the paper's figures
 (T/T_E somewhat above 1, omega/omega_E rising steeply towards 5.6, B_00 diverging, grazing
@@ -109,7 +109,7 @@ def _multinomial(rng, probs, total):
     return counts[:-1].astype(np.uint64), int(counts[-1])
 
 
-def _write_histogram(grp, name, edges, counts, underflow=0, overflow=0, extra=None, attrs=None):
+def _write_histogram(grp, name, edges, counts, underflow=0, overflow=0):
     h = grp.create_group(name)
     h.create_dataset("counts", data=np.asarray(counts, np.uint64))
     h.create_dataset("edges", data=np.asarray(edges, float))
@@ -117,10 +117,6 @@ def _write_histogram(grp, name, edges, counts, underflow=0, overflow=0, extra=No
     h.attrs["hi"] = float(edges[-1])
     h.attrs["underflow"] = np.uint64(underflow)
     h.attrs["overflow"] = np.uint64(overflow)
-    for k, v in (attrs or {}).items():
-        h.attrs[k] = v
-    for k, v in (extra or {}).items():
-        h.create_dataset(k, data=np.asarray(v, float))
 
 
 def _distribution_histograms(rng, grp, alpha, d, vals, total):
@@ -145,34 +141,7 @@ def _distribution_histograms(rng, grp, alpha, d, vals, total):
         lambda x: (1.0 - q) * kt.P_cos_psi12(x, d) + q * 8.0 * ((1.0 + np.clip(x, -1, 1)) / 2.0) ** 15)
     s_y = max(1.0 - 0.6 * e, 0.2)
     put("P_c1c2", -3.0, 3.0, 120, lambda y: kt.P_c1_dot_c2((y - 0.2 * e ** 2) / s_y, d) / s_y)
-    put("f_c", 0.0, 6.0, 120, lambda c: kt.P_speed(c, vals["a2"], d))   # kickgas calls it f_c
-
-
-def _pair_histograms(rng, grp, alpha, phi, N, n, d, vals, samples):
-    e = 1.0 - alpha
-    edges = np.linspace(1.0, 4.0, 61)
-    r = 0.5 * (edges[:-1] + edges[1:])
-    shell = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2) if d == 2 else \
-        4.0 / 3.0 * np.pi * (edges[1:] ** 3 - edges[:-1] ** 3)
-    ideal = samples * 0.5 * N * n * shell
-    osc = 0.15 * (1.0 + 0.5 * e) * np.cos(2.0 * np.pi * (r - 1.0) / 1.05) * np.exp(-(r - 1.0) / 0.8)
-
-    def shape(contact):
-        return 1.0 + (contact - 1.0) * np.exp(-(r - 1.0) / (0.08 + 0.2 * alpha)) + osc * phi / 0.2
-
-    g_minus = shape(vals["Y_minus"])
-    g_plus = shape(vals["Y_plus"])
-    c_minus = rng.poisson(0.5 * ideal * g_minus)
-    c_plus = rng.poisson(0.5 * ideal * g_plus)
-    total = c_minus + c_plus
-    attrs = {"samples": float(samples)}
-    _write_histogram(grp, "g_r", edges, total, overflow=0, attrs=attrs)
-    _write_histogram(grp, "g_r_minus", edges, c_minus, attrs=attrs)
-    _write_histogram(grp, "g_r_plus", edges, c_plus, attrs=attrs)
-    corr = vals["c1c2_contact"] * np.exp(-(r - 1.0) / 1.2)
-    s = total * corr + rng.normal(0.0, 0.5, size=r.shape) * np.sqrt(np.maximum(total, 1))
-    _write_histogram(grp, "c1c2_r", edges, total, extra={"sum": s, "sum_sq": total * (corr ** 2 + 0.25)},
-                     attrs=attrs)
+    put("f_c", 0.0, 6.0, 120, lambda c: kt.P_speed(c, vals["a2"], d))
 
 
 ROWS_NOTE = "per-batch rows of 150 bins, r_k = 1 + 0.02 (k + 1/2), k = 0..149"
@@ -243,26 +212,9 @@ def _snapshot_frame(rng, alpha, N, L):
     return pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1]
 
 
-def _snapshot(rng, grp, alpha, N, L, frames):
-    """A snapshot group with `frames` frames in time (the alternative layout the reader accepts)."""
-    xs, ys, vxs, vys = [], [], [], []
-    for _ in range(frames):
-        x, y, vx, vy = _snapshot_frame(rng, alpha, N, L)
-        xs.append(x), ys.append(y), vxs.append(vx), vys.append(vy)
-    g = grp.create_group("snapshot")
-    for name, data in (("x", xs), ("y", ys), ("vx", vxs), ("vy", vys)):
-        arr = np.array(data)
-        g.create_dataset(name, data=arr if frames > 1 else arr[0])
-    g.attrs["box_length"] = float(L)
-    if frames > 1:
-        g.create_dataset("time", data=np.arange(frames) * 50.0)
-
-
 def make_fake_result(path, alphas=(0.0, 0.1, 0.3, 0.5, 0.7, 0.9, 1.0), phis=(0.05, 0.2), N=1000, d=2,
-                     K=10.0, replicas=2, batches=8, thermo_only=False, seed=1, layout="arrays"):
-    """layout "arrays": g(r) & co. and the snapshots in replicas/arrays, as kickgas writes them;
-    "histograms": pair-distance histograms (with a samples attribute) and a snapshot group with
-    four frames in time at the smallest alpha (the other forms the reader accepts)."""
+                     K=10.0, replicas=2, batches=8, thermo_only=False, seed=1):
+    """g(r) & co. and the snapshots (at the largest phi) in replicas/arrays, as kickgas writes them."""
     rng = np.random.default_rng(seed)
     thermo = ["T", "omega", "T_over_TE", "omega_over_omegaE", "omega_over_omegaE_T", "Z",
               "energy_balance", "a2", "collisions_per_second", "ns_per_particle_kick"]
@@ -333,17 +285,12 @@ def make_fake_result(path, alphas=(0.0, 0.1, 0.3, 0.5, 0.7, 0.9, 1.0), phis=(0.0
                 hg = g.create_group("histograms")
                 _distribution_histograms(rng, hg, alpha, d, vals, total=200000)
                 notes = {"B_0_0": HEAVY, "chi_minus": HEAVY}
-                if layout == "arrays":
-                    nb = [batches] * replicas
-                    if replicas > 1:
-                        nb[-1] -= 1
-                    _pair_arrays(rng, rep, notes, alpha, phi, N, n, d, vals, nb)
-                    if phi == max(phis):
-                        _snapshot_arrays(rng, rep, notes, alpha, N, L, replicas)
-                else:
-                    _pair_histograms(rng, hg, alpha, phi, N, n, d, vals, samples=50)
-                    if phi == max(phis):
-                        _snapshot(rng, g, alpha, N, L, frames=4 if alpha == min(alphas) else 1)
+                nb = [batches] * replicas
+                if replicas > 1:
+                    nb[-1] -= 1
+                _pair_arrays(rng, rep, notes, alpha, phi, N, n, d, vals, nb)
+                if phi == max(phis):
+                    _snapshot_arrays(rng, rep, notes, alpha, N, L, replicas)
                 ng = g.create_group("notes")
                 for k, v in notes.items():
                     ng.attrs[k] = v
@@ -362,10 +309,9 @@ def main(argv=None):
     ap.add_argument("--batches", type=int, default=8)
     ap.add_argument("--thermo-only", action="store_true")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--layout", choices=("arrays", "histograms"), default="arrays")
     a = ap.parse_args(argv)
     make_fake_result(a.out, [float(x) for x in a.alpha.split(",")], [float(x) for x in a.phi.split(",")],
-                     a.N, a.dim, a.K, a.replicas, a.batches, a.thermo_only, a.seed, a.layout)
+                     a.N, a.dim, a.K, a.replicas, a.batches, a.thermo_only, a.seed)
     print(a.out)
 
 

@@ -210,48 +210,32 @@ class FakeResultFile(unittest.TestCase):
                 self.assertTrue(np.isfinite(y) and e > 0)
                 if p["phi"] == 0.2:
                     snap = p["snapshot"]
-                    self.assertEqual(snap["frame_kind"], "replica")
+                    np.testing.assert_array_equal(snap["time"], [123.0, 124.0])
                     self.assertEqual(snap["x"].shape, (2, 800))
                 else:
                     self.assertIsNone(p["snapshot"])
 
-    def test_histogram_layout(self):
-        """The alternative forms: pair-distance histograms with a samples attribute, a snapshot
-        group with frames in time."""
-        path = os.path.join(self.tmp, "hist.h5")
-        make_fake_result.make_fake_result(path, alphas=(0.2, 1.0), phis=(0.2,), N=500, replicas=1, batches=3,
-                                          layout="histograms")
-        res = kr.read_result(path)
-        import figures
-        for p in res["points"]:
-            g, gm, gp = (p["profiles"][k] for k in ("g_r", "g_r_minus", "g_r_plus"))
-            self.assertIn("ideal-gas", g.method)
-            self.assertLess(abs(float(np.mean(g.value[g.r > 3.0])) - 1.0), 0.03)
-            np.testing.assert_allclose(g.value, 0.5 * (gm.value + gp.value), rtol=1e-12)
-            self.assertEqual(p["snapshot"]["frame_kind"], "time")
-        self.assertEqual(res["points"][0]["snapshot"]["x"].shape, (4, 500))
-        figs = figures.fig_snapshots(res)
-        self.assertEqual([f.key for f in figs], ["fig14_snapshots_alpha0.2_phi0.2"])
-        figures.plt.close(figs[0].fig)
-
-    def test_aliases(self):
-        path = os.path.join(self.tmp, "aliases.h5")
+    def test_names_are_read_as_written(self):
+        """The reader keeps the file's names: no renaming, unknown names pass through."""
+        path = os.path.join(self.tmp, "names.h5")
         with h5py.File(path, "w") as f:
             g = f.create_group("points/point_000")
             g.attrs["alpha"], g.attrs["phi"], g.attrs["N"], g.attrs["dim"] = 0.5, 0.2, 100, 2
-            g.create_dataset("observables/B00", data=[2.0, 0.1, 10])
-            g.create_dataset("observables/omega_over_omega_E", data=[1.5, 0.01, 10])
-            g.create_dataset("replicas/series/c1_dot_c2_coll", data=[[0.1, 0.2], [0.3, np.nan]])
-            h = g.create_group("histograms/P_r")
+            g.create_dataset("observables/B_0_0", data=[2.0, 0.1, 10])
+            g.create_dataset("observables/not_a_kickgas_name", data=[1.5, 0.01, 10])
+            g.create_dataset("replicas/series/c1c2_coll", data=[[0.1, 0.2], [0.3, np.nan]])
+            h = g.create_group("histograms/f_c")
             h.create_dataset("counts", data=np.array([1, 2, 3], np.uint64))
             h.attrs["lo"], h.attrs["hi"], h.attrs["underflow"], h.attrs["overflow"] = 0.0, 3.0, 0, 4
         p = kr.read_result(path)["points"][0]
         self.assertEqual(p["observables"]["B_0_0"]["mean"], 2.0)
-        self.assertEqual(p["observables"]["omega_over_omegaE"]["mean"], 1.5)
+        self.assertEqual(p["observables"]["not_a_kickgas_name"]["mean"], 1.5)
         self.assertAlmostEqual(p["observables"]["c1c2_coll"]["mean"], 0.2, places=14)   # from the series
-        h = p["histograms"]["P_g"]
+        self.assertEqual(sorted(p["histograms"]), ["f_c"])
+        h = p["histograms"]["f_c"]
         np.testing.assert_allclose(h.edges, [0, 1, 2, 3])
         np.testing.assert_allclose(h.density, np.array([1, 2, 3]) / 10.0)
+        self.assertEqual(p["profiles"], {})
         self.assertIsNone(p["snapshot"])
 
     def test_figures_and_report(self):
