@@ -36,7 +36,7 @@ import warnings
 import h5py
 import numpy as np
 
-# ---- The observables kickgas writes (docs/observables.md) -----------------------------------
+# ---- Observable names kickgas writes, in the order of the report's tables (docs/observables.md)
 
 THERMO = ["T", "omega", "T_over_TE", "omega_over_omegaE", "omega_over_omegaE_T", "Z",
           "energy_balance", "a2", "collisions_per_second", "ns_per_particle_kick"]
@@ -81,14 +81,10 @@ def _scalar(value):
 class Histogram:
     """One merged integer histogram with uniform bins; see the module docstring for densities."""
 
-    def __init__(self, name, counts, edges=None, lo=None, hi=None, underflow=0, overflow=0, attrs=None):
+    def __init__(self, name, counts, edges, underflow=0, overflow=0, attrs=None):
         self.name = name
         self.counts = np.asarray(counts, dtype=float)
         self.attrs = dict(attrs or {})
-        if edges is None:
-            if lo is None or hi is None:
-                raise ValueError(f"histogram {name}: neither edges nor lo/hi")
-            edges = np.linspace(float(lo), float(hi), self.counts.shape[0] + 1)
         self.edges = np.asarray(edges, dtype=float)
         if self.edges.shape[0] != self.counts.shape[0] + 1:
             raise ValueError(f"histogram {name}: {self.counts.shape[0]} bins but {self.edges.shape[0]} edges")
@@ -144,12 +140,11 @@ class Profile:
 def _read_histogram(name, grp):
     attrs = {k: _scalar(v) for k, v in grp.attrs.items()}
     datasets = {k: grp[k][()] for k in grp.keys() if isinstance(grp[k], h5py.Dataset)}
-    counts = datasets.get("counts")
-    if counts is None:
-        raise ValueError(f"histogram {name}: no counts dataset")
-    h = Histogram(name, counts, edges=datasets.get("edges"), lo=attrs.get("lo"), hi=attrs.get("hi"),
-                  underflow=attrs.get("underflow", 0), overflow=attrs.get("overflow", 0), attrs=attrs)
-    return h
+    for key in ("counts", "edges"):
+        if key not in datasets:
+            raise ValueError(f"histogram {name}: no {key} dataset")
+    return Histogram(name, datasets["counts"], datasets["edges"], underflow=attrs.get("underflow", 0),
+                     overflow=attrs.get("overflow", 0), attrs=attrs)
 
 
 def extrapolate_to_contact(profile, contact=1.0, nbins=4, fit_range=0.15):
@@ -313,15 +308,6 @@ def read_point(grp, name=None):
                 entry["reason"] = _text(ds.attrs.get("reason", ""))
                 entry["stderr_meaningful"] = bool(_scalar(ds.attrs.get("stderr_meaningful", 1)))
             p["observables"][key] = entry
-    # Observables present only as series get their mean and standard error from the series.
-    for key, s in p["series"].items():
-        if key not in p["observables"]:
-            vals = s[np.isfinite(s)]
-            if vals.size:
-                p["observables"][key] = {
-                    "mean": float(vals.mean()),
-                    "stderr": float(vals.std(ddof=1) / math.sqrt(vals.size)) if vals.size > 1 else math.nan,
-                    "samples": float(vals.size), "note": "computed from the series"}
     p["histograms"] = {}
     p["profiles"] = {}
     p["problems"] = []
@@ -367,9 +353,6 @@ def read_result(path):
                     out["h5md"][sub] = {k: _text(v) for k, v in g[sub].attrs.items()}
         if "parameters" in f:
             out["parameters"] = {k: _text(v) for k, v in f["parameters"].attrs.items()}
-            for k in f["parameters"].keys():
-                if isinstance(f["parameters"][k], h5py.Dataset):
-                    out["parameters"].setdefault(k, _text(f["parameters"][k][()]))
         if "points" in f:
             names = sorted(f["points"].keys())
             for name in names:

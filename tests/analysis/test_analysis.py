@@ -223,14 +223,13 @@ class FakeResultFile(unittest.TestCase):
             g.attrs["alpha"], g.attrs["phi"], g.attrs["N"], g.attrs["dim"] = 0.5, 0.2, 100, 2
             g.create_dataset("observables/B_0_0", data=[2.0, 0.1, 10])
             g.create_dataset("observables/not_a_kickgas_name", data=[1.5, 0.01, 10])
-            g.create_dataset("replicas/series/c1c2_coll", data=[[0.1, 0.2], [0.3, np.nan]])
             h = g.create_group("histograms/f_c")
             h.create_dataset("counts", data=np.array([1, 2, 3], np.uint64))
+            h.create_dataset("edges", data=[0.0, 1.0, 2.0, 3.0])
             h.attrs["lo"], h.attrs["hi"], h.attrs["underflow"], h.attrs["overflow"] = 0.0, 3.0, 0, 4
         p = kr.read_result(path)["points"][0]
         self.assertEqual(p["observables"]["B_0_0"]["mean"], 2.0)
         self.assertEqual(p["observables"]["not_a_kickgas_name"]["mean"], 1.5)
-        self.assertAlmostEqual(p["observables"]["c1c2_coll"]["mean"], 0.2, places=14)   # from the series
         self.assertEqual(sorted(p["histograms"]), ["f_c"])
         h = p["histograms"]["f_c"]
         np.testing.assert_allclose(h.edges, [0, 1, 2, 3])
