@@ -3,7 +3,8 @@
 //   bench_engine [--N 5041] [--collisions-per-particle 200] [--cell-side 1.0] [--max-cells-per-particle 4]
 //                [--case NAME] [--sample-interval 1 (mean free times; 0: none)]
 //                [--pair-list-skin S (sigma; 0: off)] [--K K (overrides the driven cases' K)]
-// Cases (issue 2): elastic phi = 0.05, 0.2, 0.5; driven alpha = 0.9, phi = 0.2 at K = 10, 100.
+// Cases (issue 2): elastic phi = 0.05, 0.2, 0.5; driven alpha = 0.9, phi = 0.2 at K = 10, 100;
+// frequent kicks (issue 15): alpha = 0.9, K = 1000 at phi = 0.05 and 0.2.
 #include <sys/resource.h>
 
 #include <chrono>
@@ -80,7 +81,8 @@ int main(int argc, char** argv) {
   const std::vector<Case> cases = {
       {"elastic_phi0.05", 1.0, 0.05, 0.0}, {"elastic_phi0.2", 1.0, 0.2, 0.0},
       {"elastic_phi0.5", 1.0, 0.5, 0.0},   {"driven_a0.9_phi0.2_K10", 0.9, 0.2, 10.0},
-      {"driven_a0.9_phi0.2_K100", 0.9, 0.2, 100.0}};
+      {"driven_a0.9_phi0.2_K100", 0.9, 0.2, 100.0}, {"driven_a0.9_phi0.05_K1000", 0.9, 0.05, 1000.0},
+      {"driven_a0.9_phi0.2_K1000", 0.9, 0.2, 1000.0}};
   for (const auto& c : cases)
     if (only.empty() || only == c.name) run_case(c, N, cpp, cell_side, max_cells, sample, skin, K);
   return 0;

@@ -25,25 +25,22 @@ inline double contact_time(const Vec<D>& dr, const Vec<D>& dv, double sigma_squa
   return c / (-b + std::sqrt(disc));
 }
 
-// Minimum-image displacement in a periodic cube of side L. Rounds d / L to the nearest
-// integer (ties to even) by adding and subtracting 1.5 * 2^52: exact for |d / L| < 2^51 and
-// the same result as std::nearbyint, but two additions instead of a library call (x86-64
-// without SSE4.1 has no rounding instruction).
-template <int D>
-inline Vec<D> minimum_image(Vec<D> d, double box, double inv_box) {
-  constexpr double kRound = 0x1.8p52;
-  for (int k = 0; k < D; ++k) d[k] -= box * ((d[k] * inv_box + kRound) - kRound);
-  return d;
-}
-
-// The shift that minimum_image subtracts: L times the nearest integer to d / L, per component
-// (d - image_shift(d) is minimum_image(d), bit for bit).
+// The shift that minimum_image subtracts: L times the nearest integer to d / L, per component.
+// Rounds d / L to the nearest integer (ties to even) by adding and subtracting 1.5 * 2^52:
+// exact for |d / L| < 2^51 and the same result as std::nearbyint, but two additions instead
+// of a library call (x86-64 without SSE4.1 has no rounding instruction). One expression over
+// the components, so that for disks it stays in one packed register (a loop over d[k] went
+// through memory, and a packed load after two scalar stores stalls the pair-list sweep).
 template <int D>
 inline Vec<D> image_shift(const Vec<D>& d, double box, double inv_box) {
   constexpr double kRound = 0x1.8p52;
-  Vec<D> s;
-  for (int k = 0; k < D; ++k) s[k] = box * ((d[k] * inv_box + kRound) - kRound);
-  return s;
+  return box * (((d * inv_box).array() + kRound) - kRound).matrix();
+}
+
+// Minimum-image displacement in a periodic cube of side L (d - image_shift(d)).
+template <int D>
+inline Vec<D> minimum_image(const Vec<D>& d, double box, double inv_box) {
+  return d - image_shift<D>(d, box, inv_box);
 }
 
 }  // namespace kickgas
