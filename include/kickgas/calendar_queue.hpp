@@ -40,18 +40,20 @@ class CalendarQueue {
   void rebuild(int n, Key&& key, double limit) {
     // Without branches on whether a key is in the window (with short windows, a coin toss per
     // particle): the queued particles are listed in active_ as they come.
+    // (The count is a local: as the member size_ it went through memory, a store-to-load
+    // chain from each particle to the next.)
     double sum = 0.0;
-    size_ = 0;
+    int queued = 0;
     for (int i = 0; i < n; ++i) {
       const double k = key(i);
       entry_[i].key = k;
       entry_[i].day = kAbsent;
-      const bool queued = k < limit;
-      active_[static_cast<std::size_t>(size_)] = i;
-      size_ += static_cast<int>(queued);
-      sum += queued ? k : 0.0;
+      const bool in_window = k < limit;
+      active_[static_cast<std::size_t>(queued)] = i;
+      queued += static_cast<int>(in_window);
+      sum += in_window ? k : 0.0;
     }
-    const int queued = size_;
+    size_ = queued;
     // Pending events are spread over a few mean waiting times: two entries per bucket, and
     // about four mean waiting times before the buckets wrap around.
     const double mean = size_ > 0 ? sum / size_ : 1.0;

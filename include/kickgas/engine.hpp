@@ -495,7 +495,9 @@ class Engine {
     // A kick with no sample before it is applied in the same pass over the particles as the
     // drift (the same arithmetic, one pass less).
     const bool kick_in_drift = kick && !sample;
-    KickRecord<D> kick_record{0.0, 0.0, Vec<D>::Zero()};
+    // The kick's sums, in locals: in the record (whose address the observers get) every
+    // particle's addition went through memory, a store-to-load chain that set the loop's pace.
+    KickSums sums;
     Vec<D> mean_kick = Vec<D>::Zero();
     if (kick_in_drift) mean_kick = draw_kicks();
     // Locals, so the compiler need not reload them after every store through a particle.
@@ -516,7 +518,7 @@ class Engine {
         if (x >= box) x -= box;  // round-off can leave x == L
         grid_.rebase(i, k, -static_cast<int>(images));
       }
-      if (kick_in_drift) apply_kick(p.v, kicks[i] - mean_kick, kick_record);
+      if (kick_in_drift) apply_kick(p.v, kicks[i] - mean_kick, sums);
     }
     views_stale_ = true;
     if (cfg_.drive == DriveMode::Poisson)
@@ -531,9 +533,9 @@ class Engine {
       time_to_kick_ = cfg_.kick_interval;
       if (!kick_in_drift) {
         mean_kick = draw_kicks();
-        for (int i = 0; i < size(); ++i) apply_kick(particles_[i].v, kick_buffer_[i] - mean_kick, kick_record);
+        for (int i = 0; i < size(); ++i) apply_kick(particles_[i].v, kick_buffer_[i] - mean_kick, sums);
       }
-      kick_record.time = elapsed_;
+      const KickRecord<D> kick_record{elapsed_, sums.energy, sums.momentum};
       ++kicks_;
       views_stale_ = true;
       for (auto* o : observers_) o->on_kick(kick_record);
@@ -622,7 +624,7 @@ class Engine {
   // The synchronous kick: every particle gets xi0 sqrt(dt) eta per component, by default with
   // the mean kick removed so the total momentum stays zero. draw_kicks fills kick_buffer_ and
   // returns the mean to subtract (zero if it is kept); apply_kick adds one particle's kick and
-  // its energy and momentum to the record.
+  // its energy and momentum to the sums.
   Vec<D> draw_kicks() {
     const double amplitude = std::sqrt(cfg_.noise_strength_sq * cfg_.kick_interval);
     static_assert(sizeof(Vec<D>) == D * sizeof(double), "kick_buffer_ is read as N * D doubles");
@@ -632,9 +634,13 @@ class Engine {
     for (const auto& dv : kick_buffer_) mean += dv;
     return mean / size();
   }
-  static void apply_kick(Vec<D>& v, const Vec<D>& dv, KickRecord<D>& rec) {
-    rec.energy_change += v.dot(dv) + 0.5 * dv.squaredNorm();
-    rec.momentum_change += dv;
+  struct KickSums {
+    double energy = 0.0;
+    Vec<D> momentum = Vec<D>::Zero();
+  };
+  static void apply_kick(Vec<D>& v, const Vec<D>& dv, KickSums& sums) {
+    sums.energy += v.dot(dv) + 0.5 * dv.squaredNorm();
+    sums.momentum += dv;
     v += dv;
   }
 
