@@ -278,9 +278,14 @@ class Engine {
       // The displacement since the build is read as a minimum image, which is unambiguous only
       // below L/2: a particle that has gone L/4 forces a rebuild (it moves far less per window).
       const double far2 = box_ * box_ / 16.0;
-      for (int i = 0; i < size(); ++i) {
-        const Particle& p = particles_[i];
-        const Vec<D> d = minimum_image<D>(p.x - origin[i], box_, inv_box_);
+      // Locals, so the compiler need not reload them after every push_back.
+      const double box = box_, inv_box = inv_box_;
+      const int n = size();
+      const Particle* const particle = particles_.data();
+      const Vec<D>* const from = origin.data();
+      for (int i = 0; i < n; ++i) {
+        const Particle& p = particle[i];
+        const Vec<D> d = minimum_image<D>(p.x - from[i], box, inv_box);
         const double d2 = d.squaredNorm(), flight2 = p.v.squaredNorm() * window * window;
         // (|d| + |v| w)^2 <= 2 (d^2 + v^2 w^2): the square roots only where that is not enough.
         if (2.0 * (d2 + flight2) >= half_skin2 && std::sqrt(d2) + std::sqrt(flight2) >= half_skin) {
