@@ -15,17 +15,7 @@ namespace kickgas {
 
 namespace {
 
-std::string fixed(double v, int digits) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
-
-std::string general(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2g", v);
-  return buf;
-}
+std::string general(double v) { return format_number("%.2g", v); }
 
 }  // namespace
 
@@ -95,7 +85,7 @@ void diagnose_batches(const PointResult& point, Verdicts& out) {
     if (!c.testable) continue;  // no error bar, or a zero one that is right
     if (c.pairs < kMinBatchPairs) {
       const std::string r1 = c.pairs == 0 ? "no replica has two batches"
-                                          : "lag-1 autocorrelation r1 = " + fixed(c.r1, 2) + " +- " + fixed(c.r1_stderr, 2);
+                                          : "lag-1 autocorrelation r1 = " + format_fixed(c.r1, 2) + " +- " + format_fixed(c.r1_stderr, 2);
       add_verdict(out, name, {"unchecked",
                               std::to_string(c.pairs) + " pairs of consecutive batches in " +
                                   std::to_string(sequences.size()) + " replica(s) (fewer than " +
@@ -106,8 +96,8 @@ void diagnose_batches(const PointResult& point, Verdicts& out) {
       continue;
     }
     if (c.r1 <= kCorrelationSigmas * c.r1_stderr) continue;  // consistent with independent batches
-    const std::string figures = "lag-1 autocorrelation of the batch means r1 = " + fixed(c.r1, 2) + " +- " +
-                                fixed(c.r1_stderr, 2) + " over " + std::to_string(c.pairs) +
+    const std::string figures = "lag-1 autocorrelation of the batch means r1 = " + format_fixed(c.r1, 2) + " +- " +
+                                format_fixed(c.r1_stderr, 2) + " over " + std::to_string(c.pairs) +
                                 " pairs of consecutive batches in " + std::to_string(sequences.size()) + " replica(s)";
     // The factor: AR(1)'s from r1, or the replica means' scatter where there are enough replicas
     // and it is larger (a correlation reaching beyond one batch, which r1 alone underrates).
@@ -119,7 +109,7 @@ void diagnose_batches(const PointResult& point, Verdicts& out) {
     }
     const double batch_stderr = estimate(merged).stderr_of_mean;
     std::string size = std::isfinite(factor)
-                           ? "too small by about x" + fixed(factor, 2) + " (" + how + "): about +- " +
+                           ? "too small by about x" + format_fixed(factor, 2) + " (" + how + "): about +- " +
                                  general(factor * batch_stderr) + " instead of +- " + general(batch_stderr)
                            : "far too small";
     if (factor < kMaterialStderrFactor)

@@ -34,16 +34,10 @@ constexpr double kLowDecades = 2.0;  // the "lowest decades" of a narrow plateau
 // few pairs, and a divergence is far steeper (0.24 +- 0.005 at alpha = 0, docs/observables.md).
 constexpr double kNearExponent = 0.1;
 
-std::string fmt(const char* f, double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, x);
-  return buf;
-}
-
 std::string describe(const obs::ContactExponent& e) {
-  return "local exponent " + fmt("%.3f", e.exponent) + " +- " + fmt("%.2g", e.stderr_of_exponent) + " over " +
-         fmt("%.2g", e.delta_lo) + " <= r - sigma < " + fmt("%.2g", e.delta_hi) + " (" +
-         std::to_string(e.pairs) + " pairs, g from " + fmt("%.3g", e.g_lo) + " to " + fmt("%.3g", e.g_hi) + ")";
+  return "local exponent " + format_number("%.3f", e.exponent) + " +- " + format_number("%.2g", e.stderr_of_exponent) + " over " +
+         format_number("%.2g", e.delta_lo) + " <= r - sigma < " + format_number("%.2g", e.delta_hi) + " (" +
+         std::to_string(e.pairs) + " pairs, g from " + format_number("%.3g", e.g_lo) + " to " + format_number("%.3g", e.g_hi) + ")";
 }
 
 bool flat(const obs::ContactExponent& e) {
@@ -68,8 +62,8 @@ Verdict judge(const Report& merged, const std::string& side, const std::string& 
       if (l.resolved && l.exponent + kSigmas * l.stderr_of_exponent < kNearExponent)
         return {"narrow plateau",
                 profile + " rises toward contact (" + describe(e) + ") but is flat below r - sigma = " +
-                    fmt("%.2g", l.delta_hi) + " (" + describe(l) + "): the contact value is about " +
-                    fmt("%.3g", l.g_lo) + ", beyond the reach of the fit through the 0.002 sigma bins",
+                    format_number("%.2g", l.delta_hi) + " (" + describe(l) + "): the contact value is about " +
+                    format_number("%.3g", l.g_lo) + ", beyond the reach of the fit through the 0.002 sigma bins",
                 false};
       if (l.resolved) low = "; nearest contact, " + describe(l);
     }
@@ -81,7 +75,7 @@ Verdict judge(const Report& merged, const std::string& side, const std::string& 
   if (flat(e))
     return {"converged", profile + " is flat at contact: " + describe(e) + systematic, true};
   return {"unresolved",
-          profile + ": " + describe(e) + " is neither below " + fmt("%.2f", kFlatExponent) +
+          profile + ": " + describe(e) + " is neither below " + format_number("%.2f", kFlatExponent) +
               " nor significantly above it (3 SE)",
           false};
 }
@@ -94,8 +88,8 @@ void diagnose_contact(const PointResult& point, Verdicts& out) {
   std::string systematic;
   if (auto it = merged.series.find("Y_fit_systematic"); it != merged.series.end()) {
     const Estimate s = estimate(it->second);
-    systematic = "; fit-range systematic (fit through r - sigma < 0.03 minus through < 0.1) " + fmt("%.3g", s.mean) +
-                 " +- " + fmt("%.2g", s.stderr_of_mean);
+    systematic = "; fit-range systematic (fit through r - sigma < 0.03 minus through < 0.1) " + format_number("%.3g", s.mean) +
+                 " +- " + format_number("%.2g", s.stderr_of_mean);
   }
   const Verdict all = judge(merged, "", systematic);
   for (const char* name : {"Y", "Y_fit_systematic", "c1c2_contact"})

@@ -127,17 +127,7 @@ SmallSpeedExponent fit_small_speed_exponent(const Histogram& h) {
 
 namespace {
 
-std::string fixed(double v, int digits) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
-
-std::string shortest(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
+std::string shortest(double v) { return format_number("%g", v); }
 
 // The verdict on an average of 1/|v12.n| from the fitted exponent (docs/observables.md, "Heavy
 // tails"): undetermined with fewer than kMinFitCounts collisions below 0.1 v_E or an error of beta
@@ -154,8 +144,8 @@ Verdict judge(const SmallSpeedExponent& f) {
                 " collisions have |v12.n| < 0.1 v_E (need " + std::to_string(kMinFitCounts) +
                 ") to find the density near 0 that decides whether the average exists",
             false};
-  const std::string fit = "density of |v12.n| ~ |v12.n|^beta near 0, beta = " + fixed(f.beta, 3) + " +- " +
-                          fixed(f.beta_stderr, 3) + " (fit below " + shortest(f.x_fit) + " v_E, " +
+  const std::string fit = "density of |v12.n| ~ |v12.n|^beta near 0, beta = " + format_fixed(f.beta, 3) + " +- " +
+                          format_fixed(f.beta_stderr, 3) + " (fit below " + shortest(f.x_fit) + " v_E, " +
                           std::to_string(f.fit_counts) + " of " + std::to_string(f.total) + " collisions)";
   if (f.beta_stderr > kMaxBetaStderr)
     return {"undetermined", fit + ": too uncertain to tell beta = 0 (divergent) from 1 (molecular chaos)", false};
@@ -212,7 +202,7 @@ void diagnose_heavy_tails(const PointResult& point, Verdicts& out) {
                    "the value with 1/|v12.n| replaced by 2/x_c below x_c = " +
                        shortest(obs::kNormalSpeedCutoffs[static_cast<std::size_t>(j)]) +
                        " v_E: finite, with a meaningful error bar, but not the average, since the density near 0 "
-                       "is not linear (beta = " + fixed(fit.beta, 3) + " +- " + fixed(fit.beta_stderr, 3) + ")",
+                       "is not linear (beta = " + format_fixed(fit.beta, 3) + " +- " + format_fixed(fit.beta_stderr, 3) + ")",
                    true});
     }
 }

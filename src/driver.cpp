@@ -74,15 +74,6 @@ void validate_points(const RunConfig& cfg) {
   }
 }
 
-std::vector<char> allgather_bytes(const std::vector<char>& mine, int ranks) {
-  const int n = static_cast<int>(mine.size());
-  std::vector<int> counts(ranks, 0), displs(ranks, 0);
-  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
-  for (int r = 1; r < ranks; ++r) displs[r] = displs[r - 1] + counts[r - 1];
-  std::vector<char> all(static_cast<std::size_t>(displs[ranks - 1] + counts[ranks - 1]));
-  MPI_Allgatherv(mine.data(), n, MPI_CHAR, all.data(), counts.data(), displs.data(), MPI_CHAR, MPI_COMM_WORLD);
-  return all;
-}
 
 class ProgressBoard {
  public:
@@ -128,6 +119,16 @@ class ProgressBoard {
 };
 
 }  // namespace
+
+std::vector<char> allgather_bytes(const std::vector<char>& mine, int ranks) {
+  const int n = static_cast<int>(mine.size());
+  std::vector<int> counts(ranks, 0), displs(ranks, 0);
+  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  for (int r = 1; r < ranks; ++r) displs[r] = displs[r - 1] + counts[r - 1];
+  std::vector<char> all(static_cast<std::size_t>(displs[ranks - 1] + counts[ranks - 1]));
+  MPI_Allgatherv(mine.data(), n, MPI_CHAR, all.data(), counts.data(), displs.data(), MPI_CHAR, MPI_COMM_WORLD);
+  return all;
+}
 
 // The ensemble is run in rounds. Round 1 runs the configured replicas of every point; in target
 // mode (--target-stderr), at the end of each round every rank has every outcome, assesses every

@@ -20,6 +20,7 @@
 
 #include "kickgas/pair_command.hpp"
 #include "kickgas/config.hpp"
+#include "kickgas/driver.hpp"
 #include "kickgas/pair_scene.hpp"
 #include "kickgas/result_file.hpp"
 #include "kickgas/results.hpp"
@@ -144,15 +145,6 @@ bool parse_pair_options(int argc, const char* const* argv, PairConfig& cfg) {
   return true;
 }
 
-std::vector<char> allgather_bytes(const std::vector<char>& mine, int ranks) {
-  const int n = static_cast<int>(mine.size());
-  std::vector<int> counts(ranks, 0), displs(ranks, 0);
-  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
-  for (int r = 1; r < ranks; ++r) displs[r] = displs[r - 1] + counts[r - 1];
-  std::vector<char> all(static_cast<std::size_t>(displs[ranks - 1] + counts[ranks - 1]));
-  MPI_Allgatherv(mine.data(), n, MPI_CHAR, all.data(), counts.data(), displs.data(), MPI_CHAR, MPI_COMM_WORLD);
-  return all;
-}
 
 }  // namespace
 
@@ -229,14 +221,8 @@ int pair_command(int argc, const char* const* argv) {
 
   int io_failed = 0;
   if (!cfg.output.empty()) {
-    RunConfigParams params;
-    params.options = cfg.as_text;
-    params.options["seed"] = std::to_string(cfg.seed);
-    params.code_version = KICKGAS_VERSION;
-    params.points = cfg.points();
-    params.replicas_per_point = cfg.replicas;
-    params.first_replica = cfg.first_replica;
-    params.seed = cfg.seed;
+    const RunConfigParams params =
+        config_params(cfg.as_text, cfg.seed, cfg.points(), cfg.replicas, cfg.first_replica);
     try {
       write_result_file(MPI_COMM_WORLD, cfg.output, params, points);
     } catch (const std::exception& e) {

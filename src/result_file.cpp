@@ -420,16 +420,21 @@ int point_number(const std::string& name) {
 
 }  // namespace
 
-RunConfigParams run_config_params(const RunConfig& cfg) {
+RunConfigParams config_params(const std::map<std::string, std::string>& options, std::uint64_t seed, int points,
+                              int replicas_per_point, int first_replica) {
   RunConfigParams p;
-  p.options = cfg.as_text;
-  p.options["seed"] = std::to_string(cfg.seed);
+  p.options = options;
+  p.options["seed"] = std::to_string(seed);
   p.code_version = KICKGAS_VERSION;
-  p.points = cfg.points();
-  p.replicas_per_point = cfg.replicas;
-  p.first_replica = cfg.first_replica;
-  p.seed = cfg.seed;
+  p.points = points;
+  p.replicas_per_point = replicas_per_point;
+  p.first_replica = first_replica;
+  p.seed = seed;
   return p;
+}
+
+RunConfigParams run_config_params(const RunConfig& cfg) {
+  return config_params(cfg.as_text, cfg.seed, cfg.points(), cfg.replicas, cfg.first_replica);
 }
 
 ResultFileStats write_result_file(MPI_Comm comm, const std::string& path, const RunConfig& cfg,

@@ -175,17 +175,17 @@ std::string summary_table(const std::vector<PointResult>& points) {
     std::map<std::pair<std::string, std::string>, std::string> flagged;
     for (const auto& [name, v] : verdicts) {
       if (v.stderr_meaningful) continue;
-      std::string& names = flagged[{v.status, v.reason}];
-      names += (names.empty() ? "" : ", ") + name;
+      std::string& list = flagged[{v.status, v.reason}];
+      list += (list.empty() ? "" : ", ") + name;
     }
-    for (const auto& [why, names] : flagged) s << "  " << names << ": " << why.first << " (" << why.second << ")\n";
+    for (const auto& [why, list] : flagged) s << "  " << list << ": " << why.first << " (" << why.second << ")\n";
     // Verdicts that keep a column's error bar but qualify it (e.g. "unchecked"): one line per
     // status, naming the columns, with the first one's reason.
     std::map<std::string, std::pair<std::string, std::string>> qualified;  // status: names, reason
     for (const char* n : names)
       if (auto v = verdicts.find(n); v != verdicts.end() && v->second.stderr_meaningful) {
-        auto [it, fresh] = qualified.try_emplace(v->second.status, n, v->second.reason);
-        if (!fresh) it->second.first += std::string(", ") + n;
+        auto [entry, fresh] = qualified.try_emplace(v->second.status, n, v->second.reason);
+        if (!fresh) entry->second.first += std::string(", ") + n;
       }
     for (const auto& [status, what] : qualified)
       s << "  " << what.first << ": " << status << " (" << what.second << ")\n";

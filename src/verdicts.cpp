@@ -2,6 +2,8 @@
 
 #include "kickgas/results.hpp"
 
+#include <cstdio>
+
 namespace kickgas {
 
 void add_verdict(Verdicts& out, const std::string& name, const Verdict& v) {
@@ -11,6 +13,18 @@ void add_verdict(Verdicts& out, const std::string& name, const Verdict& v) {
   w.status += "; " + v.status;
   w.reason += "; " + v.reason;
   w.stderr_meaningful = w.stderr_meaningful && v.stderr_meaningful;
+}
+
+std::string format_number(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+std::string format_fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
 }
 
 bool has_status(const Verdict& v, const std::string& status) {

@@ -26,6 +26,9 @@ struct RunConfigParams {
 };
 
 RunConfigParams run_config_params(const RunConfig& cfg);
+// The same from the parts, for commands with their own configuration (kickgas pair).
+RunConfigParams config_params(const std::map<std::string, std::string>& options, std::uint64_t seed, int points,
+                              int replicas_per_point, int first_replica);
 
 // Where a point's random streams came from: row k used StreamKey{seed, stream_point[k],
 // replicas[k].replica}. In a run's own file, seed is the run's and stream_point the point's index

@@ -25,6 +25,11 @@ using Verdicts = std::map<std::string, Verdict>;  // by series name
 // ("a; b") and a meaningful error bar only if all agree.
 void add_verdict(Verdicts& out, const std::string& name, const Verdict& v);
 
+// A number for a verdict's reason, printf-formatted with `format` (one double conversion, e.g.
+// "%.3f", "%.2g").
+std::string format_number(const char* format, double v);
+std::string format_fixed(double v, int digits);  // "%.*f"
+
 // Whether one of v's statuses ("a; b" when several diagnostics judged it) is `status`.
 bool has_status(const Verdict& v, const std::string& status);
 
