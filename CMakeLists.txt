@@ -26,36 +26,64 @@ find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3 REQUIRED)
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 
-add_library(kickgas_core
+# Two layers. kickgas_physics: the engine, observers, theory, the replica and the statistics of
+# its results; no MPI, no HDF5, no option parsing (their headers are not on its include path,
+# so a physics header that includes mpi.h or hdf5.h fails to build: physics_headers below).
+# kickgas_core: the driver (the only code that touches MPI), configuration and I/O, on top.
+add_library(kickgas_physics
   src/theory.cpp
   src/params.cpp
   src/lattice.cpp
   src/observables.cpp
+  src/run.cpp
+  src/results.cpp
+  src/verdicts.cpp
+  src/diagnose_heavy_tails.cpp
+  src/diagnose_contact.cpp
+  src/diagnose_batches.cpp
+  src/pair_scene.cpp
+)
+target_include_directories(kickgas_physics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(kickgas_physics SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR})
+target_link_libraries(kickgas_physics PUBLIC Eigen3::Eigen Boost::headers PRIVATE kickgas_warnings)
+target_compile_definitions(kickgas_physics PUBLIC KICKGAS_VERSION="${PROJECT_VERSION}")
+# No errno from math functions (kickgas never reads it): std::sqrt becomes one instruction
+# instead of an instruction, a test and a library call for negative arguments. Same results.
+target_compile_options(kickgas_physics PUBLIC -fno-math-errno)
+
+add_library(kickgas_core
   src/config.cpp
   src/options.cpp
-  src/results.cpp
-  src/run.cpp
   src/driver.cpp
   src/h5io.cpp
   src/result_file.cpp
   src/commands.cpp
   src/checkpoint.cpp
-  src/verdicts.cpp
   src/target.cpp
-  src/diagnose_heavy_tails.cpp
-  src/diagnose_contact.cpp
-  src/diagnose_batches.cpp
-  src/pair_scene.cpp
   src/pair_command.cpp
 )
-target_include_directories(kickgas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_include_directories(kickgas_core SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR})
-target_link_libraries(kickgas_core PUBLIC Eigen3::Eigen Boost::program_options HDF5::HDF5 MPI::MPI_C
+target_link_libraries(kickgas_core PUBLIC kickgas_physics Boost::program_options HDF5::HDF5 MPI::MPI_C
                       PRIVATE nlohmann_json::nlohmann_json kickgas_warnings)
-target_compile_definitions(kickgas_core PUBLIC KICKGAS_VERSION="${PROJECT_VERSION}" OMPI_SKIP_MPICXX=1)
-# No errno from math functions (kickgas never reads it): std::sqrt becomes one instruction
-# instead of an instruction, a test and a library call for negative arguments. Same results.
-target_compile_options(kickgas_core PUBLIC -fno-math-errno)
+target_compile_definitions(kickgas_core PUBLIC OMPI_SKIP_MPICXX=1)
+
+# Every physics header compiles on its own against kickgas_physics alone. The driver's headers
+# are the ones listed here; any other header is physics.
+set(KICKGAS_DRIVER_HEADERS checkpoint commands config driver h5io options pair_command result_file)
+file(GLOB_RECURSE KICKGAS_HEADERS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/include/kickgas
+     CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/kickgas/*.hpp)
+set(KICKGAS_HEADER_PROBES)
+foreach(header IN LISTS KICKGAS_HEADERS)
+  string(REGEX REPLACE "\\.hpp$" "" stem ${header})
+  if(stem IN_LIST KICKGAS_DRIVER_HEADERS)
+    continue()
+  endif()
+  string(REPLACE "/" "_" probe ${stem})
+  set(probe_file ${CMAKE_CURRENT_BINARY_DIR}/physics_headers/${probe}.cpp)
+  file(CONFIGURE OUTPUT ${probe_file} CONTENT "#include \"kickgas/${header}\"\n")
+  list(APPEND KICKGAS_HEADER_PROBES ${probe_file})
+endforeach()
+add_library(physics_headers OBJECT ${KICKGAS_HEADER_PROBES})
+target_link_libraries(physics_headers PRIVATE kickgas_physics)
 
 add_executable(kickgas src/main.cpp)
 target_link_libraries(kickgas PRIVATE kickgas_core kickgas_warnings)
