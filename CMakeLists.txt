@@ -45,7 +45,8 @@ add_library(kickgas_physics
 )
 target_include_directories(kickgas_physics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(kickgas_physics SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR})
-target_link_libraries(kickgas_physics PUBLIC Eigen3::Eigen Boost::headers PRIVATE kickgas_warnings)
+target_link_libraries(kickgas_physics PUBLIC Eigen3::Eigen Boost::headers
+                      PRIVATE nlohmann_json::nlohmann_json kickgas_warnings)
 target_compile_definitions(kickgas_physics PUBLIC KICKGAS_VERSION="${PROJECT_VERSION}")
 # No errno from math functions (kickgas never reads it): std::sqrt becomes one instruction
 # instead of an instruction, a test and a library call for negative arguments. Same results.

@@ -39,7 +39,7 @@ import numpy as np
 # ---- Observable names kickgas writes, in the order of the report's tables (docs/observables.md)
 
 THERMO = ["T", "omega", "T_over_TE", "omega_over_omegaE", "omega_over_omegaE_T", "Z",
-          "energy_balance", "a2", "collisions_per_second", "ns_per_particle_kick"]
+          "energy_balance", "a2"]
 
 COLLISIONAL = ["g2_coll", "G2_coll", "gstar2_coll", "c1sq_coll", "c1c2_coll", "c1starc2star_coll",
                "cos_psi12_coll", "psi12_deg_coll", "b_coll", "sqrt1mb2_coll", "c1c2_over_g_coll",
@@ -292,6 +292,9 @@ def read_point(grp, name=None):
                 p["arrays"][key] = arr.reshape(arr.shape[0], -1) if arr.ndim >= 1 and arr.size else arr
                 if "array_lengths" in rg and key in rg["array_lengths"]:
                     p["array_lengths"][key] = np.asarray(rg["array_lengths"][key][()], np.int64)
+    # What the replicas cost on the machine that ran them (docs/output-format.md, performance).
+    p["performance"] = {key: np.asarray(ds[()]) for key, ds in grp["performance"].items()} \
+        if "performance" in grp else {}
     if "notes" in grp and isinstance(grp["notes"], h5py.Group):
         p["notes"] = {k: _text(v) for k, v in grp["notes"].attrs.items()}
     p["observables"] = {}

@@ -29,7 +29,6 @@ import numpy as np  # noqa: E402
 SUMMARY_COLUMNS = ["T_over_TE", "omega_over_omegaE", "omega_over_omegaE_T", "Z", "energy_balance", "a2",
                    "B_0_0", "B_2_2", "chi_minus", "Y_minus", "c1sq_coll", "c1c2_coll", "cos_psi12_coll",
                    "b_coll", "R0", "R1"]
-PERFORMANCE = ("collisions_per_second", "ns_per_particle_kick")
 Z_FLAG = 3.0   # deviations beyond this many standard errors are highlighted
 
 STYLE = """
@@ -82,8 +81,8 @@ def comparison_rows(p):
     for n in names:
         o = p["observables"][n]
         t = kr.observable(p, "T_over_TE")
-        ref = None if n in PERFORMANCE else kt.reference_value(n, p["alpha"], p["phi"], d, p.get("xi0_squared"),
-                                                               t[0] if t else None, injection_factor(p, d))
+        ref = kt.reference_value(n, p["alpha"], p["phi"], d, p.get("xi0_squared"),
+                                 t[0] if t else None, injection_factor(p, d))
         rv, basis = (ref if ref is not None else (None, ""))
         if n in ("R0", "R1"):
             paper = kt.PAPER_RECOLLISIONS.get(round(p["alpha"], 2))

@@ -9,8 +9,8 @@ writes docs/speed-vs-accuracy.md with its figures.
 Each (result file, point) is one run: its knobs (alpha, phi, dim, N, K, kick scheme, mean kick,
 guard, guard angle, sample interval, production, replicas), its estimates (mean, standard error)
 and its cost in core-seconds: the row's user + system CPU time (RESULT.h5.cpu, written by the
-driver; shared among a row's points in proportion to their replicas/wall_seconds), else the
-summed replicas/wall_seconds.
+driver; shared among a row's points in proportion to their performance/wall_seconds), else the
+summed performance/wall_seconds.
 Runs with identical knobs are pooled (inverse-variance weights, costs added). Series are found
 from the knobs, not from table names: a K series is every run that differs only in K (at
 production and replicas, the most precise run per K), an N series only in N (production and
@@ -126,7 +126,7 @@ def read_runs(paths):
             guard_acts = lambda a, lim=float(par["guard-max-alpha"]): a <= lim
         else:
             guard_acts = lambda a, lim=float(par.get("guard-below-alpha", "0.5")): a < lim
-        walls = [float(np.sum(p.get("replica_table", {}).get("wall_seconds", [np.nan])))
+        walls = [float(np.sum(p.get("performance", {}).get("wall_seconds", [np.nan])))
                  for p in res["points"]]
         cpu = read_cpu(path + ".cpu")
         for p, wall in zip(res["points"], walls):
@@ -471,7 +471,7 @@ def main():
     n_cpu = sum(1 for path in a.results if read_cpu(path + ".cpu") is not None)
     w(f"Costs are CPU seconds (user + system) of each run, equilibration included "
       f"({n_cpu} of {len(a.results)} result files have them; the others use the summed "
-      "`replicas/wall_seconds`); the machine was shared with other jobs, which leaves CPU time "
+      "`performance/wall_seconds`); the machine was shared with other jobs, which leaves CPU time "
       "a few tens of percent noisy (caches, frequency); *error per core-second* is s = SE · √(core-seconds), the standard "
       "error one core-second of such runs would give (SE ∝ 1/√cost). B_0_0 appears twice: "
       "`B_0_0`, the plain 1/g_n average, shown but not fitted where the file's verdict says its "

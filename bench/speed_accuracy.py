@@ -40,7 +40,7 @@ def table(title, rows):
     print("| setting | " + " | ".join(NAMES) + " | wall s | coll/s |")
     print("|---|" + "---|" * (len(NAMES) + 2))
     for label, p, wall in rows:
-        rate = p["observables"].get("collisions_per_second", {}).get("mean")
+        rate = p.get("performance", {}).get("collisions_per_second")
         speed = f"{rate / 1e6:.3f} M" if rate else "-"
         print(f"| {label} | " + " | ".join(cell(p["observables"], n) for n in NAMES) +
               f" | {wall:.1f} | {speed} |")

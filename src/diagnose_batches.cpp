@@ -72,7 +72,6 @@ double replica_scatter_ratio(const std::vector<std::vector<double>>& sequences) 
 
 void diagnose_batches(const PointResult& point, Verdicts& out) {
   for (const auto& [name, merged] : point.merged.series) {
-    if (is_performance_series(name)) continue;
     // An error bar another diagnostic already calls not meaningful is not checked again.
     if (auto v = out.find(name); v != out.end() && !v->second.stderr_meaningful) continue;
     std::vector<std::vector<double>> sequences;

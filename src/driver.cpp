@@ -314,7 +314,7 @@ int run_command(int argc, const char* const* argv) {
       if (!known) {
         std::string names;
         for (const auto& [name, values] : points.front().merged.series)
-          if (!is_performance_series(name)) names += (names.empty() ? "" : ", ") + name;
+          names += (names.empty() ? "" : ", ") + name;
         refusal = "--target-stderr: unknown observable '" + t.name + "' (the series of this run: " + names +
                   "; --observables switches more on)";
         break;

@@ -174,19 +174,34 @@ void write_point(const h5::Group& points_group, std::size_t position, const Poin
     write_column<std::uint64_t>(r, "collisions", pt, mine, xfer, [](const ReplicaRow& row) { return row.outcome.collisions; });
     write_column<std::uint64_t>(r, "kicks", pt, mine, xfer, [](const ReplicaRow& row) { return row.outcome.kicks; });
     write_column<double>(r, "simulated_time", pt, mine, xfer, [](const ReplicaRow& row) { return row.outcome.simulated_time; });
-    write_column<double>(r, "wall_seconds", pt, mine, xfer, [](const ReplicaRow& row) { return row.outcome.wall_seconds; });
     write_column<std::int64_t>(r, "failed", pt, mine, xfer, [](const ReplicaRow& row) { return row.outcome.failed ? 1 : 0; });
     write_column<std::uint64_t>(r, "windows", pt, mine, xfer, [](const ReplicaRow& row) { return row.outcome.windows; });
     write_column<std::uint64_t>(r, "cell_crossings", pt, mine, xfer,
                                 [](const ReplicaRow& row) { return row.outcome.cell_crossings; });
-    write_column<std::uint64_t>(r, "engine_bytes", pt, mine, xfer,
-                                [](const ReplicaRow& row) { return row.outcome.engine_bytes; });
     // Variable-length strings cannot be written through MPI-IO (HDF5 1.10): the dataset is
     // created here, collectively, and filled by rank 0 after the parallel file is closed.
     (void)r.create_string_dataset("error", pt.replicas.size());
 
     write_ragged(r, "series", "batches", pt, mine, xfer, &Report::series);
     write_ragged(r, "arrays", "array_lengths", pt, mine, xfer, &Report::arrays);
+  }
+  {
+    // What the replicas cost on this machine: kept apart, so that everything else in the file
+    // is the same on any machine (docs/output-format.md, "performance").
+    const h5::Group f = g.create_group("performance");
+    const double N = static_cast<double>(m.N);
+    write_column<double>(f, "wall_seconds", pt, mine, xfer, [](const ReplicaRow& row) { return row.outcome.wall_seconds; });
+    write_column<double>(f, "production_wall_seconds", pt, mine, xfer,
+                         [](const ReplicaRow& row) { return row.outcome.production_wall_seconds; });
+    const auto ratio = [](double a, double b) { return b > 0.0 ? a / b : std::numeric_limits<double>::quiet_NaN(); };
+    write_column<double>(f, "collisions_per_second", pt, mine, xfer, [&](const ReplicaRow& row) {
+      return ratio(static_cast<double>(row.outcome.collisions), row.outcome.production_wall_seconds);
+    });
+    write_column<double>(f, "ns_per_particle_kick", pt, mine, xfer, [&](const ReplicaRow& row) {
+      return ratio(1e9 * row.outcome.production_wall_seconds, N * static_cast<double>(row.outcome.kicks));
+    });
+    write_column<std::uint64_t>(f, "engine_bytes", pt, mine, xfer,
+                                [](const ReplicaRow& row) { return row.outcome.engine_bytes; });
   }
   {
     const h5::Group o = g.create_group("observables");
@@ -346,23 +361,27 @@ PointResult read_point(const h5::Group& g, int index, const RunConfigParams& par
   const h5::Group r = g.open_group("replicas");
   const auto replica = r.open_dataset("replica").read<std::int64_t>();
   const std::size_t R = replica.size();
-  auto column = [&](const std::string& name, auto zero) {
+  auto column_of = [&](const h5::Group& group, const std::string& name, auto zero) {
     using T = decltype(zero);
-    if (!r.has(name)) return std::vector<T>(R, zero);
-    auto v = r.open_dataset(name).read<T>();
+    if (!group.has(name)) return std::vector<T>(R, zero);
+    auto v = group.open_dataset(name).read<T>();
     if (v.size() != R)
-      throw std::runtime_error(r.path() + "/" + name + ": " + std::to_string(v.size()) + " rows, expected " +
+      throw std::runtime_error(group.path() + "/" + name + ": " + std::to_string(v.size()) + " rows, expected " +
                                std::to_string(R));
     return v;
   };
+  auto column = [&](const std::string& name, auto zero) { return column_of(r, name, zero); };
   const auto collisions = column("collisions", std::uint64_t{0});
   const auto kicks = column("kicks", std::uint64_t{0});
   const auto simulated_time = column("simulated_time", 0.0);
-  const auto wall_seconds = column("wall_seconds", 0.0);
   const auto failed = column("failed", std::int64_t{0});
   const auto windows = column("windows", std::uint64_t{0});
   const auto cell_crossings = column("cell_crossings", std::uint64_t{0});
-  const auto engine_bytes = column("engine_bytes", std::uint64_t{0});
+  if (!g.has_group("performance")) throw std::runtime_error(g.path() + ": no performance group");
+  const h5::Group f = g.open_group("performance");
+  const auto wall_seconds = column_of(f, "wall_seconds", 0.0);
+  const auto production_wall_seconds = column_of(f, "production_wall_seconds", 0.0);
+  const auto engine_bytes = column_of(f, "engine_bytes", std::uint64_t{0});
   streams.stream_point = column("stream_point", std::int64_t{index});
   streams.seed = g.has_attribute("seed") ? g.read_attribute<std::uint64_t>("seed") : params.seed;
   std::vector<std::string> errors(R);
@@ -381,6 +400,7 @@ PointResult read_point(const h5::Group& g, int index, const RunConfigParams& par
     o.kicks = kicks[k];
     o.simulated_time = simulated_time[k];
     o.wall_seconds = wall_seconds[k];
+    o.production_wall_seconds = production_wall_seconds[k];
     o.failed = failed[k] != 0;
     o.windows = windows[k];
     o.cell_crossings = cell_crossings[k];

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <utility>
@@ -21,8 +22,19 @@ std::uint64_t PointResult::collisions() const {
   return c;
 }
 
-bool is_performance_series(const std::string& name) {
-  return name == "collisions_per_second" || name == "ns_per_particle_kick";
+PointPerformance point_performance(const PointResult& point) {
+  PointPerformance p;
+  double collisions = 0.0, particle_kicks = 0.0;
+  for (const auto& r : point.replicas) {
+    p.wall_seconds += r.outcome.wall_seconds;
+    p.production_wall_seconds += r.outcome.production_wall_seconds;
+    collisions += static_cast<double>(r.outcome.collisions);
+    particle_kicks += static_cast<double>(point.model.N) * static_cast<double>(r.outcome.kicks);
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  p.collisions_per_second = p.production_wall_seconds > 0.0 ? collisions / p.production_wall_seconds : nan;
+  p.ns_per_particle_kick = particle_kicks > 0.0 ? 1e9 * p.production_wall_seconds / particle_kicks : nan;
+  return p;
 }
 
 void merge_replicas(PointResult& point) {
@@ -120,6 +132,11 @@ std::string summary_json(const std::vector<PointResult>& points, const std::opti
       const PointRunReport& m = run->points[p];
       j["core_seconds"] = m.core_seconds;
       j["collisions_with_equilibration"] = m.collisions_with_equilibration;
+      const PointPerformance perf = point_performance(points[p]);
+      j["performance"] = {{"machine_dependent", true},
+                          {"collisions_per_second", perf.collisions_per_second},
+                          {"ns_per_particle_kick", perf.ns_per_particle_kick},
+                          {"production_wall_seconds", perf.production_wall_seconds}};
       if (m.target) j.update(target_members(*m.target));
     }
     list.push_back(std::move(j));
@@ -164,9 +181,8 @@ std::string summary_table(const std::vector<PointResult>& points) {
                 << it->second.stderr_of_mean;
       s << std::setw(24) << cell.str();
     }
-    auto it = est.find("collisions_per_second");
     std::ostringstream rate;
-    if (it != est.end()) rate << std::setprecision(3) << it->second.mean;
+    if (const double r = point_performance(pt).collisions_per_second; std::isfinite(r)) rate << std::setprecision(3) << r;
     s << std::setw(14) << rate.str() << "\n";
     for (const auto& r : pt.replicas)
       if (r.outcome.failed) s << "  replica " << r.replica << " stopped: " << r.outcome.error << "\n";

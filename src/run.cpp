@@ -147,6 +147,7 @@ class ReplicaImpl final : public Replica::Impl {
     // Production: restart from the start of the current batch.
     w.put(batch_);
     w.put(c_start_); w.put(k_start_); w.put(t_start_);
+    w.put(production_wall_);  // of the batches before this one
     put_snapshot<D>(w, batch_start_engine_);
     w.put_vector(batch_start_observers_);
     w.put_vector(batch_start_guard_);
@@ -168,6 +169,7 @@ class ReplicaImpl final : public Replica::Impl {
     }
     batch_ = r.get<int>();
     c_start_ = r.get<std::uint64_t>(); k_start_ = r.get<std::uint64_t>(); t_start_ = r.get<double>();
+    production_wall_ = r.get<double>();
     batch_start_engine_ = get_snapshot<D>(r);
     batch_start_observers_ = r.get_vector<char>();
     batch_start_guard_ = r.get_vector<char>();
@@ -243,7 +245,8 @@ class ReplicaImpl final : public Replica::Impl {
   void close_batch() {
     const StateView<D> s = engine_.state();
     const BatchInfo info{s.time - batch_t0_, engine_.collisions() - batch_c0_,
-                         engine_.kicks() - batch_k0_, seconds_since(batch_wall0_)};
+                         engine_.kicks() - batch_k0_};
+    production_wall_ += seconds_since(batch_wall0_);
     for (auto& o : observers_) o->end_batch(s, info);
   }
 
@@ -255,6 +258,7 @@ class ReplicaImpl final : public Replica::Impl {
       result.kicks = engine_.kicks() - k_start_;
       result.simulated_time = engine_.time() - t_start_;
     }
+    result.production_wall_seconds = production_wall_;
     result.windows = engine_.windows();
     result.cell_crossings = engine_.cell_crossings();
     result.engine_bytes = engine_.memory_bytes();
@@ -278,6 +282,7 @@ class ReplicaImpl final : public Replica::Impl {
   double batch_t0_ = 0.0;
   std::uint64_t batch_c0_ = 0, batch_k0_ = 0;
   double wall_ = 0.0;
+  double production_wall_ = 0.0;  // completed production batches
 };
 
 }  // namespace

@@ -31,8 +31,6 @@ std::vector<TargetStderr> parse_target_stderr(const std::string& text) {
     }
     if (used == 0 || used != value.size() || !std::isfinite(t.relative)) refuse("'" + value + "' is not a number");
     if (t.relative <= 0.0) refuse("REL " + value + " of " + t.name + " is not > 0");
-    if (is_performance_series(t.name))
-      refuse(t.name + " measures the machine, not the physics, and cannot be a target");
     for (const auto& o : out)
       if (o.name == t.name) refuse(t.name + " is given twice");
     out.push_back(t);

@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """Compares the /points groups of two kickgas result files bit for bit.
 
-Datasets that measure the machine (wall-clock times, collisions per second, ns per
-particle-kick, engine memory) are skipped; every other dataset and attribute must be identical.
+Each point's performance group (wall-clock times, collisions per second, ns per particle-kick,
+engine memory: what measures the machine) is skipped; every other dataset and attribute must be
+identical.
 Exit status 0 when identical, 1 with a list of differences otherwise.
 """
 import sys
@@ -10,11 +11,9 @@ import sys
 import h5py
 import numpy as np
 
-MACHINE = ("wall_seconds", "collisions_per_second", "ns_per_particle_kick", "engine_bytes")
-
-
 def skipped(name):
-    return any(m in name for m in MACHINE)
+    parts = name.split("/")
+    return len(parts) >= 2 and parts[1] == "performance"
 
 
 def same(a, b):

@@ -108,8 +108,8 @@ TEST(BatchCheck, TooFewBatchesSaySoAndKeepTheErrorBar) {
   EXPECT_NE(verdict_of(one_batch_each, "x")->reason.find("no replica has two batches"), std::string::npos);
 }
 
-TEST(BatchCheck, ConstantAndMachineSeriesAreLeftAlone) {
-  PointResult p = synthetic_point(1, 16, 0.9, 5, "collisions_per_second");
+TEST(BatchCheck, ConstantSeriesAreLeftAlone) {
+  PointResult p = synthetic_point(1, 16, 0.0, 5, "T");
   p.replicas[0].outcome.report.series["T"] = std::vector<double>(16, 1.0);  // elastic T: exact
   merge_replicas(p);
   Verdicts out;

@@ -122,7 +122,7 @@ void feed_batch(Toy& toy, const std::vector<Observer<2>*>& observers, int collis
       for (auto* o : observers) o->on_sample(toy.state());
   }
   toy.t += 0.01;
-  const BatchInfo info{toy.t - t0, static_cast<std::uint64_t>(collisions), kicks, 0.0};
+  const BatchInfo info{toy.t - t0, static_cast<std::uint64_t>(collisions), kicks};
   for (auto* o : observers) o->end_batch(toy.state(), info);
 }
 
@@ -302,7 +302,7 @@ TEST(Collisional, HeadOnAndObliqueCollisionsByHand) {
   obs.begin_batch({0.0, 20.0, pos, vel});
   // Head on: g = (2, 0), n = (-1, 0) (from j to i), elastic.
   obs.on_collision(record(0, 1, V2(1, 0), V2(-1, 0), V2(-1, 0), 1.0, 0.5));
-  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 1, 0, 0.0});
+  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 1, 0});
   Report r = report_of(obs);
   EXPECT_DOUBLE_EQ(only(r, "g2_coll"), 4.0);
   EXPECT_DOUBLE_EQ(only(r, "G2_coll"), 0.0);
@@ -328,7 +328,7 @@ TEST(Collisional, HeadOnAndObliqueCollisionsByHand) {
   const V2 ghat = V2(1, -1) / std::sqrt(2.0), gperp(ghat[1], -ghat[0]);
   const V2 n = -(0.8 * ghat + 0.6 * gperp);
   ob2.on_collision(record(0, 1, V2(1, 0), V2(0, 1), n, 0.5, 0.5));
-  ob2.end_batch({1.0, 20.0, pos, v2}, {1.0, 1, 0, 0.0});
+  ob2.end_batch({1.0, 20.0, pos, v2}, {1.0, 1, 0});
   r = report_of(ob2);
   const double s2 = 0.5;  // 1/v0^2
   EXPECT_NEAR(only(r, "b_coll"), 0.6, 1e-14);
@@ -361,7 +361,7 @@ TEST(Collisional, CutoffScanOfTheInverseNormalSpeed) {
   const double gn = 0.05;
   const V2 n(-gn / 2.0, -std::sqrt(1.0 - gn * gn / 4.0));
   obs.on_collision(record(0, 1, V2(1, 0), V2(-1, 0), n, 1.0, 0.5));
-  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 1, 0, 0.0});
+  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 1, 0});
   const Report r = report_of(obs);
   const double cut = 0.1 * std::sqrt(2.0);
   EXPECT_NEAR(only(r, "c1c2_over_gcos_coll"), -1.0 / gn, 1e-9);
@@ -381,7 +381,7 @@ TEST(Moments, ReducedMomentsByHand) {
   obs.on_collision(record(0, 1, V2(1, 0), V2(-1, 0), n1, 0.5, 1.0));
   obs.on_collision(record(2, 3, V2(0, 0.5), V2(0, -0.5), V2(0, -1), 0.5, 2.0));
   const double dt = 3.0;
-  obs.end_batch({dt, 20.0, pos, vel}, {dt, 2, 0, 0.0});
+  obs.end_batch({dt, 20.0, pos, vel}, {dt, 2, 0});
   const Report r = report_of(obs);
   const double omega_ratio = 2.0 * 2 / (N * dt) / ctx.units.omega_E;
   const double vE = std::sqrt(2.0), cut = 0.1 * vE;
@@ -418,7 +418,7 @@ TEST(Moments, LowerCaseMomentsUseTheMeasuredTemperature) {
   std::vector<V2> pos(N, V2::Zero()), vel{V2(2, 0), V2(-2, 0), V2(0, 0)};  // K = 4, T = 2
   obs.begin_batch({0.0, 20.0, pos, vel});
   obs.on_collision(record(0, 1, V2(2, 0), V2(-2, 0), V2(-1, 0), 1.0, 1.0));
-  obs.end_batch({2.0, 20.0, pos, vel}, {2.0, 1, 0, 0.0});
+  obs.end_batch({2.0, 20.0, pos, vel}, {2.0, 1, 0});
   const Report r = report_of(obs);
   for (int n = 0; n < 5; ++n) {
     const std::string nm = std::to_string(n) + "_2";
@@ -442,7 +442,7 @@ TEST(Moments, CutoffScanOfTheHeavyTailedMoments) {
     const double gn = xi * vE;
     obs.on_collision(record(0, 1, V2(1, 0), V2(-1, 0), V2(-gn / 2.0, -std::sqrt(1.0 - gn * gn / 4.0)), 1.0, 1.0));
   }
-  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 5, 0, 0.0});
+  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 5, 0});
   const Report r = report_of(obs);
   const double C = 5.0, omega_ratio = 2.0 * C / (N * 1.0) / ctx.units.omega_E;
   const std::vector<double> cutoffs{0.1, 0.03, 0.01, 0.003};
@@ -475,7 +475,7 @@ TEST(Moments, CutoffScanOfTheHeavyTailedMoments) {
   MomentsObserver<2> grazing(ctx);
   grazing.begin_batch({0.0, 20.0, pos, vel});
   grazing.on_collision(record(0, 1, V2(1, 0), V2(-1, 0), V2(0, -1), 1.0, 1.0));
-  grazing.end_batch({1.0, 20.0, pos, vel}, {1.0, 1, 0, 0.0});
+  grazing.end_batch({1.0, 20.0, pos, vel}, {1.0, 1, 0});
   const Report g = report_of(grazing);
   EXPECT_TRUE(std::isinf(only(g, "B_0_0")));
   EXPECT_TRUE(std::isfinite(only(g, "B_0_0_cut0p003")));
@@ -493,7 +493,7 @@ TEST(Rates, DissipationAndPressureByHand) {
   const auto rec = record(0, 1, V2(1, 0), V2(-1, 0), V2(-1, 0), alpha, 1.0);  // g_n = 2
   obs.on_collision(rec);
   const double dt = 2.0;
-  obs.end_batch({dt, 20.0, pos, vel}, {dt, 1, 0, 0.0});
+  obs.end_batch({dt, 20.0, pos, vel}, {dt, 1, 0});
   const Report r = report_of(obs);
   const double loss = 0.25 * (1 - alpha * alpha) * 4.0;  // (1 - alpha^2) g_n^2 / 4
   const double Gamma = 2.0 * loss / (2.0 * N * dt);
@@ -514,7 +514,7 @@ TEST(Rates, NoDissipationSeriesWhenUndriven) {
   std::vector<V2> pos(3, V2::Zero()), vel{V2(1, 0), V2(-1, 0), V2(0, 0)};
   obs.begin_batch({0.0, 20.0, pos, vel});
   obs.on_collision(record(0, 1, V2(1, 0), V2(-1, 0), V2(-1, 0), 1.0, 1.0));
-  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 1, 0, 0.0});
+  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 1, 0});
   const Report r = report_of(obs);
   EXPECT_EQ(r.series.count("Gamma"), 0u);
   EXPECT_EQ(r.series.count("p_over_pE"), 1u);
@@ -536,7 +536,7 @@ TEST(Recollisions, ClassesByHand) {
       c.j = j;
       obs.on_collision(c);
     }
-    obs.end_batch({1.0, 20.0, none, none}, {1.0, all.size(), 0, 0.0});
+    obs.end_batch({1.0, 20.0, none, none}, {1.0, all.size(), 0});
     const Report r = report_of(obs);
     return std::make_pair(r.series.at("R0"), r.series.at("R1"));
   };
@@ -584,7 +584,7 @@ TEST(Recollisions, CollisionsWithoutKnownHistoryDoNotCount) {
     c.j = 1;
     obs.on_collision(c);  // the third qualifies (both have two recorded) and is R0
   }
-  obs.end_batch({1.0, 20.0, none, none}, {1.0, 3, 0, 0.0});
+  obs.end_batch({1.0, 20.0, none, none}, {1.0, 3, 0});
   const Report r = report_of(obs);
   EXPECT_DOUBLE_EQ(r.series.at("R0")[0], 1.0);
 }
@@ -600,7 +600,7 @@ TEST(Structure, PairCountsNormalisationAndSplit) {
   obs.begin_batch(toy.state());
   obs.on_sample(toy.state());
   obs.on_sample(toy.state());  // two samples: the normalisation divides by 2
-  obs.end_batch(toy.state(), {1.0, 0, 0, 0.0});
+  obs.end_batch(toy.state(), {1.0, 0, 0});
   const Report r = report_of(obs);
   const auto& g = r.arrays.at("g_r");
   const auto& gm = r.arrays.at("g_r_minus");
@@ -689,7 +689,7 @@ TEST(Structure, NearContactGridsByHand) {
   obs.on_sample(s);
   obs.on_sample(s);
   obs.on_sample(s);
-  obs.end_batch(s, {1.0, 0, 0, 0.0});
+  obs.end_batch(s, {1.0, 0, 0});
   const Report r = report_of(obs);
   const double samples = 3.0, ideal_pairs = 0.5 * N * (N - 1.0) * samples / (L * L);
   std::vector<double> log_count(31, 0.0), log_minus(31, 0.0), fine_count(50, 0.0);
@@ -811,7 +811,7 @@ TEST(Structure, SmallBoxesUseAllPairs) {
   StructureObserver<2> obs(context(N, 0.1, 0.8));
   obs.begin_batch(small.state());
   obs.on_sample(small.state());
-  obs.end_batch(small.state(), {1.0, 0, 0, 0.0});
+  obs.end_batch(small.state(), {1.0, 0, 0});
   double expected = 0.0;
   for (int i = 0; i < N; ++i)
     for (int j = i + 1; j < N; ++j) {
@@ -854,7 +854,7 @@ TEST(Structure, DynamicContactValuesByHand) {
   const auto r1 = record(0, 1, V2(1, 0), V2(-1, 0), V2(-1, 0), alpha, 1.0);  // g_n = 2, c1.c2 = -1 v0^-2
   obs.on_collision(r1);
   const double dt = 2.0;
-  obs.end_batch({dt, 20.0, pos, vel}, {dt, 1, 0, 0.0});
+  obs.end_batch({dt, 20.0, pos, vel}, {dt, 1, 0});
   const Report r = report_of(obs);
   const double omega = 2.0 / (N * dt);
   const double n = theory::number_density(phi, 2);
@@ -877,7 +877,7 @@ TEST(Velocity, HistogramAndSixthCumulantByHand) {
       vel{V2(1, 0), V2(-1, 0), V2(0, 1), V2(0, -1), V2(2, 0), V2(-2, 0)};
   obs.begin_batch({0.0, 20.0, pos, vel});
   obs.on_sample({0.0, 20.0, pos, vel});
-  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 0, 0, 0.0});
+  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 0, 0});
   const Report r = report_of(obs);
   const double v2 = (4 * 1.0 + 2 * 4.0) / 6, v4 = (4 * 1.0 + 2 * 16.0) / 6, v6 = (4 * 1.0 + 2 * 64.0) / 6;
   const double a2 = v4 / (8.0 * (v2 / 2) * (v2 / 2)) - 1.0;
@@ -903,7 +903,7 @@ TEST(Velocity, CumulantsNormalisePerSample) {
       o->begin_batch({0.0, 20.0, pos, vel});
       o->on_sample({0.0, 20.0, pos, vel});
       if (two) o->on_sample({0.5, 20.0, pos, hot});
-      o->end_batch({1.0, 20.0, pos, vel}, {1.0, 0, 0, 0.0});
+      o->end_batch({1.0, 20.0, pos, vel}, {1.0, 0, 0});
     }
     return std::pair{only(report_of(thermo), "a2"), only(report_of(velocity), "a3")};
   };
@@ -925,7 +925,7 @@ TEST(Velocity, SixthCumulantOfAGaussianSampleIsSmall) {
   VelocityObserver<2> obs;
   obs.begin_batch({0.0, 20.0, pos, vel});
   obs.on_sample({0.0, 20.0, pos, vel});
-  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 0, 0, 0.0});
+  obs.end_batch({1.0, 20.0, pos, vel}, {1.0, 0, 0});
   // Standard error of a3 for n Gaussian vectors is about sqrt(3/n) (a few 1e-3 here).
   EXPECT_NEAR(only(report_of(obs), "a3"), 0.0, 0.02);
 }
@@ -933,15 +933,15 @@ TEST(Velocity, SixthCumulantOfAGaussianSampleIsSmall) {
 TEST(Snapshot, KeepsTheLastStateAndMergesInTimeOrder) {
   SnapshotObserver<2> first, second;
   std::vector<V2> pos{V2(1, 2), V2(3, 4)}, vel{V2(5, 6), V2(7, 8)};
-  first.end_batch({1.0, 10.0, pos, vel}, {1.0, 0, 0, 0.0});
+  first.end_batch({1.0, 10.0, pos, vel}, {1.0, 0, 0});
   pos[0] = V2(9, 9);
-  first.end_batch({2.0, 10.0, pos, vel}, {1.0, 0, 0, 0.0});
+  first.end_batch({2.0, 10.0, pos, vel}, {1.0, 0, 0});
   Report r = report_of(first);
   EXPECT_EQ(r.arrays.at("snapshot_x"), (std::vector<double>{9, 3}));
   EXPECT_EQ(r.arrays.at("snapshot_vy"), (std::vector<double>{6, 8}));
   EXPECT_EQ(r.arrays.at("snapshot_time"), (std::vector<double>{2.0}));
   EXPECT_TRUE(r.series.empty());
-  second.end_batch({3.0, 10.0, vel, pos}, {1.0, 0, 0, 0.0});
+  second.end_batch({3.0, 10.0, vel, pos}, {1.0, 0, 0});
   first.merge(second);
   r = report_of(first);
   EXPECT_EQ(r.arrays.at("snapshot_x"), (std::vector<double>{5, 7}));
@@ -1040,7 +1040,7 @@ TEST(ThreeDimensions, CellListFindsEveryClosePair) {
   const StateView<3> s{0.0, L, pos, vel};
   obs.begin_batch(s);
   obs.on_sample(s);
-  obs.end_batch(s, {1.0, 0, 0, 0.0});
+  obs.end_batch(s, {1.0, 0, 0});
   Report r;
   obs.report(r);
   std::vector<double> expected(150, 0.0);

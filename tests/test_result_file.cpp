@@ -188,11 +188,12 @@ void expect_same_points(const std::vector<PointResult>& a, const std::vector<Poi
       EXPECT_EQ(ra.outcome.error, rb.outcome.error);
       if (compare_performance) {
         EXPECT_EQ(ra.outcome.wall_seconds, rb.outcome.wall_seconds);
-        expect_same_series(ra.outcome.report.series, rb.outcome.report.series, where);
+        EXPECT_EQ(ra.outcome.production_wall_seconds, rb.outcome.production_wall_seconds);
       }
+      expect_same_series(ra.outcome.report.series, rb.outcome.report.series, where);
       expect_same_series(ra.outcome.report.arrays, rb.outcome.report.arrays, where + " arrays");
     }
-    if (compare_performance) expect_same_series(a[p].merged.series, b[p].merged.series, where);
+    expect_same_series(a[p].merged.series, b[p].merged.series, where);
     expect_same_series(a[p].merged.arrays, b[p].merged.arrays, where + " arrays");
     EXPECT_EQ(a[p].merged.histograms, b[p].merged.histograms) << where;
     EXPECT_EQ(a[p].merged.notes, b[p].merged.notes) << where;
@@ -217,7 +218,7 @@ int merge(const std::vector<std::string>& args, std::string* err = nullptr) {
 }
 
 // The series/observables datasets of a file, by path, for file-to-file comparisons.
-std::map<std::string, std::vector<double>> numeric_datasets(const std::string& path, bool skip_performance) {
+std::map<std::string, std::vector<double>> numeric_datasets(const std::string& path) {
   std::map<std::string, std::vector<double>> out;
   const h5::File f = h5::File::open_read_only(path);
   const h5::Group points = f.open_group("points");
@@ -228,8 +229,7 @@ std::map<std::string, std::vector<double>> numeric_datasets(const std::string& p
       const h5::Group s = w == "observables" ? g.open_group("observables")
                                              : g.open_group("replicas").open_group("series");
       for (const auto& name : s.children())
-        if (!(skip_performance && is_performance_series(name)))
-          out[pn + "/" + w + "/" + name] = s.open_dataset(name).read<double>();
+        out[pn + "/" + w + "/" + name] = s.open_dataset(name).read<double>();
     }
   }
   return out;
@@ -471,7 +471,7 @@ TEST(Merge, DisjointReplicasEqualOneRun) {
     expect_same_points(whole, merged);
     EXPECT_EQ(summary_json(merged), summary_json(whole));
     EXPECT_EQ(summary_table(merged), summary_table(whole));
-    expect_same_datasets(numeric_datasets(tmp.file("merged.h5"), false), numeric_datasets(tmp.file("whole.h5"), false));
+    expect_same_datasets(numeric_datasets(tmp.file("merged.h5")), numeric_datasets(tmp.file("whole.h5")));
     EXPECT_EQ(params.replicas_per_point, 4);
     EXPECT_EQ(params.first_replica, 0);
     EXPECT_EQ(params.options.at("alpha"), "0.7,0.95");
@@ -641,9 +641,7 @@ TEST(Parallel, CollectiveWriteEqualsSerialWrite) {
   for (auto& pt : points) {
     for (auto& row : pt.replicas) {
       row.outcome.wall_seconds = 1.0 + row.replica;
-      for (auto& [name, values] : row.outcome.report.series)
-        if (is_performance_series(name))
-          for (auto& v : values) v = 1e6 + row.replica;
+      row.outcome.production_wall_seconds = 0.5 + row.replica;
     }
     merge_replicas(pt);
   }
@@ -655,7 +653,7 @@ TEST(Parallel, CollectiveWriteEqualsSerialWrite) {
   EXPECT_TRUE(fs::exists(path));  // on every rank, as soon as the write returns
   if (rank == 0) {
     write_result_file(MPI_COMM_SELF, shared.file("serial.h5"), cfg, points);
-    expect_same_datasets(numeric_datasets(path, false), numeric_datasets(shared.file("serial.h5"), false));
+    expect_same_datasets(numeric_datasets(path), numeric_datasets(shared.file("serial.h5")));
     RunConfigParams params;
     expect_same_points(points, read_result_file(path, params));
   }

@@ -41,7 +41,7 @@ struct BatchInfo {
   double duration;             // simulated time of the batch
   std::uint64_t collisions;    // pair collisions in the batch
   std::uint64_t kicks;         // synchronous kicks (or Poisson kicks / N) in the batch
-  double wall_seconds;         // wall-clock time spent on the batch
+  // (No wall-clock time: observers measure the physics; the replica measures the machine.)
 };
 
 // Histogram with uniform bins on [lo, hi); values outside are counted in underflow/overflow.

@@ -30,8 +30,16 @@ struct PointResult {
   std::uint64_t collisions() const;
 };
 
-// Series names that measure the machine, not the physics: excluded from reproducibility checks.
-bool is_performance_series(const std::string& name);
+// What the point cost on this machine (never part of the physics results): production
+// collisions per second of production wall-clock time, and wall-clock ns per particle-kick,
+// over all replicas (sums of collisions, kicks and wall seconds, then the ratio).
+struct PointPerformance {
+  double wall_seconds = 0.0;             // equilibration + production, summed over replicas
+  double production_wall_seconds = 0.0;  // production batches, summed over replicas
+  double collisions_per_second = 0.0;    // NaN without production time
+  double ns_per_particle_kick = 0.0;     // NaN without kicks
+};
+PointPerformance point_performance(const PointResult& point);
 
 // Merges the replicas' reports in replica order (floating-point sums in a fixed order, so the
 // result never depends on which rank ran which replica).

@@ -41,6 +41,7 @@ struct ReplicaOutcome {
   std::uint64_t kicks = 0;              // production kicks (synchronous, or Poisson / N)
   double simulated_time = 0.0;          // production duration
   double wall_seconds = 0.0;            // equilibration + production (summed over restarts)
+  double production_wall_seconds = 0.0; // the production batches alone (summed over restarts)
   std::uint64_t windows = 0;            // prediction windows
   std::uint64_t cell_crossings = 0;
   std::size_t engine_bytes = 0;         // engine memory at the end

@@ -55,6 +55,7 @@ inline Report read_report(ByteReader& rd) {
 inline void write_outcome(ByteWriter& w, const ReplicaOutcome& o) {
   write_report(w, o.report);
   w.put(o.collisions); w.put(o.kicks); w.put(o.simulated_time); w.put(o.wall_seconds);
+  w.put(o.production_wall_seconds);
   w.put(o.cell_crossings); w.put(o.windows); w.put<std::uint64_t>(o.engine_bytes);
   w.put<std::uint8_t>(o.failed ? 1 : 0);
   w.put_string(o.error);
@@ -65,6 +66,7 @@ inline ReplicaOutcome read_outcome(ByteReader& rd) {
   o.report = read_report(rd);
   o.collisions = rd.get<std::uint64_t>(); o.kicks = rd.get<std::uint64_t>();
   o.simulated_time = rd.get<double>(); o.wall_seconds = rd.get<double>();
+  o.production_wall_seconds = rd.get<double>();
   o.cell_crossings = rd.get<std::uint64_t>(); o.windows = rd.get<std::uint64_t>();
   o.engine_bytes = rd.get<std::uint64_t>();
   o.failed = rd.get<std::uint8_t>() != 0;

@@ -52,9 +52,6 @@ def model_values(alpha, phi, d):
     v["omega_over_omegaE_T"] = w / math.sqrt(T)
     v["Z"] = float(kt.Z_E(alpha, phi, d)) * (1.0 + 0.03 * e)
     v["a2"] = a2t + 0.05 * e ** 2
-    if driven:
-        v["collisions_per_second"] = 4.0e5
-        v["ns_per_particle_kick"] = 150.0
     B = {}
     for n in range(5):
         for m in range(5):
@@ -96,8 +93,6 @@ def model_values(alpha, phi, d):
 def _noise_scale(name, value):
     if name.startswith("B_0") or name.startswith("b_0") or name == "chi_minus":
         return 0.05 * abs(value) + 0.01
-    if name in ("collisions_per_second", "ns_per_particle_kick"):
-        return 0.02 * abs(value)
     return 0.01 * abs(value) + 0.002
 
 
@@ -217,7 +212,7 @@ def make_fake_result(path, alphas=(0.0, 0.1, 0.3, 0.5, 0.7, 0.9, 1.0), phis=(0.0
     """g(r) & co. and the snapshots (at the largest phi) in replicas/arrays, as kickgas writes them."""
     rng = np.random.default_rng(seed)
     thermo = ["T", "omega", "T_over_TE", "omega_over_omegaE", "omega_over_omegaE_T", "Z",
-              "energy_balance", "a2", "collisions_per_second", "ns_per_particle_kick"]
+              "energy_balance", "a2"]
     with h5py.File(path, "w") as f:
         h = f.create_group("h5md")
         h.attrs["version"] = np.array([1, 1], np.int32)
@@ -266,8 +261,11 @@ def make_fake_result(path, alphas=(0.0, 0.1, 0.3, 0.5, 0.7, 0.9, 1.0), phis=(0.0
                 rep.create_dataset("collisions", data=np.full(replicas, coll_per_replica, np.uint64))
                 rep.create_dataset("kicks", data=np.full(replicas, int(coll_per_replica * 2 * K / N), np.uint64))
                 rep.create_dataset("simulated_time", data=np.full(replicas, 200.0 * 2 / (vals["omega"])))
-                rep.create_dataset("wall_seconds", data=np.full(replicas, coll_per_replica / 4.0e5))
                 rep.create_dataset("failed", data=np.zeros(replicas, np.int64))
+                perf = g.create_group("performance")
+                perf.create_dataset("wall_seconds", data=np.full(replicas, coll_per_replica / 4.0e5))
+                perf.create_dataset("production_wall_seconds", data=np.full(replicas, coll_per_replica / 4.0e5))
+                perf.create_dataset("collisions_per_second", data=np.full(replicas, 4.0e5))
                 ser = rep.create_group("series")
                 obs = g.create_group("observables")
                 for name, mean in vals.items():

@@ -90,10 +90,6 @@ class ThermoObserver : public SeriesObserver<D, ThermoObserver<D>> {
     this->push("omega_over_omegaE_T", omega / (ref_.omega_E * std::sqrt(T)));
     this->push("Z", 1.0 + virial_ / (D * n * T * b.duration));
     if (samples_ > 0) this->push("a2", a2_sum_ / static_cast<double>(samples_));
-    if (b.wall_seconds > 0.0) {
-      this->push("collisions_per_second", static_cast<double>(b.collisions) / b.wall_seconds);
-      if (b.kicks > 0) this->push("ns_per_particle_kick", 1e9 * b.wall_seconds / (n * static_cast<double>(b.kicks)));
-    }
   }
 
  private:
