@@ -25,6 +25,34 @@ std::vector<std::string> parse_names(const std::string& text) {
   return out;
 }
 
+// Frames are held in memory until the result file is written, on every rank (the outcomes are
+// gathered): the estimate, at T = T_E, is refused above kTrajectoryByteLimit.
+constexpr double kTrajectoryByteLimit = 1024.0 * 1024.0 * 1024.0;
+
+void require_trajectory_fits(const RunConfig& cfg) {
+  const RunControl& c = cfg.control;
+  const double x = c.trajectory_interval;
+  std::ostringstream allowed;
+  allowed << "0 (off) or >= --sample-interval (" << c.sample_interval << "): frames are taken at the static samples";
+  require("trajectory-interval", x, std::isfinite(x) && (x == 0.0 || x >= c.sample_interval), allowed.str());
+  if (x == 0.0 && c.snapshot_times.empty()) return;
+  if (x > 0.0 && !cfg.target_stderr.empty())
+    throw UsageError("--trajectory-interval with --target-stderr: the number of replicas, and so the trajectory's memory, is not known "
+                     "in advance; run the trajectory with a fixed --replicas");
+  // A production of c collisions per particle lasts about 2c Enskog mean free times at T = T_E.
+  const double frames = (x > 0.0 ? std::floor(2.0 * c.production / x) + 1.0 : 0.0) +
+                        static_cast<double>(c.snapshot_times.size());
+  const double bytes = frames * cfg.model.N * cfg.model.dim * 2.0 * sizeof(double) * cfg.replicas * cfg.points();
+  if (bytes > kTrajectoryByteLimit) {
+    std::ostringstream msg;
+    msg << "--trajectory-interval " << x << ": about " << frames << " frames of " << cfg.model.N
+        << " particles for " << cfg.replicas * cfg.points() << " replica(s) need about " << bytes / 1048576.0
+        << " MiB, held in memory on every rank; allowed at most " << kTrajectoryByteLimit / 1048576.0
+        << " MiB: raise the interval or run fewer replicas, points or particles";
+    throw UsageError(msg.str());
+  }
+}
+
 }  // namespace
 
 ModelParams RunConfig::point_model(int p) const {
@@ -60,7 +88,8 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
     ("batches", po::value(&cfg.control.batches)->default_value(16), "batches per replica for the error bars; 2 <= B <= 100000")
     ("sample-interval", po::value(&cfg.control.sample_interval)->default_value(1.0), "static samples every this many Enskog mean free times; > 0 (with synchronous kicks offset by half a kick interval, so they fall between kicks)")
     ("observables", po::value(&observables)->default_value(""), "optional observables, comma-separated: velocity, rates, moments, collisional, structure, recollisions, snapshot (docs/observables.md)")
-    ("snapshot-times", po::value(&snapshot_times)->default_value(""), "snapshot observable: also take snapshots at these times, Enskog mean free times after the production start, comma-separated, increasing, >= 0")
+    ("snapshot-times", po::value(&snapshot_times)->default_value(""), "H5MD frames of every particle at these times, Enskog mean free times after the production start, comma-separated, increasing, >= 0 (docs/output-format.md, Particles)")
+    ("trajectory-interval", po::value(&cfg.control.trajectory_interval)->default_value(0.0), "H5MD frames of every particle every this many Enskog mean free times of the production run (0: off); 0 or >= --sample-interval (docs/output-format.md, Particles)")
     ("cell-side", po::value(&cfg.control.min_cell_side)->default_value(1.0), "engine tuning: smallest cell side, sigma; 1 <= x <= 10")
     ("max-cells-per-particle", po::value(&cfg.control.max_cells_per_particle)->default_value(4.0), "engine tuning: cap on cells / N at low density; 0.1 <= x <= 100")
     ("pair-list-skin", po::value(&cfg.control.pair_list_skin)->default_value(0.5), "engine tuning: Verlet-list skin for frequent synchronous kicks, sigma (used when sqrt(2) dt <= skin / 20); 0 (off) <= x <= 2")
@@ -163,6 +192,7 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
               c.snapshot_times[k] >= 0.0 && (k == 0 || c.snapshot_times[k] > c.snapshot_times[k - 1]),
               "increasing times >= 0");
   }
+  require_trajectory_fits(cfg);
   c.observables = parse_names(observables);
   const auto known = optional_observable_names();
   for (const auto& name : c.observables) {

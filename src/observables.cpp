@@ -8,6 +8,7 @@
 #include "kickgas/observables/registry.hpp"
 #include "kickgas/observables/snapshot.hpp"
 #include "kickgas/observables/structure.hpp"
+#include "kickgas/observables/trajectory.hpp"
 #include "kickgas/observables/velocity.hpp"
 
 namespace kickgas {
@@ -26,7 +27,7 @@ std::unique_ptr<Observer<D>> make_optional(const std::string& name, const Observ
   if (name == "collisional") return std::make_unique<CollisionalObserver<D>>(ctx);
   if (name == "structure") return std::make_unique<StructureObserver<D>>(ctx);
   if (name == "recollisions") return std::make_unique<RecollisionObserver<D>>(ctx.model.N);
-  if (name == "snapshot") return std::make_unique<SnapshotObserver<D>>(ctx.snapshot_times);
+  if (name == "snapshot") return std::make_unique<SnapshotObserver<D>>();
   throw std::invalid_argument("unknown observable '" + name + "'");
 }
 
@@ -44,6 +45,8 @@ std::vector<std::unique_ptr<Observer<D>>> make_observers(const std::vector<std::
     out.push_back(make_optional<D>(name, ctx));
     made.push_back(name);
   }
+  if (ctx.trajectory_interval > 0.0 || !ctx.snapshot_times.empty())
+    out.push_back(std::make_unique<TrajectoryObserver<D>>(ctx.trajectory_interval, ctx.snapshot_times));
   return out;
 }
 

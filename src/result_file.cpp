@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "kickgas/h5io.hpp"
+#include "kickgas/observables/trajectory.hpp"
 
 namespace kickgas {
 
@@ -79,7 +80,8 @@ void write_ragged(const h5::Group& replicas, const std::string& values_group, co
                   std::map<std::string, std::vector<double>> Report::*member) {
   std::set<std::string> names;
   for (const auto& row : pt.replicas)
-    for (const auto& [name, values] : row.outcome.report.*member) names.insert(name);
+    for (const auto& [name, values] : row.outcome.report.*member)
+      if (!is_frame_array(name)) names.insert(name);  // frames: write_particles
   const h5::Group vg = replicas.create_group(values_group);
   const h5::Group lg = replicas.create_group(lengths_group);
   auto find = [&](const ReplicaRow& row, const std::string& name) -> const std::vector<double>* {
@@ -222,6 +224,114 @@ void write_point(const h5::Group& points_group, std::size_t position, const Poin
       const h5::Dataset e = hg.create_dataset<double>("edges", {bins + 1});
       write_from_rank0<double>(e, edges, rank, xfer);
     }
+  }
+}
+
+// ----------------------------------------------------------------------------- H5MD particles
+
+// The particles group of replica `replica` of point `position` (docs/output-format.md).
+std::string particles_group_name(std::size_t position, int replica) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "point_%03zu_replica_%04d", position, replica);
+  return buf;
+}
+
+// Frames of one replica as H5MD time series: D-component values per particle.
+struct Frames {
+  const std::vector<double>* time = nullptr;
+  const std::vector<double>* step = nullptr;
+  const std::vector<double>* position = nullptr;
+  const std::vector<double>* velocity = nullptr;
+};
+
+Frames frames_of(const Report& r) {
+  auto find = [&](const char* name) -> const std::vector<double>* {
+    auto it = r.arrays.find(name);
+    return it == r.arrays.end() ? nullptr : &it->second;
+  };
+  return {find(kFrameTime), find(kFrameStep), find(kFramePosition), find(kFrameVelocity)};
+}
+
+// One H5MD time-dependent element: value [F, ...], step int64 [F], time double [F]. The owning
+// rank writes, the others take part with empty selections.
+void write_element(const h5::Group& parent, const std::string& name, std::vector<hsize_t> value_dims,
+                   const std::vector<double>& values, const std::vector<double>& time,
+                   const std::vector<double>& step, const char* value_unit, bool mine, h5::Transfer& xfer) {
+  const h5::Group e = parent.create_group(name);
+  const h5::Dataset v = e.create_dataset<double>("value", value_dims);
+  v.write_attribute<std::string>("reduced_unit", value_unit);
+  const h5::Dataset s = e.create_dataset<std::int64_t>("step", {time.size()});
+  const h5::Dataset t = e.create_dataset<double>("time", {time.size()});
+  t.write_attribute<std::string>("reduced_unit", "tau");
+  if (mine) {
+    std::vector<std::int64_t> steps(step.begin(), step.end());
+    v.write_all<double>(values, xfer);
+    s.write_all<std::int64_t>(steps, xfer);
+    t.write_all<double>(time, xfer);
+  } else {
+    v.write_none<double>(xfer);
+    s.write_none<std::int64_t>(xfer);
+    t.write_none<double>(xfer);
+  }
+}
+
+// /particles: one H5MD particles group per replica that has frames (observables/trajectory.hpp).
+// Every rank creates every group and dataset; the rank that ran the replica writes its data.
+void write_particles(const h5::File& f, const std::vector<PointResult>& points, int rank, int ranks,
+                     h5::Transfer& xfer) {
+  bool any = false;
+  for (const auto& pt : points)
+    for (const auto& row : pt.replicas) any = any || frames_of(row.outcome.report).time != nullptr;
+  if (!any) return;
+  const h5::Group particles = f.create_group("particles");
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    const PointResult& pt = points[p];
+    const auto D = static_cast<hsize_t>(pt.model.dim);
+    const auto N = static_cast<hsize_t>(pt.model.N);
+    const std::vector<hsize_t> mine = my_rows(pt, rank, ranks);
+    for (std::size_t k = 0; k < pt.replicas.size(); ++k) {
+      const ReplicaRow& row = pt.replicas[k];
+      const Frames fr = frames_of(row.outcome.report);
+      if (!fr.time) continue;
+      const hsize_t F = fr.time->size();
+      if (!fr.step || !fr.position || !fr.velocity || fr.step->size() != F || fr.position->size() != F * N * D ||
+          fr.velocity->size() != F * N * D)
+        throw std::logic_error("replica " + std::to_string(row.replica) + " of " + point_name(p) +
+                               ": frame arrays of inconsistent sizes");
+      const bool owner = std::find(mine.begin(), mine.end(), k) != mine.end();
+      const h5::Group g = particles.create_group(particles_group_name(p, row.replica));
+      g.write_attribute<std::string>("point", "/points/" + point_name(p));
+      g.write_attribute<std::int64_t>("replica", row.replica);
+      {
+        const h5::Group box = g.create_group("box");
+        box.write_attribute<std::int64_t>("dimension", static_cast<std::int64_t>(D));
+        box.write_attribute<std::vector<std::string>>("boundary", std::vector<std::string>(D, "periodic"));
+        // The edge vectors as the rows of a D x D matrix per frame (H5MD's triclinic form, which
+        // MDAnalysis reads; the box is the cube of side L).
+        std::vector<double> edges(F * D * D, 0.0);
+        for (hsize_t t = 0; t < F; ++t)
+          for (hsize_t a = 0; a < D; ++a) edges[(t * D + a) * D + a] = pt.units.box_length;
+        write_element(box, "edges", {F, D, D}, edges, *fr.time, *fr.step, "sigma", owner, xfer);
+      }
+      write_element(g, "position", {F, N, D}, *fr.position, *fr.time, *fr.step, "sigma", owner, xfer);
+      write_element(g, "velocity", {F, N, D}, *fr.velocity, *fr.time, *fr.step, "sigma/tau", owner, xfer);
+    }
+  }
+}
+
+// The frames of point `position`'s replicas from /particles, into their Report.arrays.
+void read_particles(const h5::Group& particles, int position, PointResult& pt) {
+  for (auto& row : pt.replicas) {
+    const std::string name = particles_group_name(static_cast<std::size_t>(position), row.replica);
+    if (!particles.has_group(name)) continue;
+    const h5::Group g = particles.open_group(name);
+    auto& arrays = row.outcome.report.arrays;
+    const h5::Group pos = g.open_group("position");
+    arrays[kFrameTime] = pos.open_dataset("time").read<double>();
+    const auto steps = pos.open_dataset("step").read<std::int64_t>();
+    arrays[kFrameStep].assign(steps.begin(), steps.end());
+    arrays[kFramePosition] = pos.open_dataset("value").read<double>();
+    arrays[kFrameVelocity] = g.open_group("velocity").open_dataset("value").read<double>();
   }
 }
 
@@ -476,6 +586,7 @@ ResultFileStats write_result_file(MPI_Comm comm, const std::string& path, const 
       const h5::Group pg = f.create_group("points");
       for (std::size_t p = 0; p < points.size(); ++p) write_point(pg, p, points[p], streams[p], rank, ranks, xfer);
     }
+    write_particles(f, points, rank, ranks, xfer);
     f.close();
   } catch (...) {
     std::error_code ec;
@@ -554,6 +665,7 @@ std::vector<PointResult> read_result_file(const std::string& path, RunConfigPara
     for (const auto& [n, name] : names) {
       streams.emplace_back();
       points.push_back(read_point(points_group.open_group(name), n, params, streams.back()));
+      if (f.has_group("particles")) read_particles(f.open_group("particles"), n, points.back());
     }
     if (streams_out) *streams_out = std::move(streams);
     return points;

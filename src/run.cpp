@@ -104,7 +104,7 @@ class ReplicaImpl final : public Replica::Impl {
       : model_(model), control_(control), units_(derive_units(model)),
         guard_(make_collapse_guard<D>(control.guard, model.alpha, model.N, key)),
         engine_(initial_engine<D>(model, control, key, guard_.get())) {
-    ObserverContext ctx{model, units_, {}};
+    ObserverContext ctx{model, units_, {}, control.trajectory_interval / units_.omega_E};
     for (double t : control.snapshot_times) ctx.snapshot_times.push_back(t / units_.omega_E);
     observers_ = make_observers<D>(control.observables, ctx);
     eq_target_ = equilibration_collisions(model, control);

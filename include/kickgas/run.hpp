@@ -25,7 +25,8 @@ struct RunControl {
   double max_cells_per_particle = 4.0;
   double pair_list_skin = 0.5;           // frequent synchronous kicks: Verlet-list skin, sigma (0: off)
   GuardParams guard;                     // collapse guard (none by default)
-  std::vector<double> snapshot_times;    // snapshot observer: Enskog mean free times after production start
+  std::vector<double> snapshot_times;    // trajectory frames at these Enskog mean free times after production start
+  double trajectory_interval = 0.0;      // trajectory frames every this many Enskog mean free times (0: none)
   int collapse_burst_limit = 20000;      // watchdog (see EngineConfig)
 };
 

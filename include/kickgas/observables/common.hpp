@@ -17,7 +17,8 @@ namespace kickgas {
 struct ObserverContext {
   ModelParams model;
   DerivedUnits units;
-  std::vector<double> snapshot_times;  // snapshot: times after the production start (time units)
+  std::vector<double> snapshot_times;  // trajectory: frames at these times after the production start (time units)
+  double trajectory_interval = 0.0;    // trajectory: frames every this many time units (0: none)
 };
 
 namespace obs {

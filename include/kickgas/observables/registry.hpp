@@ -22,7 +22,9 @@ namespace kickgas {
 //   snapshot      final positions and velocities               (observables/snapshot.hpp)
 std::vector<std::string> optional_observable_names();
 
-// thermo first, then the named observers in the order asked for (a repeated name counts once).
+// thermo first, then the named observers in the order asked for (a repeated name counts once),
+// then "trajectory" (observables/trajectory.hpp) when the context asks for frames
+// (--trajectory-interval, --snapshot-times).
 // Throws std::invalid_argument for an unknown name.
 template <int D>
 std::vector<std::unique_ptr<Observer<D>>> make_observers(const std::vector<std::string>& names,
