@@ -319,7 +319,8 @@ void write_particles(const h5::File& f, const std::vector<PointResult>& points, 
   }
 }
 
-// The frames of point `position`'s replicas from /particles, into their Report.arrays.
+// The frames of point `position`'s replicas from /particles, into their Report.arrays (and the
+// point's merged report, as in a run).
 void read_particles(const h5::Group& particles, int position, PointResult& pt) {
   for (auto& row : pt.replicas) {
     const std::string name = particles_group_name(static_cast<std::size_t>(position), row.replica);
@@ -332,6 +333,10 @@ void read_particles(const h5::Group& particles, int position, PointResult& pt) {
     arrays[kFrameStep].assign(steps.begin(), steps.end());
     arrays[kFramePosition] = pos.open_dataset("value").read<double>();
     arrays[kFrameVelocity] = g.open_group("velocity").open_dataset("value").read<double>();
+    for (const char* frame_array : {kFrameTime, kFrameStep, kFramePosition, kFrameVelocity}) {
+      auto& merged = pt.merged.arrays[frame_array];
+      merged.insert(merged.end(), arrays[frame_array].begin(), arrays[frame_array].end());
+    }
   }
 }
 

@@ -16,6 +16,7 @@
 #include "kickgas/observables/registry.hpp"
 #include "kickgas/observables/snapshot.hpp"
 #include "kickgas/observables/structure.hpp"
+#include "kickgas/observables/trajectory.hpp"
 #include "kickgas/observables/velocity.hpp"
 #include "kickgas/results.hpp"
 #include "kickgas/run.hpp"
@@ -953,6 +954,80 @@ TEST(Snapshot, KeepsTheLastStateAndMergesInTimeOrder) {
   EXPECT_EQ(both.arrays.at("snapshot_x").size(), 4u);
   // Nothing taken, nothing reported.
   EXPECT_TRUE(report_of(SnapshotObserver<2>()).arrays.empty());
+}
+
+// Frames at the first synchronised state at or after 0, X, 2X, ... and each requested time, one per
+// state; positions wrapped into [0, L); step = collisions since the production start.
+TEST(Trajectory, FramesAtDueStatesWrappedAndCounted) {
+  TrajectoryObserver<2> obs(1.0, {0.25, 2.5});
+  const double L = 10.0;
+  std::vector<V2> pos{V2(1, 2), V2(-0.5, 10.25)}, vel{V2(5, 6), V2(7, 8)};
+  const CollisionRecord<2> rec{};
+  obs.begin_batch({100.0, L, pos, vel});  // production start: t = 0, due (0)
+  obs.on_collision(rec);
+  obs.on_sample({100.3, L, pos, vel});     // t = 0.3: due (0.25)
+  obs.on_sample({100.6, L, pos, vel});     // t = 0.6: nothing due
+  obs.on_collision(rec);
+  obs.on_collision(rec);
+  obs.on_sample({103.1, L, pos, vel});     // t = 3.1: covers 1, 2, 2.5 and 3 in one frame
+  obs.end_batch({103.1, L, pos, vel}, {3.1, 3, 0, 0.0});  // the same state: nothing due
+  const Report r = report_of(obs);
+  ASSERT_EQ(r.arrays.at(kFrameTime).size(), 3u);
+  EXPECT_NEAR(r.arrays.at(kFrameTime)[0], 0.0, 1e-12);
+  EXPECT_NEAR(r.arrays.at(kFrameTime)[1], 0.3, 1e-12);
+  EXPECT_NEAR(r.arrays.at(kFrameTime)[2], 3.1, 1e-12);
+  EXPECT_EQ(r.arrays.at(kFrameStep), (std::vector<double>{0, 1, 3}));
+  const auto& x = r.arrays.at(kFramePosition);
+  ASSERT_EQ(x.size(), 3u * 2u * 2u);
+  EXPECT_EQ(x[0], 1.0);
+  EXPECT_EQ(x[1], 2.0);
+  EXPECT_EQ(x[2], 9.5);    // -0.5 wrapped
+  EXPECT_EQ(x[3], 0.25);   // 10.25 wrapped
+  for (double v : x) EXPECT_TRUE(v >= 0.0 && v < L);
+  EXPECT_EQ(r.arrays.at(kFrameVelocity)[2], 7.0);
+  EXPECT_TRUE(is_frame_array(kFramePosition));
+  EXPECT_FALSE(is_frame_array("snapshot_x"));
+  // Nothing asked for, nothing taken.
+  TrajectoryObserver<2> none(0.0, {});
+  none.begin_batch({0.0, L, pos, vel});
+  EXPECT_TRUE(report_of(none).arrays.empty());
+}
+
+// A checkpoint at a batch boundary continues exactly; a later part merged after an earlier one
+// follows it.
+TEST(Trajectory, SavedStateContinuesAndMergeAppends) {
+  const double L = 10.0;
+  std::vector<V2> pos{V2(1, 2)}, vel{V2(3, 4)};
+  const CollisionRecord<2> rec{};
+  auto first_batch = [&](TrajectoryObserver<2>& o) {
+    o.begin_batch({0.0, L, pos, vel});
+    o.on_collision(rec);
+    o.on_sample({1.0, L, pos, vel});
+    o.end_batch({1.5, L, pos, vel}, {1.5, 1, 0, 0.0});
+  };
+  auto second_batch = [&](TrajectoryObserver<2>& o) {
+    o.begin_batch({1.5, L, pos, vel});
+    o.on_collision(rec);
+    o.on_sample({2.0, L, pos, vel});
+    o.end_batch({3.0, L, pos, vel}, {1.5, 1, 0, 0.0});
+  };
+  TrajectoryObserver<2> straight(1.0, {}), before(1.0, {}), after(1.0, {});
+  first_batch(straight);
+  second_batch(straight);
+  first_batch(before);
+  ByteWriter w;
+  before.save_state(w);
+  ByteReader rd(w.bytes.data(), w.bytes.size());
+  after.load_state(rd);
+  EXPECT_TRUE(rd.done());
+  second_batch(after);
+  EXPECT_EQ(report_of(after).arrays, report_of(straight).arrays);
+  EXPECT_EQ(report_of(straight).arrays.at(kFrameStep), (std::vector<double>{0, 1, 2, 2}));
+  TrajectoryObserver<2> merged(1.0, {}), later(1.0, {});
+  first_batch(merged);
+  second_batch(later);
+  merged.merge(later);
+  EXPECT_EQ(report_of(merged).arrays.at(kFrameTime).size(), 2u + 2u);
 }
 
 // ---- Finite-N references -----------------------------------------------------------------------

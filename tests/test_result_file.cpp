@@ -250,7 +250,7 @@ void expect_same_datasets(const std::map<std::string, std::vector<double>>& a,
 
 TEST(ResultFile, RoundTripRestoresEveryReplicaAndTheSummaries) {
   const Scratch tmp;
-  const RunConfig cfg = make_config({{"replicas", "3"}});
+  const RunConfig cfg = make_config({{"replicas", "3"}, {"trajectory-interval", "4"}, {"snapshot-times", "1"}});
   auto points = run_points(cfg);
   add_awkward_cases(points);
   const std::string path = tmp.file("run.h5");
@@ -445,7 +445,8 @@ TEST(ResultFile, SummaryStatesK) {
 
 TEST(Merge, DisjointReplicasEqualOneRun) {
   const Scratch tmp;
-  const RunConfig whole_cfg = make_config({{"replicas", "4"}});
+  // With frames: the merged file keeps every replica's particles group, renamed by its position.
+  const RunConfig whole_cfg = make_config({{"replicas", "4"}, {"trajectory-interval", "4"}});
   auto whole = run_points(whole_cfg);
   Histogram h(0.0, 1.0, 4);
   for (auto& pt : whole) {  // per-replica histograms, so that the sums are tested
@@ -457,8 +458,9 @@ TEST(Merge, DisjointReplicasEqualOneRun) {
     merge_replicas(pt);
   }
   write_result_file(MPI_COMM_SELF, tmp.file("whole.h5"), whole_cfg, whole);
-  write_result_file(MPI_COMM_SELF, tmp.file("a.h5"), make_config({{"replicas", "2"}}), slice(whole, 0, 2));
-  write_result_file(MPI_COMM_SELF, tmp.file("b.h5"), make_config({{"replicas", "2"}, {"first-replica", "2"}}),
+  write_result_file(MPI_COMM_SELF, tmp.file("a.h5"), make_config({{"replicas", "2"}, {"trajectory-interval", "4"}}),
+                    slice(whole, 0, 2));
+  write_result_file(MPI_COMM_SELF, tmp.file("b.h5"), make_config({{"replicas", "2"}, {"first-replica", "2"}, {"trajectory-interval", "4"}}),
                     slice(whole, 2, 2));
 
   for (const auto& order : {std::vector<std::string>{"a.h5", "b.h5"}, std::vector<std::string>{"b.h5", "a.h5"}}) {
@@ -634,7 +636,7 @@ TEST(H5io, RowSelectionsOfAnyShape) {
 TEST(Parallel, CollectiveWriteEqualsSerialWrite) {
   const Scratch shared(true);
   const int ranks = world_size(), rank = world_rank();
-  const RunConfig cfg = make_config({{"replicas", "5"}});
+  const RunConfig cfg = make_config({{"replicas", "5"}, {"trajectory-interval", "3"}});
   auto points = run_points(cfg, ranks);
   // Every rank must hold the same outcomes (the driver allgathers them); the ranks measured their
   // own wall times here, so replace those by values every rank agrees on.
