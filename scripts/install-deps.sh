@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libboost-program-options-dev
   libgtest-dev librandom123-dev nlohmann-json3-dev
   python3-h5py python3-numpy python3-matplotlib
+  python3-mdanalysis ffmpeg
 )
 if [ "${KICKGAS_WITH_SLURM:-0}" = 1 ]; then
   packages+=(slurm-wlm munge)

@@ -84,3 +84,11 @@ endforeach()
 # Error bars: the batch-correlation verdict on synthetic series and the coverage of the energy
 # balance's error bar over independent short runs (BatchCheck.*, CoverageFast.* also in CI).
 kickgas_test(test_coverage SOURCES test_coverage.cpp LABEL physics FAST_FILTER "BatchCheck.*:CoverageFast.*")
+
+# H5MD particles groups and the movie (docs/output-format.md "Particles", docs/analysis.md "Movie"):
+# MDAnalysis reads a 3D trajectory, the 2D layout against H5MD 1.1 with h5py (1 vs 2 ranks, merge),
+# a few movie frames, bad input. One ctest per part of tests/particles_test.sh, each a few seconds.
+foreach(part mdanalysis layout movie badinput)
+  add_test(NAME particles_${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/particles_test.sh $<TARGET_FILE:kickgas> ${part})
+  set_tests_properties(particles_${part} PROPERTIES LABELS "fast" TIMEOUT 120)
+endforeach()

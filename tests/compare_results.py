@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Compares the /points groups of two kickgas result files bit for bit.
+"""Compares the /points and /particles groups of two kickgas result files bit for bit.
 
 Datasets that measure the machine (wall-clock times, collisions per second, ns per
 particle-kick, engine memory) are skipped; every other dataset and attribute must be identical.
@@ -31,22 +31,28 @@ def same(a, b):
 def main(left, right):
     problems = []
     with h5py.File(left, "r") as fa, h5py.File(right, "r") as fb:
-        names_a, names_b = set(), set()
-        fa["points"].visit(lambda n: names_a.add(n))
-        fb["points"].visit(lambda n: names_b.add(n))
-        for n in sorted(names_a ^ names_b):
-            problems.append(f"only in one file: /points/{n}")
-        for n in sorted(names_a & names_b):
-            if skipped(n):
+        for top in ("points", "particles"):
+            if top == "particles" and top not in fa and top not in fb:  # optional
                 continue
-            oa, ob = fa["points"][n], fb["points"][n]
-            for k in set(oa.attrs) | set(ob.attrs):
-                if skipped(k):
+            if top not in fa or top not in fb:
+                problems.append(f"only in one file: /{top}")
+                continue
+            names_a, names_b = set(), set()
+            fa[top].visit(lambda n: names_a.add(n))
+            fb[top].visit(lambda n: names_b.add(n))
+            for n in sorted(names_a ^ names_b):
+                problems.append(f"only in one file: /{top}/{n}")
+            for n in sorted(names_a & names_b):
+                if skipped(n):
                     continue
-                if k not in oa.attrs or k not in ob.attrs or not same(oa.attrs[k], ob.attrs[k]):
-                    problems.append(f"attribute differs: /points/{n}@{k}")
-            if isinstance(oa, h5py.Dataset) and not same(oa[()], ob[()]):
-                problems.append(f"dataset differs: /points/{n}")
+                oa, ob = fa[top][n], fb[top][n]
+                for k in set(oa.attrs) | set(ob.attrs):
+                    if skipped(k):
+                        continue
+                    if k not in oa.attrs or k not in ob.attrs or not same(oa.attrs[k], ob.attrs[k]):
+                        problems.append(f"attribute differs: /{top}/{n}@{k}")
+                if isinstance(oa, h5py.Dataset) and not same(oa[()], ob[()]):
+                    problems.append(f"dataset differs: /{top}/{n}")
     for p in problems:
         print(p)
     if not problems:
