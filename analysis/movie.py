@@ -3,7 +3,7 @@
 
     analysis/movie.py RESULT.h5 --out movie.mp4 [--point 0 --replica 0 | --group NAME]
                       [--first 0 --last -1 --stride 1] [--fps 10] [--dpi 100]
-                      [--slab-z Z] [--still frame.png --still-frame K]
+                      [--slab-z Z] [--local R] [--still frame.png --still-frame K]
 
 RESULT.h5 is a kickgas result file with /particles (kickgas run --trajectory-interval X, or
 --snapshot-times; docs/output-format.md, "Particles"), or any H5MD 1.1 file with a particles group.
@@ -16,6 +16,9 @@ or --group NAME, or the first group of the file.
   drawn as its circle of intersection.
 * Colour: the kinetic energy v^2/2 (m = 1, units T_E), on a log scale shared by all frames
   (1st to 99.9th percentile), with a colour bar. Cold, dense clusters show as dark regions.
+  --local R colours each particle by the local kinetic energy instead: the mean v^2/2 of the
+  particles in its square cell of side about R and the 8 (3D: 26) cells around it (periodic), which
+  averages out the single-particle fluctuations and shows the cold regions as patches.
 * Title: alpha, phi, N, the replica, and the time in Enskog mean free times after the production
   start (t omega_E, omega_E from the point's attributes; time units when the file has none).
 
@@ -82,10 +85,26 @@ def kinetic_energy(v):
     return 0.5 * np.sum(v * v, axis=-1)
 
 
-def energy_norm(g, frames):
-    """A log colour scale shared by the frames drawn: 1st to 99.9th percentile of v^2/2."""
+def local_energy(pos, e, L, radius):
+    """The mean of e over each particle's cell (side about radius) and its neighbour cells."""
+    dim = pos.shape[1]
+    m = max(int(L // radius), 1)
+    cell = np.minimum((pos / L * m).astype(int), m - 1)
+    flat = np.ravel_multi_index(cell.T, (m,) * dim)
+    sums = np.bincount(flat, weights=e, minlength=m ** dim).reshape((m,) * dim)
+    counts = np.bincount(flat, minlength=m ** dim).reshape((m,) * dim).astype(float)
+    total_sum, total_count = np.zeros_like(sums), np.zeros_like(counts)
+    for shift in np.ndindex(*(3,) * dim):
+        offset = tuple(s - 1 for s in shift) if m >= 3 else tuple(0 for _ in shift)
+        total_sum += np.roll(sums, offset, axis=tuple(range(dim)))
+        total_count += np.roll(counts, offset, axis=tuple(range(dim)))
+    return (total_sum / np.maximum(total_count, 1.0)).ravel()[flat]
+
+
+def energy_norm(g, frames, colour):
+    """A log colour scale shared by the frames drawn: 1st to 99.9th percentile of the colour."""
     sample = frames[:: max(1, len(frames) // 50)]
-    e = np.concatenate([kinetic_energy(g["velocity/value"][k]) for k in sample])
+    e = np.concatenate([colour(k) for k in sample])
     e = e[e > 0]
     lo, hi = (np.percentile(e, 1.0), np.percentile(e, 99.9)) if e.size else (1e-3, 1.0)
     return LogNorm(vmin=lo, vmax=max(hi, lo * 1.01))
@@ -115,13 +134,13 @@ def disks_in_view(pos, L, dim, slab_z):
 
 
 class Movie:
-    def __init__(self, g, meta, frames, slab_z=None, dpi=100):
-        self.g, self.meta, self.frames = g, meta, frames
+    def __init__(self, g, meta, frames, slab_z=None, dpi=100, local=None):
+        self.g, self.meta, self.frames, self.local = g, meta, frames, local
         self.dim = int(g["box"].attrs["dimension"])
         self.L = box_side(g, frames[0])
         self.slab_z = 0.5 * self.L if slab_z is None else slab_z
         self.time = g["position/time"][()]
-        self.norm = energy_norm(g, frames)
+        self.norm = energy_norm(g, frames, self.colour)
         self.fig, self.ax = plt.subplots(figsize=(6.4, 5.6), dpi=dpi, layout="constrained")
         self.ax.set_xlim(0, self.L)
         self.ax.set_ylim(0, self.L)
@@ -131,7 +150,16 @@ class Movie:
         self.collection = None
         mappable = plt.cm.ScalarMappable(norm=self.norm, cmap="inferno")
         label = "kinetic energy v^2/2 (m = 1, T_E = 1)"
+        if local:
+            label = f"local kinetic energy: mean v^2/2 over about {local:g} sigma (T_E = 1)"
         self.fig.colorbar(mappable, ax=self.ax, label=label, shrink=0.9)
+
+    def colour(self, frame):
+        """The value that colours each particle at a frame."""
+        e = kinetic_energy(self.g["velocity/value"][frame])
+        if self.local:
+            e = local_energy(self.g["position/value"][frame], e, self.L, self.local)
+        return e
 
     def title(self, frame):
         m = self.meta
@@ -149,14 +177,13 @@ class Movie:
     def draw(self, k):
         frame = self.frames[k]
         pos = self.g["position/value"][frame]
-        vel = self.g["velocity/value"][frame]
         centres, diameters, index = disks_in_view(pos, self.L, self.dim, self.slab_z)
         if self.collection is not None:
             self.collection.remove()
         self.collection = EllipseCollection(diameters, diameters, np.zeros(len(diameters)), units="xy",
                                             offsets=centres, offset_transform=self.ax.transData,
                                             cmap="inferno", norm=self.norm, linewidths=0)
-        self.collection.set_array(np.maximum(kinetic_energy(vel[index]), self.norm.vmin))
+        self.collection.set_array(np.maximum(self.colour(frame)[index], self.norm.vmin))
         self.ax.add_collection(self.collection)
         self.ax.set_title(self.title(frame), fontsize=10)
         return (self.collection,)
@@ -187,6 +214,7 @@ def main(argv=None):
     ap.add_argument("--fps", type=float, default=10.0, help="frames per second of the movie (default 10)")
     ap.add_argument("--dpi", type=int, default=100, help="resolution (default 100)")
     ap.add_argument("--slab-z", type=float, help="3D: the height of the cut, sigma (default L/2)")
+    ap.add_argument("--local", type=float, help="colour by the local kinetic energy over about this many sigma")
     ap.add_argument("--still", help="also write one frame as PNG here")
     ap.add_argument("--still-frame", type=int, default=-1,
                     help="which of the drawn frames --still shows (default -1: the last)")
@@ -194,6 +222,8 @@ def main(argv=None):
     try:
         if args.stride < 1:
             raise UsageError(f"--stride {args.stride}: must be >= 1")
+        if args.local is not None and not args.local > 0:
+            raise UsageError(f"--local {args.local}: must be > 0")
         out = output_path(args.out)
         with h5py.File(args.file, "r") as f:
             g, meta = open_trajectory(f, args.group, args.point, args.replica)
@@ -202,7 +232,7 @@ def main(argv=None):
             frames = list(range(max(args.first, 0), min(last, n - 1) + 1, args.stride))
             if not frames:
                 raise UsageError(f"no frames in --first {args.first} --last {args.last} (the group has {n})")
-            movie = Movie(g, meta, frames, args.slab_z, args.dpi)
+            movie = Movie(g, meta, frames, args.slab_z, args.dpi, args.local)
             anim = animation.FuncAnimation(movie.fig, movie.draw, frames=len(frames), blit=False)
             writer = (animation.FFMpegWriter(fps=args.fps, bitrate=2400) if out.endswith(".mp4")
                       else animation.PillowWriter(fps=args.fps))
