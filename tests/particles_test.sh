@@ -52,7 +52,7 @@ PY
     "$kickgas" "${tiny[@]}" --alpha 0.7 --N 64 --phi 0.3 --trajectory-interval 1 --output "$work/t2.h5" > /dev/null
     "$kickgas" "${tiny[@]}" --alpha 0.7 --N 64 --dim 3 --phi 0.2 --trajectory-interval 2 --output "$work/t3.h5" > /dev/null
     $py "$here/../analysis/movie.py" "$work/t2.h5" --out "$work/m2.mp4" --last 4 --dpi 60 --still "$work/s2.png"
-    $py "$here/../analysis/movie.py" "$work/t3.h5" --out "$work/m3.gif" --last 3 --dpi 60 --local 2
+    $py "$here/../analysis/movie.py" "$work/t3.h5" --out "$work/m3.gif" --last 1 --dpi 60 --local 2
     for f in m2.mp4 s2.png m3.gif; do
       size=$(stat -c %s "$work/$f")
       [ "$size" -gt 10000 ] || { echo "movie test: $f has only $size bytes"; exit 1; }

@@ -8,8 +8,9 @@ here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# With trajectory frames, so that they too go through the checkpoints (compared in /particles).
 common=(run --alpha 0.6 --phi 0.2 --N 600 --replicas 3 --equilibration 20 --production 1500
-        --batches 8 --quiet --progress-interval 0.05)
+        --batches 8 --quiet --progress-interval 0.05 --trajectory-interval 50)
 args=("${common[@]}" --seed 17)
 
 "$kickgas" "${args[@]}" --output "$work/ref.h5" > /dev/null
