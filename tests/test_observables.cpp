@@ -970,7 +970,7 @@ TEST(Trajectory, FramesAtDueStatesWrappedAndCounted) {
   obs.on_collision(rec);
   obs.on_collision(rec);
   obs.on_sample({103.1, L, pos, vel});     // t = 3.1: covers 1, 2, 2.5 and 3 in one frame
-  obs.end_batch({103.1, L, pos, vel}, {3.1, 3, 0, 0.0});  // the same state: nothing due
+  obs.end_batch({103.1, L, pos, vel}, {3.1, 3, 0});  // the same state: nothing due
   const Report r = report_of(obs);
   ASSERT_EQ(r.arrays.at(kFrameTime).size(), 3u);
   EXPECT_NEAR(r.arrays.at(kFrameTime)[0], 0.0, 1e-12);
@@ -1003,13 +1003,13 @@ TEST(Trajectory, SavedStateContinuesAndMergeAppends) {
     o.begin_batch({0.0, L, pos, vel});
     o.on_collision(rec);
     o.on_sample({1.0, L, pos, vel});
-    o.end_batch({1.5, L, pos, vel}, {1.5, 1, 0, 0.0});
+    o.end_batch({1.5, L, pos, vel}, {1.5, 1, 0});
   };
   auto second_batch = [&](TrajectoryObserver<2>& o) {
     o.begin_batch({1.5, L, pos, vel});
     o.on_collision(rec);
     o.on_sample({2.0, L, pos, vel});
-    o.end_batch({3.0, L, pos, vel}, {1.5, 1, 0, 0.0});
+    o.end_batch({3.0, L, pos, vel}, {1.5, 1, 0});
   };
   TrajectoryObserver<2> straight(1.0, {}), before(1.0, {}), after(1.0, {});
   first_batch(straight);
