@@ -14,6 +14,7 @@
 // value misses it.
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include "kickgas/observables/structure.hpp"
@@ -44,9 +45,23 @@ bool flat(const obs::ContactExponent& e) {
   return e.resolved && std::abs(e.exponent) + kSigmas * e.stderr_of_exponent < kFlatExponent;
 }
 
+// The fit of one side through delta_hi: the one the reduction prepared, or, where one process holds
+// every row, the fit of the merged report.
+obs::ContactExponent contact_fit(const PointResult& point, const std::string& side, double delta_hi) {
+  if (auto it = point.contact_fits.find({side, delta_hi}); it != point.contact_fits.end()) return it->second;
+  return obs::fit_contact_exponent(point.merged, side, delta_hi);
+}
+
+// The upper end of the second fit, through the lowest two decades of the first (when it spans
+// more than three).
+std::optional<double> low_fit_delta_hi(const obs::ContactExponent& e) {
+  if (!(e.delta_hi / e.delta_lo > std::pow(10.0, kLowDecades + 1.0))) return std::nullopt;
+  return e.delta_lo * std::pow(10.0, kLowDecades);
+}
+
 // The verdict on the contact value of one side's profile ("", "_minus", "_plus").
-Verdict judge(const Report& merged, const std::string& side, const std::string& systematic) {
-  const obs::ContactExponent e = obs::fit_contact_exponent(merged, side, kDeltaMax);
+Verdict judge(const PointResult& point, const std::string& side, const std::string& systematic) {
+  const obs::ContactExponent e = contact_fit(point, side, kDeltaMax);
   const std::string profile = "g_contact_log" + side;
   if (!e.resolved)
     return {"unresolved",
@@ -56,9 +71,8 @@ Verdict judge(const Report& merged, const std::string& side, const std::string& 
             false};
   if (e.exponent - kSigmas * e.stderr_of_exponent > kFlatExponent) {
     std::string low;
-    if (e.delta_hi / e.delta_lo > std::pow(10.0, kLowDecades + 1.0)) {
-      const obs::ContactExponent l =
-          obs::fit_contact_exponent(merged, side, e.delta_lo * std::pow(10.0, kLowDecades));
+    if (const auto low_hi = low_fit_delta_hi(e)) {
+      const obs::ContactExponent l = contact_fit(point, side, *low_hi);
       if (l.resolved && l.exponent + kSigmas * l.stderr_of_exponent < kNearExponent)
         return {"narrow plateau",
                 profile + " rises toward contact (" + describe(e) + ") but is flat below r - sigma = " +
@@ -82,20 +96,38 @@ Verdict judge(const Report& merged, const std::string& side, const std::string& 
 
 }  // namespace
 
+void prepare_contact_fits(PointResult& point, const std::map<std::string, obs::ContactProfileSums>& sums,
+                          const std::function<obs::ContactBatches(const std::string&)>& batches,
+                          const obs::CombineSums& combine) {
+  const auto all = point.merged.histograms.find("contact_pairs_log");
+  const auto minus = point.merged.histograms.find("contact_pairs_log_minus");
+  if (all == point.merged.histograms.end() || minus == point.merged.histograms.end()) return;
+  for (const auto& [side, s] : sums) {
+    const obs::ContactBatches visit = batches(side);
+    const auto fit = [&](double delta_hi) {
+      point.contact_fits[{side, delta_hi}] =
+          obs::fit_contact_exponent(s, all->second, minus->second, side, delta_hi, 1e-7, visit, combine);
+      return point.contact_fits[{side, delta_hi}];
+    };
+    const obs::ContactExponent e = fit(kDeltaMax);
+    if (!e.resolved) continue;
+    if (const auto low_hi = low_fit_delta_hi(e)) fit(*low_hi);
+  }
+}
+
 void diagnose_contact(const PointResult& point, Verdicts& out) {
-  const Report& merged = point.merged;
-  if (!merged.arrays.count("g_contact_log")) return;
+  if (!point.array_widths.count("g_contact_log") && !point.merged.arrays.count("g_contact_log")) return;
   std::string systematic;
-  if (auto it = merged.series.find("Y_fit_systematic"); it != merged.series.end()) {
-    const Estimate s = estimate(it->second);
+  if (has_series(point, "Y_fit_systematic")) {
+    const Estimate s = point_estimates(point).at("Y_fit_systematic");
     systematic = "; fit-range systematic (fit through r - sigma < 0.03 minus through < 0.1) " + format_number("%.3g", s.mean) +
                  " +- " + format_number("%.2g", s.stderr_of_mean);
   }
-  const Verdict all = judge(merged, "", systematic);
+  const Verdict all = judge(point, "", systematic);
   for (const char* name : {"Y", "Y_fit_systematic", "c1c2_contact"})
-    if (merged.series.count(name)) add_verdict(out, name, all);
-  if (merged.series.count("Y_minus")) add_verdict(out, "Y_minus", judge(merged, "_minus", ""));
-  if (merged.series.count("Y_plus")) add_verdict(out, "Y_plus", judge(merged, "_plus", ""));
+    if (has_series(point, name)) add_verdict(out, name, all);
+  if (has_series(point, "Y_minus")) add_verdict(out, "Y_minus", judge(point, "_minus", ""));
+  if (has_series(point, "Y_plus")) add_verdict(out, "Y_plus", judge(point, "_plus", ""));
 }
 
 }  // namespace kickgas

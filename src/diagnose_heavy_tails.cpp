@@ -170,12 +170,11 @@ Verdict judge(const SmallSpeedExponent& f) {
 }  // namespace
 
 void diagnose_heavy_tails(const PointResult& point, Verdicts& out) {
-  const auto& series = point.merged.series;
   std::vector<std::string> averages;  // the averages of 1/|v12.n| that the point has
   for (int n = 0; n < 5; ++n)
     for (const char* B : {"B_", "b_"}) averages.push_back(B + std::to_string(n) + "_0");
   for (const char* name : {"chi_minus", "c1c2_dyn_minus", "c1c2_dyn", "c1c2_over_gcos_coll"}) averages.emplace_back(name);
-  std::erase_if(averages, [&](const std::string& n) { return !series.contains(n); });
+  std::erase_if(averages, [&](const std::string& n) { return !has_series(point, n); });
   if (averages.empty()) return;
 
   const auto h = point.merged.histograms.find("P_log10_gn");
@@ -196,7 +195,7 @@ void diagnose_heavy_tails(const PointResult& point, Verdicts& out) {
   for (const auto& name : averages)
     for (int j = 0; j < obs::kCutoffs; ++j) {
       const std::string cut = name + obs::cutoff_suffix(j);
-      if (!series.contains(cut)) continue;
+      if (!has_series(point, cut)) continue;
       add_verdict(out, cut,
                   {"cutoff-dependent",
                    "the value with 1/|v12.n| replaced by 2/x_c below x_c = " +

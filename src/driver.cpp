@@ -1,6 +1,7 @@
 #include "kickgas/driver.hpp"
 
 #include <mpi.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -36,6 +37,7 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 constexpr int kProgressTag = 71;
+constexpr int kReduceTag = 72;
 enum ExitStatus { kDone = 0, kBadInput = 2, kReplicaFailed = 3, kIoError = 4, kInterrupted = 5, kOutOfTime = 6 };
 
 struct Task {
@@ -118,6 +120,38 @@ class ProgressBoard {
   bool quiet_;
 };
 
+// The merge of every rank's bytes, on every rank: a binomial tree of merges up to rank 0
+// (ceil(log2 P) steps, each rank holding at most two partial sums at a time), then a broadcast.
+std::vector<char> tree_combine(std::vector<char> mine, const MergeBytes& merge, int rank, int ranks) {
+  for (int step = 1; step < ranks; step <<= 1) {
+    if (rank & step) {
+      const unsigned long long n = mine.size();
+      MPI_Send(&n, 1, MPI_UNSIGNED_LONG_LONG, rank - step, kReduceTag, MPI_COMM_WORLD);
+      MPI_Send(mine.data(), static_cast<int>(n), MPI_CHAR, rank - step, kReduceTag, MPI_COMM_WORLD);
+      break;
+    }
+    if (rank + step < ranks) {
+      unsigned long long n = 0;
+      MPI_Recv(&n, 1, MPI_UNSIGNED_LONG_LONG, rank + step, kReduceTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      std::vector<char> theirs(n);
+      MPI_Recv(theirs.data(), static_cast<int>(n), MPI_CHAR, rank + step, kReduceTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      mine = merge(mine, theirs);
+    }
+  }
+  unsigned long long n = mine.size();
+  MPI_Bcast(&n, 1, MPI_UNSIGNED_LONG_LONG, 0, MPI_COMM_WORLD);
+  mine.resize(n);
+  MPI_Bcast(mine.data(), static_cast<int>(n), MPI_CHAR, 0, MPI_COMM_WORLD);
+  return mine;
+}
+
+// This process's peak resident memory (VmHWM), MB.
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // ru_maxrss is in kB on Linux
+}
+
 }  // namespace
 
 std::vector<char> allgather_bytes(const std::vector<char>& mine, int ranks) {
@@ -130,9 +164,11 @@ std::vector<char> allgather_bytes(const std::vector<char>& mine, int ranks) {
   return all;
 }
 
-// The ensemble is run in rounds. Round 1 runs the configured replicas of every point; in target
-// mode (--target-stderr), at the end of each round every rank has every outcome, assesses every
-// point from its merged statistics alone and adds replicas (numbered on from the last) to the
+// The ensemble is run in rounds. Round 1 runs the configured replicas of every point. At the end
+// of each round the reduction (merge_replicas, docs/architecture.md) gives every rank each point's
+// statistics while each rank keeps only its own replicas' reports (the others' rows carry their
+// counters alone). In target mode (--target-stderr), every rank then assesses every point from
+// its merged statistics alone and adds replicas (numbered on from the last) to the
 // points short of their target. Replica k of point p always has the streams (seed, p, k), and the
 // decisions read only the merged statistics, so the rounds, and the numbers, never depend on the
 // number of ranks. --max-walltime stops the replicas that are running (at a window boundary, with
@@ -207,7 +243,8 @@ int run_command(int argc, const char* const* argv) {
     ++rounds;
     board.start_round(round_total);
 
-    ByteWriter outcomes;
+    ByteWriter outcomes;                          // this round's finished tasks: their counters, no report
+    std::map<std::size_t, Report> own_reports;    // and their reports, by task index
     int exit_status = kDone;
     bool timed_out = false;
     try {
@@ -251,8 +288,11 @@ int run_command(int argc, const char* const* argv) {
           break;
         }
         done_before += static_cast<double>(task.target);
+        ReplicaOutcome outcome = replica.outcome();
+        own_reports.emplace(t, std::move(outcome.report));
+        outcome.report = Report{};
         outcomes.put<std::uint64_t>(t);
-        write_outcome(outcomes, replica.outcome());
+        write_outcome(outcomes, outcome);
       }
     } catch (const UsageError& e) {
       std::cerr << "kickgas run: error: " << e.what() << "\n";
@@ -281,7 +321,8 @@ int run_command(int argc, const char* const* argv) {
     int any_timed_out = 0, mine_timed_out = timed_out ? 1 : 0;
     MPI_Allreduce(&mine_timed_out, &any_timed_out, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
 
-    // Reduction: every rank gets every outcome of the round; each point's rows in replica order.
+    // Reduction: every rank gets every row's counters (a few hundred bytes each) and keeps its own
+    // rows' reports; the statistics come from the ranks' partial sums, merged up a tree.
     const auto reduce0 = Clock::now();
     const std::vector<char> all = allgather_bytes(outcomes.bytes, ranks);
     std::map<std::size_t, ReplicaRow> rows;  // by task index, i.e. in (point, replica) order
@@ -292,11 +333,16 @@ int run_command(int argc, const char* const* argv) {
       row.replica = tasks[t].replica;
       row.rank = static_cast<int>(t % static_cast<std::size_t>(ranks));
       row.outcome = read_outcome(rd);
+      if (auto own = own_reports.find(t); own != own_reports.end()) row.outcome.report = std::move(own->second);
     }
+    own_reports.clear();
     for (auto& [t, row] : rows) points[tasks[t].point].replicas.push_back(std::move(row));
     bool any_failed = false;
+    const Combine combine = [&](const std::vector<char>& bytes, const MergeBytes& merge) {
+      return tree_combine(bytes, merge, rank, ranks);
+    };
     for (auto& pt : points) {
-      merge_replicas(pt);
+      merge_replicas(pt, combine);
       for (const auto& r : pt.replicas) any_failed = any_failed || r.outcome.failed;
     }
     reduce_seconds += seconds_since(reduce0);
@@ -310,10 +356,10 @@ int run_command(int argc, const char* const* argv) {
     std::string refusal;
     for (const auto& t : cfg.target_stderr) {
       bool known = false;
-      for (const auto& pt : points) known = known || pt.merged.series.count(t.name) > 0;
+      for (const auto& pt : points) known = known || has_series(pt, t.name);
       if (!known) {
         std::string names;
-        for (const auto& [name, values] : points.front().merged.series)
+        for (const auto& [name, statistics] : points.front().statistics)
           if (!is_performance_series(name)) names += (names.empty() ? "" : ", ") + name;
         refusal = "--target-stderr: unknown observable '" + t.name + "' (the series of this run: " + names +
                   "; --observables switches more on)";
@@ -372,6 +418,10 @@ int run_command(int argc, const char* const* argv) {
     if (any_failed) return kReplicaFailed;
     return stopped_by_walltime || replica_cap ? kOutOfTime : kDone;
   };
+  // Peak memory of every rank (collective).
+  const double my_peak = peak_rss_mb();
+  std::vector<double> peaks(static_cast<std::size_t>(ranks));
+  MPI_Gather(&my_peak, 1, MPI_DOUBLE, peaks.data(), 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
   if (rank != 0) return final_status();
 
   std::cout << summary_table(points);
@@ -416,8 +466,8 @@ int run_command(int argc, const char* const* argv) {
                  rounds, wall, compute_seconds);
     for (int r = 0; r < ranks; ++r) {
       const auto& p = board.ranks()[r];
-      std::fprintf(stderr, "  rank %d: %.3g collisions in %.2f s = %.3g collisions/s\n", r, p.done, p.busy,
-                   p.busy > 0 ? p.done / p.busy : 0.0);
+      std::fprintf(stderr, "  rank %d: %.3g collisions in %.2f s = %.3g collisions/s, peak memory %.1f MB\n", r, p.done,
+                   p.busy, p.busy > 0 ? p.done / p.busy : 0.0, peaks[static_cast<std::size_t>(r)]);
     }
     std::fprintf(stderr, "  load imbalance (max/mean busy - 1): %.1f%%\n", 100.0 * imbalance);
     std::fprintf(stderr, "  reduction %.3f s, result file %.3f s (%.2f%% of the run); non-collective transfers: %llu\n",

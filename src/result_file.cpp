@@ -77,9 +77,16 @@ void write_from_rank0(const h5::Dataset& d, const std::vector<T>& values, int ra
 void write_ragged(const h5::Group& replicas, const std::string& values_group, const std::string& lengths_group,
                   const PointResult& pt, const std::vector<hsize_t>& mine, h5::Transfer& xfer,
                   std::map<std::string, std::vector<double>> Report::*member) {
-  std::set<std::string> names;
-  for (const auto& row : pt.replicas)
-    for (const auto& [name, values] : row.outcome.report.*member) names.insert(name);
+  // The names and widths of all replicas, from the reduction (this rank may hold few rows' reports).
+  std::map<std::string, std::size_t> widths;
+  if (pt.reduced && member == &Report::series) {
+    for (const auto& [name, st] : pt.statistics) widths[name] = st.longest;
+  } else if (pt.reduced) {
+    widths = pt.array_widths;
+  } else {
+    for (const auto& row : pt.replicas)
+      for (const auto& [name, values] : row.outcome.report.*member) widths[name] = std::max(widths[name], values.size());
+  }
   const h5::Group vg = replicas.create_group(values_group);
   const h5::Group lg = replicas.create_group(lengths_group);
   auto find = [&](const ReplicaRow& row, const std::string& name) -> const std::vector<double>* {
@@ -87,10 +94,7 @@ void write_ragged(const h5::Group& replicas, const std::string& values_group, co
     auto it = m.find(name);
     return it == m.end() ? nullptr : &it->second;
   };
-  for (const auto& name : names) {
-    std::size_t width = 0;
-    for (const auto& row : pt.replicas)
-      if (const auto* v = find(row, name)) width = std::max(width, v->size());
+  for (const auto& [name, width] : widths) {
     const h5::Dataset d = vg.create_dataset<double>(name, {pt.replicas.size(), width});
     std::vector<double> values;
     values.reserve(mine.size() * width);

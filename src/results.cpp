@@ -1,8 +1,10 @@
 #include "kickgas/results.hpp"
 
+#include "kickgas/serialize.hpp"
 #include "kickgas/verdicts.hpp"
 #include "json_text.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -25,14 +27,205 @@ bool is_performance_series(const std::string& name) {
   return name == "collisions_per_second" || name == "ns_per_particle_kick";
 }
 
-void merge_replicas(PointResult& point) {
+namespace {
+
+// The first pass's partial sums of a point (merge_replicas).
+struct PointSums {
+  std::map<std::string, SeriesSums> series;
+  std::map<std::string, std::uint64_t> array_widths;
+  std::map<std::string, Histogram> histograms;
+  std::map<std::string, std::pair<std::uint64_t, std::string>> notes;  // by the row that set it: the last wins
+  std::map<std::string, obs::ContactProfileSums> contact;              // by side
+
+  void merge(const PointSums& o) {
+    for (const auto& [k, v] : o.series) series[k].merge_first(v);
+    for (const auto& [k, w] : o.array_widths) array_widths[k] = std::max(array_widths[k], w);
+    for (const auto& [k, h] : o.histograms) {
+      auto it = histograms.find(k);
+      if (it == histograms.end()) histograms.emplace(k, h); else it->second.merge(h);
+    }
+    for (const auto& [k, v] : o.notes) {
+      auto it = notes.find(k);
+      if (it == notes.end() || it->second.first < v.first) notes[k] = v;
+    }
+    for (const auto& [k, c] : o.contact) contact[k].merge(c);
+  }
+  void save(ByteWriter& w) const {
+    w.put<std::uint64_t>(series.size());
+    for (const auto& [k, v] : series) { w.put_string(k); v.save_first(w); }
+    w.put<std::uint64_t>(array_widths.size());
+    for (const auto& [k, v] : array_widths) { w.put_string(k); w.put(v); }
+    w.put<std::uint64_t>(histograms.size());
+    for (const auto& [k, h] : histograms) {
+      w.put_string(k);
+      w.put(h.lo); w.put(h.hi); w.put(h.underflow); w.put(h.overflow);
+      w.put_vector(h.counts);
+    }
+    w.put<std::uint64_t>(notes.size());
+    for (const auto& [k, v] : notes) { w.put_string(k); w.put(v.first); w.put_string(v.second); }
+    w.put<std::uint64_t>(contact.size());
+    for (const auto& [k, c] : contact) { w.put_string(k); c.save(w); }
+  }
+  void load(ByteReader& r) {
+    for (auto n = r.get<std::uint64_t>(); n > 0; --n) { const auto k = r.get_string(); series[k].load_first(r); }
+    for (auto n = r.get<std::uint64_t>(); n > 0; --n) { const auto k = r.get_string(); array_widths[k] = r.get<std::uint64_t>(); }
+    for (auto n = r.get<std::uint64_t>(); n > 0; --n) {
+      const auto k = r.get_string();
+      Histogram h;
+      h.lo = r.get<double>(); h.hi = r.get<double>();
+      h.underflow = r.get<std::uint64_t>(); h.overflow = r.get<std::uint64_t>();
+      h.counts = r.get_vector<std::uint64_t>();
+      histograms[k] = std::move(h);
+    }
+    for (auto n = r.get<std::uint64_t>(); n > 0; --n) {
+      const auto k = r.get_string();
+      const auto row = r.get<std::uint64_t>();
+      notes[k] = {row, r.get_string()};
+    }
+    for (auto n = r.get<std::uint64_t>(); n > 0; --n) { const auto k = r.get_string(); contact[k].load(r); }
+  }
+};
+
+template <class T>
+std::vector<char> bytes_of(const T& sums) {
+  ByteWriter w;
+  sums.save(w);
+  return std::move(w.bytes);
+}
+template <class T>
+T from_bytes(const std::vector<char>& bytes) {
+  T sums;
+  ByteReader r(bytes.data(), bytes.size());
+  sums.load(r);
+  return sums;
+}
+
+// The second pass: the squares about the grand means, per series.
+struct SecondPass {
+  std::map<std::string, SeriesSums> series;
+  void merge(const SecondPass& o) {
+    for (const auto& [k, v] : o.series) series[k].merge_second(v);
+  }
+  void save(ByteWriter& w) const {
+    w.put<std::uint64_t>(series.size());
+    for (const auto& [k, v] : series) { w.put_string(k); v.save_second(w); }
+  }
+  void load(ByteReader& r) {
+    for (auto n = r.get<std::uint64_t>(); n > 0; --n) { const auto k = r.get_string(); series[k].load_second(r); }
+  }
+};
+
+struct SumVector {
+  std::vector<ExactSum> sums;
+  void merge(const SumVector& o) {
+    for (std::size_t k = 0; k < sums.size() && k < o.sums.size(); ++k) sums[k].merge(o.sums[k]);
+  }
+  void save(ByteWriter& w) const {
+    w.put<std::uint64_t>(sums.size());
+    for (const auto& s : sums) s.save(w);
+  }
+  void load(ByteReader& r) {
+    sums.resize(r.get<std::uint64_t>());
+    for (auto& s : sums) s.load(r);
+  }
+};
+
+// Partial sums of type T combined over the processes (unchanged without a combine).
+template <class T>
+T combined(const T& mine, const Combine& combine) {
+  if (!combine) return mine;
+  const MergeBytes merge = [](const std::vector<char>& a, const std::vector<char>& b) {
+    T x = from_bytes<T>(a);
+    x.merge(from_bytes<T>(b));
+    return bytes_of(x);
+  };
+  return from_bytes<T>(combine(bytes_of(mine), merge));
+}
+
+const std::vector<double>* find_vector(const std::map<std::string, std::vector<double>>& m, const std::string& name) {
+  auto it = m.find(name);
+  return it == m.end() ? nullptr : &it->second;
+}
+
+}  // namespace
+
+void merge_replicas(PointResult& point, const Combine& combine) {
+  // First pass: counts, sums, histograms, notes, layout.
+  PointSums mine;
+  for (std::size_t row = 0; row < point.replicas.size(); ++row) {
+    const Report& r = point.replicas[row].outcome.report;
+    for (const auto& [k, v] : r.series) mine.series[k].add_first(v);
+    for (const auto& [k, v] : r.arrays) mine.array_widths[k] = std::max<std::uint64_t>(mine.array_widths[k], v.size());
+    for (const auto& [k, h] : r.histograms) {
+      auto it = mine.histograms.find(k);
+      if (it == mine.histograms.end()) mine.histograms.emplace(k, h); else it->second.merge(h);
+    }
+    for (const auto& [k, v] : r.notes) mine.notes[k] = {row, v};
+    if (const auto* S = find_vector(r.series, "static_samples"))
+      for (const char* side : {"", "_minus", "_plus"})
+        if (const auto* rows = find_vector(r.arrays, std::string("g_contact_log") + side)) mine.contact[side].add(*rows, *S);
+  }
+  const PointSums all = combined(mine, combine);
+
+  // Second pass: the squares about the grand means.
+  SecondPass second;
+  for (const auto& [k, v] : all.series) second.series[k];
+  for (const auto& row : point.replicas)
+    for (const auto& [k, v] : row.outcome.report.series) {
+      const SeriesSums& s = all.series.at(k);
+      second.series[k].add_second(v, s.mean(), s.mean_of_replica_means());
+    }
+  const SecondPass squares = combined(second, combine);
+
   point.merged = Report{};
-  for (const auto& r : point.replicas) point.merged.merge(r.outcome.report);
+  point.merged.histograms = all.histograms;
+  for (const auto& [k, v] : all.notes) point.merged.notes[k] = v.second;
+  point.statistics.clear();
+  for (auto [k, s] : all.series) {
+    s.merge_second(squares.series.at(k));
+    SeriesStatistics& st = point.statistics[k];
+    st.estimate = s.estimate();
+    st.correlation = batch_correlation(s);
+    st.scatter_ratio = replica_scatter_ratio(s);
+    st.sequences = s.sequences;
+    st.longest = s.longest;
+  }
+  point.array_widths.clear();
+  for (const auto& [k, w] : all.array_widths) point.array_widths[k] = w;
+  point.contact_fits.clear();
+  point.reduced = true;
+  if (combine) {
+    // The contact fits diagnose_contact reads (collective: their jackknife sums are combined).
+    const obs::CombineSums combine_sums = [&](std::vector<ExactSum>& sums) { sums = combined(SumVector{sums}, combine).sums; };
+    prepare_contact_fits(point, all.contact, [&](const std::string& side) -> obs::ContactBatches {
+      return [&point, side](const std::function<void(double, const double*)>& visit) {
+        for (const auto& row : point.replicas) {
+          const Report& r = row.outcome.report;
+          const auto* S = find_vector(r.series, "static_samples");
+          const auto* rows = find_vector(r.arrays, "g_contact_log" + side);
+          if (!S || !rows || rows->size() != S->size() * obs::kContactLogRow) continue;
+          for (std::size_t b = 0; b < S->size(); ++b) visit((*S)[b], rows->data() + b * obs::kContactLogRow);
+        }
+      };
+    }, combine_sums);
+  } else {
+    for (const auto& row : point.replicas) {
+      for (const auto& [k, v] : row.outcome.report.series) point.merged.series[k].insert(point.merged.series[k].end(), v.begin(), v.end());
+      for (const auto& [k, v] : row.outcome.report.arrays) point.merged.arrays[k].insert(point.merged.arrays[k].end(), v.begin(), v.end());
+    }
+  }
+}
+
+bool has_series(const PointResult& point, const std::string& name) {
+  return point.reduced ? point.statistics.contains(name) : point.merged.series.contains(name);
 }
 
 std::map<std::string, Estimate> point_estimates(const PointResult& point) {
   std::map<std::string, Estimate> out;
-  for (const auto& [name, values] : point.merged.series) out[name] = estimate(values);
+  if (point.reduced)
+    for (const auto& [name, s] : point.statistics) out[name] = s.estimate;
+  else
+    for (const auto& [name, values] : point.merged.series) out[name] = estimate(values);
   return out;
 }
 

@@ -6,6 +6,8 @@
 #include <limits>
 #include <vector>
 
+#include "kickgas/statistics.hpp"
+
 namespace kickgas {
 
 // Fewer pairs of consecutive batches than this: the test cannot tell correlation from noise
@@ -32,6 +34,10 @@ struct BatchCorrelation {
 // mean of all sequences (one per replica, consecutive batches in order); pairs never straddle two
 // sequences.
 BatchCorrelation batch_correlation(const std::vector<std::vector<double>>& sequences);
+// Both passes of SeriesSums over the sequences, in one process.
+SeriesSums series_sums(const std::vector<std::vector<double>>& sequences);
+// The same from the sums of both passes (the reduction's form).
+BatchCorrelation batch_correlation(const SeriesSums& sums);
 
 // With at least this many replicas of equal length, the scatter of the replica means (an error bar
 // valid whatever the batches do) also sizes a correlated statistic's error bar: with fewer, its
@@ -41,6 +47,7 @@ inline constexpr std::size_t kMinReplicasForScatter = 8;
 // The standard error of the mean of the sequences' means over that of all values pooled, s/sqrt(n);
 // NaN unless there are kMinReplicasForScatter sequences or more, all of one length.
 double replica_scatter_ratio(const std::vector<std::vector<double>>& sequences);
+double replica_scatter_ratio(const SeriesSums& sums);
 
 // How much the standard error of the mean of many AR(1) values with lag-1 correlation r1 exceeds
 // s/sqrt(n): sqrt((1 + r1)/(1 - r1)) (1 for r1 <= 0, where s/sqrt(n) is conservative).

@@ -1,11 +1,15 @@
 #pragma once
 // Merged results per (alpha, phi) point, the summary JSON and the summary table.
 #include <cstdint>
+#include <functional>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "kickgas/batch_correlation.hpp"
+#include "kickgas/observables/structure.hpp"
 #include "kickgas/observer.hpp"
 #include "kickgas/params.hpp"
 #include "kickgas/run.hpp"
@@ -21,23 +25,62 @@ struct ReplicaRow {
   ReplicaOutcome outcome;
 };
 
+// One series of a point over all batches of all replicas (from SeriesSums, statistics.hpp).
+struct SeriesStatistics {
+  Estimate estimate;
+  BatchCorrelation correlation;  // the lag-1 test (batch_correlation.hpp)
+  double scatter_ratio = std::numeric_limits<double>::quiet_NaN();  // replica_scatter_ratio
+  std::size_t sequences = 0;  // replicas that have the series
+  std::size_t longest = 0;    // batches of the longest (the result file's row width)
+};
+
 struct PointResult {
   int index = 0;
   ModelParams model;
   DerivedUnits units;
-  std::vector<ReplicaRow> replicas;  // ordered by replica number
-  Report merged;                     // the replicas' reports merged in replica order
+  // Every replica, ordered by replica number. After a run on several ranks, the rows of the
+  // replicas another rank ran carry their counters and error but an empty report.
+  std::vector<ReplicaRow> replicas;
+  // The histograms and notes of all replicas. The series and arrays of all replicas, in replica
+  // order, only where one process holds every row (merge_replicas without a combine).
+  Report merged;
+  // Filled by merge_replicas: every series' statistics, the longest replica's length of every
+  // array, and (after a run) the contact fits that diagnose_contact reads.
+  bool reduced = false;
+  std::map<std::string, SeriesStatistics> statistics;
+  std::map<std::string, std::size_t> array_widths;
+  std::map<std::pair<std::string, double>, obs::ContactExponent> contact_fits;  // by (side, delta_hi)
   std::uint64_t collisions() const;
 };
 
 // Series names that measure the machine, not the physics: excluded from reproducibility checks.
 bool is_performance_series(const std::string& name);
 
-// Merges the replicas' reports in replica order (floating-point sums in a fixed order, so the
-// result never depends on which rank ran which replica).
-void merge_replicas(PointResult& point);
+// Combines the ranks' partial sums: each rank passes its own (bytes) and gets the merge of all,
+// merge(a, b) being the merge of two; the driver's is a tree over MPI_COMM_WORLD.
+using MergeBytes = std::function<std::vector<char>(const std::vector<char>&, const std::vector<char>&)>;
+using Combine = std::function<std::vector<char>(const std::vector<char>& mine, const MergeBytes& merge)>;
 
-// Mean and standard error of every series of the point (all batches of all replicas).
+// The reduction of a point (docs/architecture.md, "The reduction"): its statistics from sums over
+// the rows whose reports this process holds, combined over the processes by `combine` (exact
+// sums, integer counts, maxima), so the result never depends on which rank ran which replica.
+// Collective when combine is: every rank calls it for the same points in the same order.
+// Without one (every row in this process), it also merges the rows' series and arrays into
+// `merged`, in replica order.
+void merge_replicas(PointResult& point, const Combine& combine = {});
+
+// The contact fits diagnose_contact will read (src/diagnose_contact.cpp), into point.contact_fits,
+// from each side's profile sums; batches(side) visits this process's batches of that side.
+// Collective through combine.
+void prepare_contact_fits(PointResult& point, const std::map<std::string, obs::ContactProfileSums>& sums,
+                          const std::function<obs::ContactBatches(const std::string&)>& batches,
+                          const obs::CombineSums& combine);
+
+// Whether the point has a series of that name (from any replica).
+bool has_series(const PointResult& point, const std::string& name);
+
+// Mean and standard error of every series of the point (all batches of all replicas); a point
+// built by hand without merge_replicas: those of its merged series.
 std::map<std::string, Estimate> point_estimates(const PointResult& point);
 
 // The verdicts of the point's merged data (verdicts.hpp): the summary shows a statistic whose

@@ -38,6 +38,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <numbers>
@@ -45,6 +46,8 @@
 #include <utility>
 #include <vector>
 
+#include "kickgas/bytes.hpp"
+#include "kickgas/exact_sum.hpp"
 #include "kickgas/observables/common.hpp"
 #include "kickgas/observables/series_observer.hpp"
 #include "kickgas/theory.hpp"
@@ -120,6 +123,7 @@ inline double shell_volume(double a, double b, int d) {
 // batches (a pair at contact is seen at successive samples, so the counts are not Poisson), or
 // the Poisson one with fewer than 4 batches.
 inline constexpr std::uint64_t kContactFitMinPairs = 20;
+inline constexpr int kContactLogRow = kContactLogBins + 1;  // row 0 (delta < 1e-7), then the log bins
 
 struct ContactExponent {
   bool resolved = false;  // at least one decade of bins with enough pairs
@@ -133,40 +137,85 @@ struct ContactExponent {
   double g_hi = std::numeric_limits<double>::quiet_NaN();  // and in its highest
 };
 
-// side: "" (all pairs), "_minus" (approaching) or "_plus" (receding). Reads the arrays
-// g_contact_log{side}, the series static_samples and the histograms contact_pairs_log{,_minus}.
-inline ContactExponent fit_contact_exponent(const Report& r, const std::string& side, double delta_hi = 1e-2,
-                                            double delta_min = 1e-7) {
+// What the fit needs from one side's profile rows g_b (g_contact_log{side}, one row per batch) and
+// the batches' sample counts S_b (series static_samples), summed over replicas and ranks exactly
+// (the ensemble reduction, src/results.cpp): sum_b S_b, sum_b S_b g_bk and max_b S_b g_bk.
+struct ContactProfileSums {
+  ExactSum samples;
+  std::array<ExactSum, kContactLogRow> weighted;
+  std::array<double, kContactLogRow> largest;
+  std::uint64_t batches = 0;
+  bool consistent = true;  // every replica with samples has one row per batch
+
+  ContactProfileSums() { largest.fill(-std::numeric_limits<double>::infinity()); }
+  void add(const std::vector<double>& rows, const std::vector<double>& S) {
+    if (rows.size() != S.size() * kContactLogRow) {
+      consistent = false;
+      return;
+    }
+    batches += S.size();
+    for (std::size_t b = 0; b < S.size(); ++b) {
+      samples.add(S[b]);
+      for (std::size_t k = 0; k < kContactLogRow; ++k) {
+        const double term = S[b] * rows[b * kContactLogRow + k];
+        weighted[k].add(term);
+        largest[k] = std::max(largest[k], term);
+      }
+    }
+  }
+  void merge(const ContactProfileSums& o) {
+    samples.merge(o.samples);
+    for (std::size_t k = 0; k < kContactLogRow; ++k) {
+      weighted[k].merge(o.weighted[k]);
+      largest[k] = std::max(largest[k], o.largest[k]);
+    }
+    batches += o.batches;
+    consistent = consistent && o.consistent;
+  }
+  void save(ByteWriter& w) const {
+    samples.save(w);
+    for (const auto& x : weighted) x.save(w);
+    for (double x : largest) w.put(x);
+    w.put(batches);
+    w.put<std::uint8_t>(consistent ? 1 : 0);
+  }
+  void load(ByteReader& r) {
+    samples.load(r);
+    for (auto& x : weighted) x.load(r);
+    for (double& x : largest) x = r.get<double>();
+    batches = r.get<std::uint64_t>();
+    consistent = r.get<std::uint8_t>() != 0;
+  }
+};
+
+// The jackknife's visit of the batches this process holds: visit(S_b, row_b) for each.
+using ContactBatches = std::function<void(const std::function<void(double, const double*)>&)>;
+// Adds up exact sums over the processes in place (nothing to do in one process); every process
+// calls it at the same points, so the fit below is collective where it is given one that is.
+using CombineSums = std::function<void(std::vector<ExactSum>&)>;
+
+// side: "" (all pairs), "_minus" (approaching) or "_plus" (receding); all and minus are the
+// histograms contact_pairs_log and contact_pairs_log_minus.
+inline ContactExponent fit_contact_exponent(const ContactProfileSums& sums, const Histogram& all,
+                                            const Histogram& minus, const std::string& side, double delta_hi,
+                                            double delta_min, const ContactBatches& batches,
+                                            const CombineSums& combine) {
   ContactExponent out;
-  const auto rows_it = r.arrays.find("g_contact_log" + side);
-  const auto samples_it = r.series.find("static_samples");
-  const auto all_it = r.histograms.find("contact_pairs_log");
-  const auto minus_it = r.histograms.find("contact_pairs_log_minus");
-  if (rows_it == r.arrays.end() || samples_it == r.series.end() || all_it == r.histograms.end() ||
-      minus_it == r.histograms.end())
-    return out;
-  constexpr int kRow = kContactLogBins + 1;
-  const std::vector<double>& rows = rows_it->second;
-  const std::vector<double>& S = samples_it->second;
-  const std::size_t B = S.size();
-  if (B == 0 || rows.size() != B * kRow) return out;
+  const std::size_t B = sums.batches;
+  if (B == 0 || !sums.consistent) return out;
   out.batches = B;
   auto count = [&](int row) -> std::uint64_t {  // pairs in a log row (row >= 1)
     const auto k = static_cast<std::size_t>(row - 1);
-    const std::uint64_t all = all_it->second.counts.at(k), minus = minus_it->second.counts.at(k);
-    return side == "_minus" ? minus : side == "_plus" ? all - minus : all;
+    const std::uint64_t a = all.counts.at(k), m = minus.counts.at(k);
+    return side == "_minus" ? m : side == "_plus" ? a - m : a;
   };
-  double S_total = 0.0;
-  for (double s : S) S_total += s;
-  std::array<double, kRow> sum{};  // sum_b S_b g_b
-  for (std::size_t b = 0; b < B; ++b)
-    for (int k = 0; k < kRow; ++k) sum[static_cast<std::size_t>(k)] += S[b] * rows[b * kRow + static_cast<std::size_t>(k)];
+  const double S_total = sums.samples.value();
+  std::array<double, kContactLogRow> sum{};  // sum_b S_b g_b
+  for (std::size_t k = 0; k < kContactLogRow; ++k) sum[k] = sums.weighted[k].value();
+  // Non-empty with any one batch left out: sum - S_b g_bk > 0 for every b.
   auto usable = [&](int k) {
     if (count(k) < kContactFitMinPairs) return false;
-    if (B < 4) return true;
-    for (std::size_t b = 0; b < B; ++b)
-      if (sum[static_cast<std::size_t>(k)] - S[b] * rows[b * kRow + static_cast<std::size_t>(k)] <= 0.0) return false;
-    return true;
+    return B < 4 || sum[static_cast<std::size_t>(k)] > sums.largest[static_cast<std::size_t>(k)];
   };
   const int k_hi = static_cast<int>(std::lround((std::log10(delta_hi) - kContactLogMin) * kContactLogPerDecade));
   const int k_min = 1 + static_cast<int>(std::lround((std::log10(delta_min) - kContactLogMin) * kContactLogPerDecade));
@@ -182,7 +231,7 @@ inline ContactExponent fit_contact_exponent(const Report& r, const std::string& 
   if (out.bins < kContactLogPerDecade) return out;
   out.resolved = true;
   // Weighted least-squares slope of ln g against ln delta; returns (slope, Poisson variance).
-  auto fit = [&](const std::array<double, kRow>& g) {
+  auto fit = [&](const std::array<double, kContactLogRow>& g) {
     double W = 0.0, Wx = 0.0, Wy = 0.0;
     for (int k = k_lo; k <= k_hi; ++k) {
       const double w = static_cast<double>(count(k));
@@ -205,20 +254,49 @@ inline ContactExponent fit_contact_exponent(const Report& r, const std::string& 
   out.exponent = -slope;
   out.stderr_of_exponent = std::sqrt(poisson_var);
   if (B >= 4) {
-    std::vector<double> gamma(B);
-    double mean = 0.0;
-    for (std::size_t b = 0; b < B; ++b) {
-      std::array<double, kRow> loo{};
+    // The jackknife over batches: gamma_b from the profile without batch b; two exact sums over
+    // all batches, of gamma_b and then of (gamma_b - mean)^2.
+    auto leave_out = [&](double S_b, const double* row) {
+      std::array<double, kContactLogRow> loo{};
       for (int k = k_lo; k <= k_hi; ++k)
-        loo[static_cast<std::size_t>(k)] = sum[static_cast<std::size_t>(k)] - S[b] * rows[b * kRow + static_cast<std::size_t>(k)];
-      gamma[b] = -fit(loo).first;
-      mean += gamma[b] / static_cast<double>(B);
-    }
-    double ss = 0.0;
-    for (double x : gamma) ss += (x - mean) * (x - mean);
-    out.stderr_of_exponent = std::sqrt(ss * (static_cast<double>(B) - 1.0) / static_cast<double>(B));
+        loo[static_cast<std::size_t>(k)] = sum[static_cast<std::size_t>(k)] - S_b * row[k];
+      return -fit(loo).first;
+    };
+    std::vector<ExactSum> total(1);
+    batches([&](double S_b, const double* row) { total[0].add(leave_out(S_b, row)); });
+    combine(total);
+    const double mean = total[0].value() / static_cast<double>(B);
+    std::vector<ExactSum> squares(1);
+    batches([&](double S_b, const double* row) {
+      const double d = leave_out(S_b, row) - mean;
+      squares[0].add(d * d);
+    });
+    combine(squares);
+    out.stderr_of_exponent = std::sqrt(squares[0].value() * (static_cast<double>(B) - 1.0) / static_cast<double>(B));
   }
   return out;
+}
+
+// The same for one report holding all batches (in one process). Reads the arrays
+// g_contact_log{side}, the series static_samples and the histograms contact_pairs_log{,_minus}.
+inline ContactExponent fit_contact_exponent(const Report& r, const std::string& side, double delta_hi = 1e-2,
+                                            double delta_min = 1e-7) {
+  const auto rows_it = r.arrays.find("g_contact_log" + side);
+  const auto samples_it = r.series.find("static_samples");
+  const auto all_it = r.histograms.find("contact_pairs_log");
+  const auto minus_it = r.histograms.find("contact_pairs_log_minus");
+  if (rows_it == r.arrays.end() || samples_it == r.series.end() || all_it == r.histograms.end() ||
+      minus_it == r.histograms.end())
+    return {};
+  const std::vector<double>& rows = rows_it->second;
+  const std::vector<double>& S = samples_it->second;
+  ContactProfileSums sums;
+  sums.add(rows, S);
+  const ContactBatches batches = [&](const std::function<void(double, const double*)>& visit) {
+    for (std::size_t b = 0; b < S.size(); ++b) visit(S[b], rows.data() + b * kContactLogRow);
+  };
+  return fit_contact_exponent(sums, all_it->second, minus_it->second, side, delta_hi, delta_min, batches,
+                              [](std::vector<ExactSum>&) {});
 }
 
 }  // namespace obs
