@@ -116,8 +116,8 @@ TEST(ExactSum, NonFiniteTerms) {
   EXPECT_EQ(exact_sum(std::vector<double>{inf, 1.0}), inf);
 }
 
-TEST(ExactSum, ManyTermsPropagateCarries) {
-  // 3 x 2^30 terms would take too long; 2^21 terms of 2^52 - 1 ulps exercise the digit headroom.
+TEST(ExactSum, ManyLargeTermsStayExact) {
+  // 2^21 terms with all 53 mantissa bits set: each digit they touch grows to about 2^53.
   ExactSum s;
   const double x = 0x1p1000 * (2.0 - 0x1p-52);
   for (int k = 0; k < (1 << 21); ++k) s.add(x);
