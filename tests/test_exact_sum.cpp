@@ -66,16 +66,22 @@ TEST(ExactSum, AnyOrderAndAnySplitGiveTheSameBits) {
 }
 
 TEST(ExactSum, SaveAndLoadKeepTheSum) {
-  const std::vector<double> v = cancelling_terms(3, 300);
-  ExactSum s;
-  for (double x : v) s.add(x);
-  ByteWriter w;
-  s.save(w);
-  ByteReader r(w.bytes.data(), w.bytes.size());
-  ExactSum back;
-  back.load(r);
-  EXPECT_TRUE(back == s);
-  EXPECT_EQ(bits(back.value()), bits(s.value()));
+  for (double sign : {1.0, -1.0}) {
+    ExactSum s;
+    for (double x : cancelling_terms(3, 300)) s.add(sign * x);
+    s.add(sign * 1e300);
+    s.add(sign * 1e-300);
+    ByteWriter w;
+    s.save(w);
+    EXPECT_LT(w.bytes.size(), 400u);  // the digits between 1e-300 and 1e300 only, not all 68
+    ByteReader r(w.bytes.data(), w.bytes.size());
+    ExactSum back;
+    back.load(r);
+    EXPECT_TRUE(back == s);
+    EXPECT_EQ(bits(back.value()), bits(s.value()));
+    back.merge(s);  // twice the sum, exactly
+    EXPECT_EQ(bits(back.value()), bits(2.0 * s.value()));
+  }
 }
 
 TEST(ExactSum, CorrectlyRoundedAgainstDoubleDouble) {

@@ -3,7 +3,10 @@
 // holding every row. The ranks are threads here, exchanging their partial sums through a barrier.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <barrier>
+#include <chrono>
+#include <cstdio>
 #include <bit>
 #include <cmath>
 #include <random>
@@ -55,8 +58,15 @@ PointResult synthetic_point(int replicas, int batches) {
   return p;
 }
 
+// What the combines of one reduction carried: the largest message, bytes per combine, merge time.
+struct Traffic {
+  std::size_t largest = 0;
+  std::vector<std::size_t> sizes;  // of thread 0's partial sums, one per combine
+  double merge_seconds = 0.0;      // thread 0's merges
+};
+
 // Runs merge_replicas on `ranks` threads; thread t holds the reports of rows r with r % ranks == t.
-std::vector<PointResult> reduce_on_threads(const PointResult& whole, int ranks) {
+std::vector<PointResult> reduce_on_threads(const PointResult& whole, int ranks, Traffic* traffic = nullptr) {
   std::vector<PointResult> parts(static_cast<std::size_t>(ranks), whole);
   for (int t = 0; t < ranks; ++t)
     for (std::size_t r = 0; r < whole.replicas.size(); ++r)
@@ -71,7 +81,13 @@ std::vector<PointResult> reduce_on_threads(const PointResult& whole, int ranks) 
         sync.arrive_and_wait();
         // Each thread merges in its own order (starting from its own), as a tree might.
         std::vector<char> all = slots[static_cast<std::size_t>(t)];
+        const auto t0 = std::chrono::steady_clock::now();
         for (int k = 1; k < ranks; ++k) all = merge(all, slots[static_cast<std::size_t>((t + k) % ranks)]);
+        if (traffic && t == 0) {
+          traffic->merge_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          traffic->sizes.push_back(mine.size());
+          traffic->largest = std::max(traffic->largest, mine.size());
+        }
         sync.arrive_and_wait();
         return all;
       };
@@ -128,6 +144,29 @@ TEST(Reduction, RanksGiveTheBitsOfOneProcess) {
       EXPECT_EQ(e.bins, f.bins);
     }
   }
+}
+
+// The messages of the reduction do not grow with the replicas: 300 series (as many as a run with
+// every observable has) over 4 and over 40 replicas of 4 batches give combines of about one size.
+TEST(Reduction, MessagesDoNotGrowWithReplicas) {
+  std::vector<Traffic> traffic(2);
+  for (int k = 0; k < 2; ++k) {
+    PointResult p = synthetic_point(k == 0 ? 4 : 40, 4);
+    for (auto& row : p.replicas)
+      for (int n = 0; n < 300; ++n) row.outcome.report.series["s" + std::to_string(n)] = row.outcome.report.series["x"];
+    (void)reduce_on_threads(p, 2, &traffic[static_cast<std::size_t>(k)]);
+    const Traffic& t = traffic[static_cast<std::size_t>(k)];
+    std::printf("  %zu replicas: %zu combines of", p.replicas.size(), t.sizes.size());
+    for (std::size_t size : t.sizes) std::printf(" %zu", size);
+    std::printf(" bytes; merges %.2f ms\n", 1e3 * t.merge_seconds);
+  }
+  // An exact sum of more, or more varied, terms may need more digits, but at most its 68: ten
+  // times the replicas make each combine at most a quarter larger (plus a digit).
+  ASSERT_EQ(traffic[0].sizes.size(), traffic[1].sizes.size());
+  for (std::size_t c = 0; c < traffic[0].sizes.size(); ++c)
+    EXPECT_LE(static_cast<double>(traffic[1].sizes[c]), 1.25 * static_cast<double>(traffic[0].sizes[c]) + 4.0)
+        << "combine " << c;
+  EXPECT_LT(traffic[0].largest, 300u * 200u);  // under 200 bytes per series
 }
 
 // The estimates are the exact sums rounded once: the mean of values that plain left-to-right

@@ -359,6 +359,7 @@ TEST(ResultFile, FailureMidWriteLeavesNoFileAndKeepsAnOldOne) {
   // fails after the header and several datasets are in the temporary file.
   auto broken = points;
   broken.back().replicas.front().outcome.report.series["bad/name"] = {1.0};
+  merge_replicas(broken.back());  // the writer takes the names from the reduction
   EXPECT_THROW(write_result_file(MPI_COMM_SELF, path, cfg, broken), std::exception);
   EXPECT_FALSE(fs::exists(path));
   EXPECT_TRUE(tmp.entries().empty());
@@ -666,6 +667,7 @@ TEST(Parallel, CollectiveWriteEqualsSerialWrite) {
   // throw, none hangs, and neither the file nor its temporary is left.
   auto broken = points;
   broken.back().replicas.back().outcome.report.series["bad/name"] = {1.0};
+  merge_replicas(broken.back());
   EXPECT_THROW(write_result_file(MPI_COMM_WORLD, shared.file("broken.h5"), cfg, broken), std::exception);
   MPI_Barrier(MPI_COMM_WORLD);
   for (const auto& e : shared.entries()) EXPECT_EQ(e.find("broken"), std::string::npos) << e;

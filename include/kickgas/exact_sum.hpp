@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <stdexcept>
 
 #include "kickgas/bytes.hpp"
 
@@ -105,16 +106,32 @@ class ExactSum {
     return a.digits_ == b.digits_ && a.nan_ == b.nan_ && a.pos_inf_ == b.pos_inf_ && a.neg_inf_ == b.neg_inf_;
   }
 
-  // A fixed-size record (the digits with the carries propagated, then the flags).
+  // A short record: the flags and sign, then the magnitude's non-zero digits (a sum of doubles
+  // of similar size has a few), so the reduction's messages stay small.
   void save(ByteWriter& out) const {
     ExactSum m = *this;
     m.normalize();
-    for (auto d : m.digits_) out.put<std::int64_t>(d);
-    out.put<std::uint8_t>(static_cast<std::uint8_t>((nan_ ? 1 : 0) | (pos_inf_ ? 2 : 0) | (neg_inf_ ? 4 : 0)));
+    const bool negative = m.digits_[kDigits - 1] < 0;
+    if (negative) {
+      for (auto& d : m.digits_) d = -d;
+      m.normalize();
+    }
+    int lo = 0, hi = kDigits - 1;
+    while (hi >= 0 && m.digits_[static_cast<std::size_t>(hi)] == 0) --hi;
+    while (lo < hi && m.digits_[static_cast<std::size_t>(lo)] == 0) ++lo;
+    out.put<std::uint8_t>(static_cast<std::uint8_t>((nan_ ? 1 : 0) | (pos_inf_ ? 2 : 0) | (neg_inf_ ? 4 : 0) |
+                                                    (negative ? 8 : 0)));
+    out.put<std::uint8_t>(static_cast<std::uint8_t>(lo));
+    out.put<std::uint8_t>(static_cast<std::uint8_t>(hi + 1 - lo));
+    for (int k = lo; k <= hi; ++k) out.put<std::uint32_t>(static_cast<std::uint32_t>(m.digits_[static_cast<std::size_t>(k)]));
   }
   void load(ByteReader& in) {
-    for (auto& d : digits_) d = in.get<std::int64_t>();
     const auto flags = in.get<std::uint8_t>();
+    const int lo = in.get<std::uint8_t>(), count = in.get<std::uint8_t>();
+    if (lo + count > kDigits) throw std::runtime_error("ExactSum: corrupt record");
+    digits_.fill(0);
+    const std::int64_t sign = (flags & 8) ? -1 : 1;
+    for (int k = lo; k < lo + count; ++k) digits_[static_cast<std::size_t>(k)] = sign * in.get<std::uint32_t>();
     nan_ = flags & 1;
     pos_inf_ = flags & 2;
     neg_inf_ = flags & 4;

@@ -47,10 +47,10 @@ struct ResultFileStats {
   std::string noncollective_cause;            // this rank's last such write and HDF5's reason
 };
 
-// Collective over comm: every rank passes the same points (all replicas of all points, each
-// point's `merged` = merge_replicas of its rows) and writes the rows of the replicas it ran
-// (ReplicaRow::rank == its rank; rows with a rank outside the communicator are written by rank
-// 0). The file is written as PATH.tmp.<pid of rank 0> and renamed to PATH by rank 0 once
+// Collective over comm: every rank passes the same points (a row for every replica of every
+// point, each point reduced by merge_replicas; a row's report need only be on the rank that
+// writes it) and writes the rows of the replicas it ran (ReplicaRow::rank == its rank; rows with
+// a rank outside the communicator are written by rank 0). The file is written as PATH.tmp.<pid of rank 0> and renamed to PATH by rank 0 once
 // complete, so PATH is never a partial file; on failure every rank throws and no PATH appears
 // (an existing PATH is left as it was). Returns the same stats on every rank.
 ResultFileStats write_result_file(MPI_Comm comm, const std::string& path, const RunConfig& cfg,
