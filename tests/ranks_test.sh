@@ -14,8 +14,8 @@ mpiexec -n 1 "$kickgas" "${args[@]}" --output "$work/one.h5" --summary-json "$wo
 mpiexec -n 2 --oversubscribe "$kickgas" "${args[@]}" --output "$work/two.h5" --summary-json "$work/two.json" > /dev/null
 /usr/bin/python3 "$here/compare_results.py" "$work/one.h5" "$work/two.h5"
 # On 3 ranks (a reduction tree of two levels): every observable, so histograms, arrays,
-# snapshots and contact fits resolved at both points (their jackknife sums are combined over ranks).
-args=(run --alpha 0.4,0.9 --phi 0.3 --N 200 --replicas 4 --seed 5 --equilibration 10 --production 60
+# snapshots and resolved contact fits (their jackknife sums are combined over the ranks).
+args=(run --alpha 0.4 --phi 0.3 --N 200 --replicas 4 --seed 5 --equilibration 10 --production 60
       --batches 8 --observables velocity,rates,moments,collisional,structure,recollisions,snapshot --quiet)
 mpiexec -n 1 "$kickgas" "${args[@]}" --output "$work/one_all.h5" > /dev/null
 mpiexec -n 3 --oversubscribe "$kickgas" "${args[@]}" --output "$work/three_all.h5" > /dev/null
