@@ -78,10 +78,17 @@ void write_from_rank0(const h5::Dataset& d, const std::vector<T>& values, int ra
 void write_ragged(const h5::Group& replicas, const std::string& values_group, const std::string& lengths_group,
                   const PointResult& pt, const std::vector<hsize_t>& mine, h5::Transfer& xfer,
                   std::map<std::string, std::vector<double>> Report::*member) {
-  std::set<std::string> names;
-  for (const auto& row : pt.replicas)
-    for (const auto& [name, values] : row.outcome.report.*member)
-      if (!is_frame_array(name)) names.insert(name);  // frames: write_particles
+  // The names and widths of all replicas, from the reduction (this rank may hold few rows' reports).
+  std::map<std::string, std::size_t> widths;
+  if (pt.reduced && member == &Report::series) {
+    for (const auto& [name, st] : pt.statistics) widths[name] = st.longest;
+  } else if (pt.reduced) {
+    widths = pt.array_widths;
+  } else {
+    for (const auto& row : pt.replicas)
+      for (const auto& [name, values] : row.outcome.report.*member) widths[name] = std::max(widths[name], values.size());
+  }
+  std::erase_if(widths, [](const auto& entry) { return is_frame_array(entry.first); });  // frames: write_particles
   const h5::Group vg = replicas.create_group(values_group);
   const h5::Group lg = replicas.create_group(lengths_group);
   auto find = [&](const ReplicaRow& row, const std::string& name) -> const std::vector<double>* {
@@ -89,10 +96,7 @@ void write_ragged(const h5::Group& replicas, const std::string& values_group, co
     auto it = m.find(name);
     return it == m.end() ? nullptr : &it->second;
   };
-  for (const auto& name : names) {
-    std::size_t width = 0;
-    for (const auto& row : pt.replicas)
-      if (const auto* v = find(row, name)) width = std::max(width, v->size());
+  for (const auto& [name, width] : widths) {
     const h5::Dataset d = vg.create_dataset<double>(name, {pt.replicas.size(), width});
     std::vector<double> values;
     values.reserve(mine.size() * width);
@@ -272,11 +276,12 @@ Frames frames_of(const Report& r) {
 void write_element(const h5::Group& parent, const std::string& name, std::vector<hsize_t> value_dims,
                    const std::vector<double>& values, const std::vector<double>& time,
                    const std::vector<double>& step, const char* value_unit, bool mine, h5::Transfer& xfer) {
+  const hsize_t frames = value_dims.front();
   const h5::Group e = parent.create_group(name);
   const h5::Dataset v = e.create_dataset<double>("value", value_dims);
   v.write_attribute<std::string>("reduced_unit", value_unit);
-  const h5::Dataset s = e.create_dataset<std::int64_t>("step", {time.size()});
-  const h5::Dataset t = e.create_dataset<double>("time", {time.size()});
+  const h5::Dataset s = e.create_dataset<std::int64_t>("step", {frames});
+  const h5::Dataset t = e.create_dataset<double>("time", {frames});
   t.write_attribute<std::string>("reduced_unit", "tau");
   if (mine) {
     std::vector<std::int64_t> steps(step.begin(), step.end());
@@ -296,7 +301,7 @@ void write_particles(const h5::File& f, const std::vector<PointResult>& points, 
                      h5::Transfer& xfer) {
   bool any = false;
   for (const auto& pt : points)
-    for (const auto& row : pt.replicas) any = any || frames_of(row.outcome.report).time != nullptr;
+    for (const auto& row : pt.replicas) any = any || row.outcome.frames > 0;
   if (!any) return;
   const h5::Group particles = f.create_group("particles");
   for (std::size_t p = 0; p < points.size(); ++p) {
@@ -306,14 +311,18 @@ void write_particles(const h5::File& f, const std::vector<PointResult>& points, 
     const std::vector<hsize_t> mine = my_rows(pt, rank, ranks);
     for (std::size_t k = 0; k < pt.replicas.size(); ++k) {
       const ReplicaRow& row = pt.replicas[k];
-      const Frames fr = frames_of(row.outcome.report);
-      if (!fr.time) continue;
-      const hsize_t F = fr.time->size();
-      if (!fr.step || !fr.position || !fr.velocity || fr.step->size() != F || fr.position->size() != F * N * D ||
-          fr.velocity->size() != F * N * D)
+      // Every rank knows each replica's frame count (a counter); only the rank that ran it holds
+      // the frames.
+      const hsize_t F = row.outcome.frames;
+      if (F == 0) continue;
+      const bool owner = std::find(mine.begin(), mine.end(), k) != mine.end();
+      static const std::vector<double> none;
+      Frames fr = frames_of(row.outcome.report);
+      if (owner && (!fr.time || !fr.step || !fr.position || !fr.velocity || fr.time->size() != F ||
+                    fr.step->size() != F || fr.position->size() != F * N * D || fr.velocity->size() != F * N * D))
         throw std::logic_error("replica " + std::to_string(row.replica) + " of " + point_name(p) +
                                ": frame arrays of inconsistent sizes");
-      const bool owner = std::find(mine.begin(), mine.end(), k) != mine.end();
+      if (!owner) fr = {&none, &none, &none, &none};
       const h5::Group g = particles.create_group(particles_group_name(p, row.replica));
       g.write_attribute<std::string>("point", "/points/" + point_name(p));
       g.write_attribute<std::int64_t>("replica", row.replica);
@@ -348,6 +357,7 @@ void read_particles(const h5::Group& particles, int position, PointResult& pt) {
     arrays[kFrameStep].assign(steps.begin(), steps.end());
     arrays[kFramePosition] = pos.open_dataset("value").read<double>();
     arrays[kFrameVelocity] = g.open_group("velocity").open_dataset("value").read<double>();
+    row.outcome.frames = arrays[kFrameTime].size();
     for (const char* frame_array : {kFrameTime, kFrameStep, kFramePosition, kFrameVelocity}) {
       auto& merged = pt.merged.arrays[frame_array];
       merged.insert(merged.end(), arrays[frame_array].begin(), arrays[frame_array].end());

@@ -6,6 +6,7 @@
 
 #include "kickgas/setup.hpp"
 #include "kickgas/observables/registry.hpp"
+#include "kickgas/observables/trajectory.hpp"
 #include "kickgas/serialize.hpp"
 
 namespace kickgas {
@@ -259,6 +260,7 @@ class ReplicaImpl final : public Replica::Impl {
       result.simulated_time = engine_.time() - t_start_;
     }
     result.production_wall_seconds = production_wall_;
+    if (auto f = result.report.arrays.find(kFrameTime); f != result.report.arrays.end()) result.frames = f->second.size();
     result.windows = engine_.windows();
     result.cell_crossings = engine_.cell_crossings();
     result.engine_bytes = engine_.memory_bytes();

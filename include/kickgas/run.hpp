@@ -46,6 +46,7 @@ struct ReplicaOutcome {
   std::uint64_t windows = 0;            // prediction windows
   std::uint64_t cell_crossings = 0;
   std::size_t engine_bytes = 0;         // engine memory at the end
+  std::uint64_t frames = 0;             // trajectory frames in the report (observables/trajectory.hpp)
   bool failed = false;
   std::string error;                    // set when the replica stopped (inelastic collapse)
 };
