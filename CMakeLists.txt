@@ -28,6 +28,7 @@ find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 
 add_library(kickgas_core
   src/theory.cpp
+  src/observable_info.cpp
   src/params.cpp
   src/lattice.cpp
   src/observables.cpp

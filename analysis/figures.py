@@ -3,8 +3,9 @@
 
     analysis/figures.py RESULT.h5 --out DIR [--only fig03,fig11] [--dpi 110]
 
-Each figure carries its kinetic-theory curve (analysis/kinetic_theory.py, the formulas of
-docs/theory.md) and the error bars the file has (standard errors of the batch means for scalars,
+Each figure carries its kinetic-theory curve, from the C++ only: the reference values and
+theory densities the result file carries (include/kickgas/observable_info.hpp) and smooth curves
+from `kickgas theory` (the binary is found as kickgas_results.kickgas_binary says; docs/theory.md) and the error bars the file has (standard errors of the batch means for scalars,
 Poisson errors for histogram bins). Figures whose data are missing are skipped with a reason,
 printed here and listed in the report. docs/analysis.md describes every figure.
 
@@ -25,9 +26,6 @@ from matplotlib.collections import EllipseCollection  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import kickgas_results as kr  # noqa: E402
-import kinetic_theory as kt  # noqa: E402
-
-ALPHA_GRID = np.linspace(0.0, 1.0, 201)
 MAX_SNAPSHOT_POINTS = 3
 COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
@@ -45,6 +43,21 @@ class FigureResult:
 
 def _dim(points):
     return int(points[0].get("dim", 2)) if points else 2
+
+
+def _curve(d, phi, name):
+    """(alpha grid, kickgas's reference of `name` on it): the smooth theory line of a figure."""
+    return kr.theory_reference_curve(d, phi, name)
+
+
+def _chi_E(gp):
+    """chi_E of a scan (eq. vlcs), as kickgas wrote it in the point attributes."""
+    return float(gp[0]["chi_E"])
+
+
+def _distributions(d, phi, alphas):
+    """`kickgas theory` densities of the histograms at the given alphas (per-alpha Sonine curves)."""
+    return kr.theory_curves(d, phi, alphas=sorted(alphas), curves=("distributions",))["distributions"]
 
 
 def vs_alpha(points, name):
@@ -72,18 +85,6 @@ def _ratio(m1, e1, m2, e2):
     with np.errstate(invalid="ignore", divide="ignore"):
         err = np.abs(r) * np.sqrt((e1 / m1) ** 2 + (e2 / m2) ** 2)
     return r, np.nan_to_num(err)
-
-
-def _match(points, names):
-    """Points that have every one of `names`, and the arrays of each (means, errors)."""
-    sel = [p for p in points if all(kr.observable(p, n) is not None for n in names)]
-    if not sel:
-        return [], {}
-    out = {}
-    for n in names:
-        _, m, e = vs_alpha(sel, n)
-        out[n] = (m, e)
-    return sel, out
 
 
 def _tag(key, keys):
@@ -146,7 +147,7 @@ def _contact_values(p):
     else:
         b = kr.observable(p, "B_0_0")
         if b is not None:
-            chi = p.get("chi_E", float(kt.chi_E(p["phi"], p.get("dim", 2))))
+            chi = float(p["chi_E"])
             out["chi_minus"] = (chi * b[0], chi * (b[1] if np.isfinite(b[1]) else 0.0), "chi_E B_00")
     return out
 
@@ -214,7 +215,7 @@ def fig_a2(res):
         a, m, e = vs_alpha(gp, "a2")
         if a.size:
             _errorbar(ax, a, m, e, fmt="o", color=COLORS[i % len(COLORS)], label="MD " + kr.group_label(key))
-    ax.plot(ALPHA_GRID, kt.a2_sonine(ALPHA_GRID, d), "k-", lw=1.2, label=f"eq. a2 (d={d})")
+    ax.plot(*_curve(d, pts[0]["phi"], "a2"), "k-", lw=1.2, label=f"eq. a2 (d={d})")
     ax.axhline(0.0, color="gray", lw=0.5)
     _finish(ax, ylabel=r"$a_2$")
     fig.tight_layout()
@@ -306,7 +307,7 @@ def fig_g_r(key, gp, tag):
     else:
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     notes = set()
-    chi = float(kt.chi_E(key[0], key[3]))
+    chi = _chi_E(sel)
     for p in sel:
         pr = p["profiles"]["g_r"]
         notes.add(pr.method)
@@ -385,7 +386,7 @@ def fig_contact(key, gp, tag):
     if scanned:
         for cut, marker in CUTOFF_MARKERS.items():
             a1.plot([], [], marker, color=chi_color, ms=3.5, ls="none", label=f"chi(-), cut {cut.replace('p', '.')} v_E")
-    a1.axhline(float(kt.chi_E(key[0], key[3])), color="k", ls="--", lw=1, label="chi_E (EHD)")
+    a1.axhline(_chi_E(gp), color="k", ls="--", lw=1, label="chi_E (EHD)")
     if max((s[1].max() for s in series.values() if s[1].size), default=1.0) > 20:
         a1.set_yscale("log")
     a1.set_title("(a) contact values (open: no plateau)")
@@ -415,13 +416,10 @@ def fig_contact(key, gp, tag):
         a2.text(0.5, 0.5, "no data for the ratios", transform=a2.transAxes, ha="center")
     if excess:
         colors = _alpha_colors(excess)
-        d = key[3]
-        chi = float(kt.chi_E(key[0], d))
         for p in excess:
-            n = p.get("number_density", float(kt.number_density(key[0], d)))
             deltas = np.array([dl for _, dl in N_CONTACT])
-            shell = (np.pi * ((1 + deltas) ** 2 - 1) if d == 2 else 4.0 / 3.0 * np.pi * ((1 + deltas) ** 3 - 1))
-            ideal = n * chi * shell
+            # The elastic n(delta) = n chi_E V_shell(delta): the file's reference of each n_contact.
+            ideal = np.array([kr.reference(p, name) or np.nan for name, _ in N_CONTACT])
             m = np.array([kr.observable(p, name)[0] for name, _ in N_CONTACT])
             e = np.array([kr.observable(p, name)[1] for name, _ in N_CONTACT])
             _errorbar(a3, deltas, m / ideal, np.nan_to_num(e / ideal), fmt="o-", color=colors[p["name"]],
@@ -448,18 +446,22 @@ def fig_pressure(key, gp, tag):
         return FigureResult(k, "Pressure", cap, skipped="no Z observable")
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     _errorbar(ax, a, m, e, fmt="o", color="C0", label="MD, collisional virial")
-    sel, v = _match(gp, ["B_2_2", "T_over_TE"])
+    sel = [p for p in gp if "from_moments" in p["observables"].get("Z", {})]
     if sel:
         al = np.array([p["alpha"] for p in sel])
-        z = kt.Z_from_B22(v["B_2_2"][0], v["T_over_TE"][0], al, phi, d)
-        ze = (kt.Z_E(al, phi, d) - 1.0) * v["B_2_2"][1] / v["T_over_TE"][0]
+        z = np.array([p["observables"]["Z"]["from_moments"] for p in sel])
+        ze = np.array([p["observables"]["Z"].get("from_moments_stderr", 0.0) for p in sel])
         _errorbar(ax, al, z, ze, fmt="s", mfc="none", color="C1", label="MD, through B_22")
-    ax.plot(ALPHA_GRID, kt.Z_E(ALPHA_GRID, phi, d), "k-", lw=1.2, label="Enskog, chi = chi_E (eq. pressmc)")
+    grid, z_enskog = _curve(d, phi, "Z")
+    ax.plot(grid, z_enskog, "k-", lw=1.2, label="Enskog, chi = chi_E (eq. pressmc)")
+    # eq. pressmc is linear in chi: Z_mc(chi) = 1 + (Z_E - 1) chi/chi_E, Z_E the file's reference.
     for name, ls, lab in (("Y_minus", "--", "mc, chi = Y(-)"), ("chi_minus", ":", "mc, chi = chi(-)")):
-        a_, m_, e_, _ = _contact_series(gp, name)
-        if a_.size:
-            ax.plot(a_, kt.Z_mc(a_, phi, m_, d), ls, color="k", lw=1, marker=".", label=lab)
-    zmax = max(m.max() * 1.5, float(kt.Z_E(0.0, phi, d)) * 1.2)
+        rows = [(p["alpha"], c[0], kr.reference(p, "Z"), float(p["chi_E"])) for p in gp
+                if (c := _contact_values(p).get(name)) is not None and kr.reference(p, "Z") is not None]
+        if rows:
+            a_, m_, ze_, chi_ = (np.array(x) for x in zip(*rows))
+            ax.plot(a_, 1.0 + (ze_ - 1.0) * m_ / chi_, ls, color="k", lw=1, marker=".", label=lab)
+    zmax = max(m.max() * 1.5, float(np.nanmax(z_enskog)) * 1.2)
     ax.set_ylim(min(1.0, m.min()) * 0.98, zmax)
     _finish(ax, ylabel=r"$p/(nT)$")
     fig.tight_layout()
@@ -620,34 +622,8 @@ def fig_collisional(key, gp, tag):
     if not kr.has_any(gp, all_names):
         return FigureResult(k, "Collisional averages", cap, skipped="no collisional averages (*_coll)")
     fig, axes = plt.subplots(2, 2, figsize=(11, 8))
-    a2g = kt.a2_sonine(ALPHA_GRID, d)
-    theory = {
-        "c1sq_coll": kt.coll_c1_squared(a2g, d), "c1c2_coll": kt.coll_c1_dot_c2(a2g, d),
-        "cos_psi12_coll": np.full_like(ALPHA_GRID, kt.COS_PSI12_MC[d]),
-        "b_coll": np.full_like(ALPHA_GRID, kt.coll_impact_parameter(d)),
-        "sqrt1mb2_coll": np.full_like(ALPHA_GRID, kt.coll_abs_cos_theta(d)),
-        "g2_coll": kt.coll_g_squared(a2g, d), "G2_coll": kt.coll_G_squared(a2g, d),
-        "gstar2_coll": kt.coll_gstar_squared(ALPHA_GRID, a2g, d),
-        "c1starc2star_coll": kt.coll_c1star_dot_c2star(ALPHA_GRID, a2g, d),
-        "psi12_deg_coll": np.full_like(ALPHA_GRID, kt.PSI12_DEG_MC[d]),
-        "c1c2_over_g_coll": np.zeros_like(ALPHA_GRID), "c1c2_over_gcos_coll": np.zeros_like(ALPHA_GRID),
-    }
-    fromB = {}
-    sel, v = _match(gp, ["B_1_1", "B_3_1", "T_over_TE"])
-    if sel:
-        al = np.array([p["alpha"] for p in sel])
-        fromB["c1c2_coll"] = (al, kt.coll_c1_dot_c2_from_B(v["B_1_1"][0], v["B_3_1"][0], v["T_over_TE"][0], d))
-        fromB["c1sq_coll"] = (al, kt.coll_c1_squared_from_B(v["B_1_1"][0], v["B_3_1"][0], v["T_over_TE"][0], d))
-    sel, v = _match(gp, ["B_0_1", "B_1_1", "B_2_1", "T_over_TE"])
-    if sel:
-        al = np.array([p["alpha"] for p in sel])
-        fromB["c1c2_over_g_coll"] = (al, kt.coll_c1_dot_c2_over_g_from_B(
-            v["B_0_1"][0], v["B_1_1"][0], v["B_2_1"][0], v["T_over_TE"][0], d))
-    sel, v = _match(gp, ["B_0_0", "B_1_1", "B_2_0", "T_over_TE"])
-    if sel:
-        al = np.array([p["alpha"] for p in sel])
-        fromB["c1c2_over_gcos_coll"] = (al, kt.coll_c1_dot_c2_over_abs_gn_from_B(
-            v["B_0_0"][0], v["B_1_1"][0], v["B_2_0"][0], v["T_over_TE"][0], d))
+    theory = {n: _curve(d, key[0], n) for n in all_names}
+    fromB = {n: s for n in all_names if (s := _from_moments(gp, n))[0].size}
     for ax, (title, lst) in zip(axes.ravel(), panels):
         drawn = False
         for i, (n, lab) in enumerate(lst):
@@ -656,7 +632,7 @@ def fig_collisional(key, gp, tag):
             if a.size:
                 _errorbar(ax, a, m, e, fmt="o", color=c, label=lab)
                 drawn = True
-            ax.plot(ALPHA_GRID, theory[n], "-", color=c, lw=1)
+            ax.plot(*theory[n], "-", color=c, lw=1)
             if n in fromB:
                 ax.plot(fromB[n][0], fromB[n][1], "--", color=c, lw=1, label=lab + " from B (eqs. a16-a20)")
         if not drawn:
@@ -665,6 +641,14 @@ def fig_collisional(key, gp, tag):
         _finish(ax)
     fig.tight_layout()
     return FigureResult(k, f"Collisional averages, {kr.group_label(key)}", cap, fig)
+
+
+def _from_moments(gp, name):
+    """(alpha, value): kickgas's prediction of `name` from each point's measured B_nm (attribute
+    from_moments: eqs. a16-a23, B22), over the points that have one."""
+    rows = [(p["alpha"], p["observables"][name]["from_moments"]) for p in gp
+            if "from_moments" in p["observables"].get(name, {})]
+    return (np.array([r[0] for r in rows]), np.array([r[1] for r in rows]))
 
 
 def fig_c1c2_r(key, gp, tag):
@@ -724,41 +708,47 @@ def fig_c1c2_contact(key, gp, tag):
         if a.size:
             _errorbar(ax, a, m, e, fmt=mk, color=c, label=lab + " (measured)")
             drawn = True
-    sel, v = _match(gp, ["B_0_0", "B_2_0", "B_2_2", "T_over_TE"])
-    if sel:
-        al = np.array([p["alpha"] for p in sel])
-        ax.plot(al, kt.c1_dot_c2_dyn_from_B(v["B_0_0"][0], v["B_2_0"][0], v["B_2_2"][0], v["T_over_TE"][0], al, d),
-                "-", color="C1", label="eq. a22 from B")
-        ax.plot(al, kt.c1_dot_c2_dyn_precollision_from_B(v["B_0_0"][0], v["B_2_0"][0], v["T_over_TE"][0], d),
-                "--", color="C2", label="eq. a23 from B")
-        drawn = True
+    for n, ls, c, lab in (("c1c2_dyn", "-", "C1", "eq. a22 from B"), ("c1c2_dyn_minus", "--", "C2", "eq. a23 from B")):
+        al, pred = _from_moments(gp, n)
+        if al.size:
+            ax.plot(al, pred, ls, color=c, label=lab)
+            drawn = True
     if not drawn:
         plt.close(fig)
         return FigureResult(k, "<c1.c2> at contact", cap,
                             skipped="no c1c2_contact, c1c2_dyn, c1c2_dyn_minus, c1c2_r or B_0_0/B_2_0/B_2_2")
-    ax.plot(ALPHA_GRID, 0.25 * (1 - ALPHA_GRID), ":", color="k", lw=1, label="Enskog <c1.c2>_dyn = (1-alpha)/4")
+    ax.plot(*_curve(d, key[0], "c1c2_dyn"), ":", color="k", lw=1, label="Enskog <c1.c2>_dyn = (1-alpha)/4")
     ax.axhline(0.0, color="k", lw=0.5)
     _finish(ax, ylabel="velocity correlation at contact")
     fig.tight_layout()
     return FigureResult(k, f"<c1.c2> at contact, {kr.group_label(key)}", cap, fig, notes=notes)
 
 
-def _distribution_figure(key, gp, tag, k, hist, title, cap, xlabel, theory, logy=False, per_alpha_theory=None):
+def _theory_line(dist, h, values):
+    """The part of a `kickgas theory` curve inside the histogram's range."""
+    x = np.asarray(dist["x"], float)
+    inside = (x >= h.edges[0]) & (x <= h.edges[-1])
+    return x[inside], np.asarray(values, float)[inside]
+
+
+def _distribution_figure(key, gp, tag, k, hist, title, cap, xlabel, logy=False, per_alpha=False):
+    """Histogram `hist` of each point with kickgas's theory density: black the Maxwellian (or the
+    f-independent) curve, thin coloured lines the Sonine curve at each alpha when per_alpha."""
     sel = [p for p in gp if _hist(p, hist)]
     if not sel:
         return FigureResult(k, title, cap, skipped=f"no {hist} histogram")
+    dist = _distributions(key[3], key[0], [p["alpha"] for p in sel])[hist]
+    alphas = sorted(p["alpha"] for p in sel)
     colors = _alpha_colors(sel)
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for p in sel:
         h = p["histograms"][hist]
         _hist_plot(ax, h, colors[p["name"]], f"alpha={p['alpha']:g}")
-        if per_alpha_theory is not None:
-            x = np.linspace(h.edges[0], h.edges[-1], 400)
-            ax.plot(x, per_alpha_theory(x, p), "-", color=colors[p["name"]], lw=0.7, alpha=0.7)
-    if theory is not None:
-        h0 = sel[0]["histograms"][hist]
-        x = np.linspace(h0.edges[0], h0.edges[-1], 600)
-        ax.plot(x, theory(x), "k-", lw=1.3, label="molecular chaos")
+        if per_alpha:
+            ax.plot(*_theory_line(dist, h, dist["sonine"][alphas.index(p["alpha"])]), "-", color=colors[p["name"]],
+                    lw=0.7, alpha=0.7)
+    ax.plot(*_theory_line(dist, sel[0]["histograms"][hist], dist["maxwellian"]), "k-", lw=1.3,
+            label="molecular chaos")
     if logy:
         ax.set_yscale("log")
     _finish(ax, xlabel=xlabel, ylabel="probability density")
@@ -767,30 +757,26 @@ def _distribution_figure(key, gp, tag, k, hist, title, cap, xlabel, theory, logy
 
 
 def fig_P_b(key, gp, tag):
-    d = key[3]
     cap = (f"Fig. 11 ({kr.group_label(key)}). Distribution of the impact parameter b = sin theta of colliding "
            "pairs for each alpha; molecular chaos gives P(b) = (d-1) b^{d-2} (eq. b33), uniform in 2D "
            "(eq. b3), for any f. Densities are counts / (total x bin width); error bars Poisson.")
-    return _distribution_figure(key, gp, tag, f"fig11_P_b_{tag}", "P_b", "P(b)", cap, "b",
-                                lambda x: kt.P_impact_parameter(x, d))
+    return _distribution_figure(key, gp, tag, f"fig11_P_b_{tag}", "P_b", "P(b)", cap, "b")
 
 
 def fig_P_cos_psi12(key, gp, tag):
-    d = key[3]
     cap = (f"Fig. 12 ({kr.group_label(key)}). Distribution of cos psi12 = c1.c2/(c1 c2) at collision for each "
            "alpha; the black line is molecular chaos with a Maxwellian f (P_psi12 by quadrature, "
            "docs/theory.md; divergent but integrable at +-1 in 2D).")
     return _distribution_figure(key, gp, tag, f"fig12_P_cos_psi12_{tag}", "P_cos_psi12", "P(cos psi12)", cap,
-                                r"$\cos\psi_{12}$", lambda x: kt.P_cos_psi12(np.clip(x, -0.999, 0.999), d))
+                                r"$\cos\psi_{12}$")
 
 
 def fig_P_c1c2(key, gp, tag):
-    d = key[3]
     cap = (f"Fig. 13 ({kr.group_label(key)}). Distribution of c1.c2 for colliding pairs; the black line is "
            "molecular chaos with a Maxwellian f (closed form from the independence of g and G, "
            "docs/theory.md). Logarithmic axis to show the tails.")
     return _distribution_figure(key, gp, tag, f"fig13_P_c1c2_{tag}", "P_c1c2", "P(c1.c2)", cap,
-                                r"$c_1\cdot c_2$", lambda y: kt.P_c1_dot_c2(y, d), logy=True)
+                                r"$c_1\cdot c_2$", logy=True)
 
 
 def fig_P_g_G(key, gp, tag):
@@ -803,15 +789,17 @@ def fig_P_g_G(key, gp, tag):
     if not sel:
         return FigureResult(k, "P_r(g), P_CM(G)", cap, skipped="no P_g / P_G histograms")
     colors = _alpha_colors(sel)
+    alphas = sorted(p["alpha"] for p in sel)
+    dists = _distributions(d, key[0], alphas)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for ax, hist, f, xl in ((axes[0], "P_g", kt.P_relative_speed, "g"), (axes[1], "P_G", kt.P_cm_speed, "G")):
+    for ax, hist, xl in ((axes[0], "P_g", "g"), (axes[1], "P_G", "G")):
         for p in sel:
             h = _hist(p, hist)
             if h is not None:
                 c = colors[p["name"]]
                 _hist_plot(ax, h, c, f"alpha={p['alpha']:g}")
-                x = np.linspace(h.edges[0], h.edges[-1], 300)
-                ax.plot(x, f(x, float(kt.a2_sonine(p["alpha"], d)), d), "-", color=c, lw=0.8)
+                ax.plot(*_theory_line(dists[hist], h, dists[hist]["sonine"][alphas.index(p["alpha"])]), "-",
+                        color=c, lw=0.8)
         _finish(ax, xlabel=xl, ylabel="probability density")
     fig.tight_layout()
     return FigureResult(k, f"P_r(g) and P_CM(G), {kr.group_label(key)}", cap, fig)
@@ -819,20 +807,17 @@ def fig_P_g_G(key, gp, tag):
 
 def fig_speed_distribution(key, gp, tag):
     k = f"extra_speed_distribution_{tag}"
-    d = key[3]
     cap = (f"Unconstrained speed distribution of all particles ({kr.group_label(key)}), logarithmic axis out "
            "to the tail: black, Maxwellian; thin coloured lines, the first Sonine correction "
            "Omega_d c^{d-1} phi(c)[1 + a2 S2(c^2)] with a2 from eq. a2 (eq. expansion). The paper predicts an "
            "overpopulated tail exp(-C c^{3/2}).")
-    return _distribution_figure(key, gp, tag, k, "f_c", "Speed distribution", cap, "c",
-                                lambda c: kt.P_speed(c, 0.0, d), logy=True,
-                                per_alpha_theory=lambda x, p: kt.P_speed(x, float(kt.a2_sonine(p["alpha"], d)), d))
+    return _distribution_figure(key, gp, tag, k, "f_c", "Speed distribution", cap, "c", logy=True, per_alpha=True)
 
 
 def fig_P_c_collapse(key, gp, tag):
     k = f"fig16_P_c_collapse_{tag}"
     d = key[3]
-    tel = float(kt.coll_c1_squared(0.0, d))
+    tel = float(kr.theory_curves(d, key[0], curves=("references",))["constants"]["c1sq_coll_maxwellian"])
     cap = (f"Fig. 16 ({kr.group_label(key)}). (a) Speed distribution P(c) of the colliding particles for each "
            "alpha; black: molecular chaos, eq. Pc_1 (Maxwellian). (b) Collapse: sqrt(T(alpha)) P(c) "
            "against c/sqrt(T(alpha)), with T(alpha) = <c1^2>_coll the mean energy of a particle at "
@@ -854,10 +839,11 @@ def fig_P_c_collapse(key, gp, tag):
             notes.append(f"alpha={p['alpha']:g}: T(alpha) from the histogram's second moment")
         s = math.sqrt(T)
         _hist_plot(a2, h, c, f"alpha={p['alpha']:g}, T={T:.3f}", scale_x=1.0 / s, scale_y=s)
-    x = np.linspace(0.0, sel[0]["histograms"]["P_v"].edges[-1], 400)
-    a1.plot(x, kt.P_colliding_speed(x, d), "k-", lw=1.3, label="eq. Pc_1")
+    dist = _distributions(d, key[0], [p["alpha"] for p in sel])["P_v"]
+    x, pv = _theory_line(dist, sel[0]["histograms"]["P_v"], dist["maxwellian"])
+    a1.plot(x, pv, "k-", lw=1.3, label="eq. Pc_1")
     st = math.sqrt(tel)
-    a2.plot(x / st, st * kt.P_colliding_speed(x, d), "k-", lw=1.3, label="eq. Pc_1 (elastic)")
+    a2.plot(x / st, st * pv, "k-", lw=1.3, label="eq. Pc_1 (elastic)")
     a1.set_title("(a)")
     a2.set_title("(b) collapse")
     _finish(a1, xlabel="c", ylabel="P(c)")
@@ -895,8 +881,8 @@ def fig_recollisions(key, gp, tag):
             m = np.array([x[1][0] for x in pts]) * 100.0
             e = np.nan_to_num(np.array([x[1][1] for x in pts]) * 100.0)
             _errorbar(ax, al, m, e, fmt="o-", color=c, label=lab + ", MD (this file)")
-        pa = np.array(sorted(kt.PAPER_RECOLLISIONS))
-        ax.plot(pa, [kt.PAPER_RECOLLISIONS[a][idx] for a in pa], "s", mfc="none", color=c,
+        pa = np.array(sorted(kr.PAPER_RECOLLISIONS))
+        ax.plot(pa, [kr.PAPER_RECOLLISIONS[a][idx] for a in pa], "s", mfc="none", color=c,
                 label=lab.split(" ")[0] + ", paper (phi=0.2)")
     _finish(ax, ylabel="fraction of collisions (%)")
     fig.tight_layout()

@@ -5,11 +5,14 @@
     res["parameters"]["N"]                       # run options, as strings
     p = res["points"][0]                         # one dict per (alpha, phi) point
     p["alpha"], p["phi"], p["N"], p["K"]
-    p["observables"]["T_over_TE"]                # {"mean", "stderr", "samples", "note"[, "status",
-                                                 #  "reason", "stderr_meaningful"]}
+    p["observables"]["T_over_TE"]                # {"mean", "stderr", "samples", "note", "description",
+                                                 #  "units", "equation", "equation_label"[, "reference",
+                                                 #  "reference_basis", ...][, "from_moments", ...][,
+                                                 #  "status", "reason", "stderr_meaningful"]}
     p["series"]["T_over_TE"]                     # [R, B] per-replica batch values (NaN-padded)
     p["arrays"]["g_r"]                           # [R, W] per-replica non-estimate rows (NaN-padded)
-    p["histograms"]["P_b"]                       # Histogram: edges, counts, density, density_err
+    p["histograms"]["P_b"]                       # Histogram: edges, counts, density, density_err,
+                                                 #  theory_density (per bin, or None), theory_basis
     p["profiles"]["g_r"]                         # Profile: r, value, error (g(r), <c1.c2>(r))
     p["contact"]["log"]["_plus"]                 # Profile in r - sigma near contact (contact_profile)
     p["snapshot"]                                # {"x", "y", "vx", "vy", "time"}: [R, N], or None
@@ -17,6 +20,11 @@
 
 Names are those kickgas writes (docs/output-format.md, docs/observables.md). Anything the file
 lacks is simply absent from the dicts; nothing here raises for a missing optional group.
+
+Theory comes from the C++ only (include/kickgas/observable_info.hpp): each observable's reference
+value and its basis are attributes of observables/NAME, each histogram's theory density per bin
+is its theory_density dataset, and smooth curves (over alpha, or densities on a fine grid) come
+from `kickgas theory` through theory_curves() below.
 
 Histogram counts become densities by dividing by total * (bin width), with total = sum(counts)
 + underflow + overflow (so the density integrates to the in-range fraction); the error bar of a
@@ -28,9 +36,13 @@ the mean of all rows of all replicas and its error bar the standard error of tha
 grid is read from the note "rows of B bins, r_k = r0 + dr (k + 1/2)". Snapshots come from
 replicas/arrays/snapshot_{x,y,z,vx,vy,vz} (the final state of each replica, one row each).
 """
+import functools
+import json
 import math
 import os
 import re
+import shutil
+import subprocess
 import warnings
 
 import h5py
@@ -52,6 +64,23 @@ B_NAMES = [f"B_{n}_{m}" for n in range(5) for m in range(5)]
 SMALL_B_NAMES = [f"b_{n}_{m}" for n in range(5) for m in range(5)]
 
 PROFILE_ARRAYS = ("g_r", "g_r_minus", "g_r_plus", "c1c2_r")   # per-batch rows of a function of r
+
+# The paper's table "recollision" (MD measurements, not theory): R0 (noise-induced) and R1
+# (mediated by one third particle) in percent at phi = 0.2, N = 5000 (kicking frequency "much
+# higher than the collision frequency").
+PAPER_RECOLLISIONS = {  # alpha: (R0 %, R1 %)
+    0.0: (52.0, 18.0),
+    0.4: (14.0, 15.0),
+    0.6: (4.0, 15.0),
+    0.95: (0.15, 7.0),
+    1.0: (0.0, 6.7),
+}
+
+# Attributes of observables/NAME besides the verdict (docs/output-format.md, "Observables").
+OBSERVABLE_TEXT_ATTRS = ("description", "units", "equation", "equation_label", "reference_basis", "reference_kind",
+                         "reference_temperature", "reference_equation", "reference_equation_label",
+                         "from_moments_equation", "from_moments_equation_label")
+OBSERVABLE_NUMBER_ATTRS = ("reference", "from_moments", "from_moments_stderr")
 
 POINT_ATTRS = {"alpha": float, "phi": float, "N": int, "dim": int, "kicks_per_collision": float,
                "driven": int, "chi_E": float, "omega_E": float, "xi0_squared": float,
@@ -81,8 +110,14 @@ def _scalar(value):
 class Histogram:
     """One merged integer histogram with uniform bins; see the module docstring for densities."""
 
-    def __init__(self, name, counts, edges, underflow=0, overflow=0, attrs=None):
+    def __init__(self, name, counts, edges, underflow=0, overflow=0, attrs=None, theory_density=None,
+                 theory_attrs=None):
         self.name = name
+        # kickgas's theory density averaged over each bin (histogram_theory_density), or None.
+        self.theory_density = None if theory_density is None else np.asarray(theory_density, float)
+        self.theory_attrs = {k: _text(v) if isinstance(v, (str, bytes)) else _scalar(v)
+                             for k, v in (theory_attrs or {}).items()}
+        self.theory_basis = self.theory_attrs.get("basis", "")
         self.counts = np.asarray(counts, dtype=float)
         self.attrs = dict(attrs or {})
         self.edges = np.asarray(edges, dtype=float)
@@ -143,8 +178,11 @@ def _read_histogram(name, grp):
     for key in ("counts", "edges"):
         if key not in datasets:
             raise ValueError(f"histogram {name}: no {key} dataset")
+    theory = grp["theory_density"] if "theory_density" in grp else None
     return Histogram(name, datasets["counts"], datasets["edges"], underflow=attrs.get("underflow", 0),
-                     overflow=attrs.get("overflow", 0), attrs=attrs)
+                     overflow=attrs.get("overflow", 0), attrs=attrs,
+                     theory_density=None if theory is None else datasets["theory_density"],
+                     theory_attrs=None if theory is None else dict(theory.attrs))
 
 
 def extrapolate_to_contact(profile, contact=1.0, nbins=4, fit_range=0.15):
@@ -304,6 +342,12 @@ def read_point(grp, name=None):
                      "samples": float(v[2]) if v.size > 2 else math.nan,
                      "note": _text(ds.attrs["note"]) if "note" in ds.attrs else "",
                      "status": _text(ds.attrs["status"]) if "status" in ds.attrs else ""}
+            for attr in OBSERVABLE_TEXT_ATTRS:
+                if attr in ds.attrs:
+                    entry[attr] = _text(ds.attrs[attr])
+            for attr in OBSERVABLE_NUMBER_ATTRS:
+                if attr in ds.attrs:
+                    entry[attr] = float(_scalar(ds.attrs[attr]))
             if "status" in ds.attrs:  # the point's verdict on this statistic (docs/observables.md)
                 entry["reason"] = _text(ds.attrs.get("reason", ""))
                 entry["stderr_meaningful"] = bool(_scalar(ds.attrs.get("stderr_meaningful", 1)))
@@ -402,3 +446,81 @@ def group_label(key, show_N=True, show_K=True):
     if show_K and K is not None:
         parts.append(f"K={K:g}")
     return ", ".join(parts)
+
+
+# ---- Theory curves from the C++ (`kickgas theory`, docs/theory.md) -------------------------------
+
+class KickgasNotFound(RuntimeError):
+    pass
+
+
+def kickgas_binary():
+    """The kickgas binary: $KICKGAS_BINARY, else build/kickgas of this repository, else kickgas on
+    PATH (as jobs/*.sh find it). Raises KickgasNotFound with what was tried."""
+    tried = []
+    env = os.environ.get("KICKGAS_BINARY")
+    if env:
+        if os.path.isfile(env) and os.access(env, os.X_OK):
+            return env
+        tried.append(f"KICKGAS_BINARY={env} (not an executable)")
+    repo_build = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "build", "kickgas")
+    if os.path.isfile(repo_build) and os.access(repo_build, os.X_OK):
+        return os.path.normpath(repo_build)
+    tried.append(os.path.normpath(repo_build))
+    on_path = shutil.which("kickgas")
+    if on_path:
+        return on_path
+    tried.append("kickgas on PATH")
+    raise KickgasNotFound("the theory curves come from `kickgas theory`, but no kickgas binary was found (tried: "
+                          + "; ".join(tried) + "); build it (scripts/build.sh) or set KICKGAS_BINARY")
+
+
+@functools.lru_cache(maxsize=64)
+def _theory_json(args):
+    cmd = [kickgas_binary(), "theory"] + list(args)
+    run = subprocess.run(cmd, capture_output=True, text=True)
+    if run.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({run.returncode}): {run.stderr.strip()}")
+    return json.loads(run.stdout)
+
+
+def theory_curves(dim, phi, alphas=None, curves=("references", "distributions"), points=None, bins=None,
+                  measured=None, injection_factor=None):
+    """The JSON of `kickgas theory` (docs/theory.md) as a dict: "alpha", "constants",
+    "references" {NAME: {"value": [per alpha], "basis", ...}}, "distributions" {HIST: {"x",
+    "maxwellian"[, "sonine": [per alpha]]}}[, "from_moments"]. alphas None: kickgas's grid 0, 0.005,
+    ..., 1. measured: {NAME: (mean, stderr)} of one point (one alpha), for the references at the
+    measured T and "from_moments". Cached per argument list; raises KickgasNotFound without a
+    binary."""
+    args = ["--dimension", str(int(dim)), "--phi", repr(float(phi)), "--curves", ",".join(curves)]
+    if alphas is not None:
+        args += ["--alpha", ",".join(repr(float(a)) for a in alphas)]
+    if points is not None:
+        args += ["--points", str(int(points))]
+    if bins is not None:
+        args += ["--bins", str(int(bins))]
+    if injection_factor is not None:
+        args += ["--injection-factor", repr(float(injection_factor))]
+    if measured:
+        items = [f"{k}={float(m)!r}" + (f":{float(e)!r}" if math.isfinite(e) else "")
+                 for k, (m, e) in sorted(measured.items()) if math.isfinite(m)]
+        args += ["--measured", ",".join(items)]
+    return _theory_json(tuple(args))
+
+
+def theory_reference_curve(dim, phi, name):
+    """(alpha grid, reference values with NaN where there is none) of one statistic."""
+    t = theory_curves(dim, phi, curves=("references",))
+    ref = t["references"].get(name)
+    a = np.array(t["alpha"], float)
+    if ref is None:
+        return a, np.full(a.shape, np.nan)
+    return a, np.array([np.nan if v is None else v for v in ref["value"]], float)
+
+
+def reference(point, name):
+    """The file's theory reference of an observable (attribute `reference`), or None."""
+    o = point["observables"].get(name)
+    if o is None or "reference" not in o or not np.isfinite(o["reference"]):
+        return None
+    return o["reference"]

@@ -7,7 +7,7 @@ The report opens in a browser with no network: the figures are embedded as base6
 style sheet is inline, and there are no links to anything outside the file. It holds the run
 metadata (creator, code version, every run option, K, N, ...), a summary table and, per point,
 a table of every measured value with its standard error beside its kinetic-theory reference
-(analysis/kinetic_theory.reference_value) and the deviation in standard errors, the figures of
+(the `reference` attribute kickgas writes on observables/NAME, with its basis) and the deviation in standard errors, the figures of
 analysis/figures.py with their captions, and notes on what is missing and why.
 """
 import argparse
@@ -22,7 +22,6 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import figures  # noqa: E402  (sets the Agg backend)
 import kickgas_results as kr  # noqa: E402
-import kinetic_theory as kt  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -47,13 +46,6 @@ figcaption { font-size: 0.85em; color: #444; max-width: 1000px; }
 
 
 
-def injection_factor(p, d):
-    """Injected power over N (d/2) xi0^2: 1 - 1/N with the mean kick removed, else 1."""
-    try:
-        return float(p["injected_power"]) / (float(p["N"]) * 0.5 * d * float(p["xi0_squared"]))
-    except (KeyError, TypeError, ValueError, ZeroDivisionError):
-        return 1.0
-
 def _fmt(x, digits=5):
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "&ndash;"
@@ -74,19 +66,16 @@ def _z(mean, se, ref):
 
 def comparison_rows(p):
     """[(name, mean, stderr, samples, ref, basis, z, note)] for every observable of the point."""
-    d = int(p.get("dim", 2))
     rows = []
     order = kr.THERMO + kr.COLLISIONAL + kr.STRUCTURE + kr.B_NAMES + kr.SMALL_B_NAMES
     names = [n for n in order if n in p["observables"]] + \
             sorted(n for n in p["observables"] if n not in order)
     for n in names:
         o = p["observables"][n]
-        t = kr.observable(p, "T_over_TE")
-        ref = None if n in PERFORMANCE else kt.reference_value(n, p["alpha"], p["phi"], d, p.get("xi0_squared"),
-                                                               t[0] if t else None, injection_factor(p, d))
-        rv, basis = (ref if ref is not None else (None, ""))
+        rv = kr.reference(p, n)
+        basis = o.get("reference_basis", "") if rv is not None else ""
         if n in ("R0", "R1"):
-            paper = kt.PAPER_RECOLLISIONS.get(round(p["alpha"], 2))
+            paper = kr.PAPER_RECOLLISIONS.get(round(p["alpha"], 2))
             if paper is not None and abs(p["phi"] - 0.2) < 1e-9:
                 rv, basis = paper[0 if n == "R0" else 1] / 100.0, "paper's MD table (phi = 0.2, N = 5000), not theory"
         rows.append((n, o["mean"], o["stderr"], o["samples"], rv, basis, _z(o["mean"], o["stderr"], rv), o["note"]))
@@ -205,7 +194,7 @@ def _recollision_tables(res):
         out.append("<table><tr><th>alpha</th><th>R0 (%)</th><th>R1 (%)</th><th>paper R0 (%)</th>"
                    "<th>paper R1 (%)</th></tr>")
         for a, r0, r1 in rows:
-            paper = kt.PAPER_RECOLLISIONS.get(round(a, 2))
+            paper = kr.PAPER_RECOLLISIONS.get(round(a, 2))
             cells = [_fmt(a)]
             for r in (r0, r1):
                 cells.append(_pm(100 * r[0], 100 * r[1]) if r is not None else "&ndash;")
@@ -229,7 +218,7 @@ def build_report(res, dpi=90):
              f"<style>{STYLE}</style></head><body>",
              f"<h1>kickgas report: {html.escape(os.path.basename(res['path']))}</h1>",
              "<p>Randomly driven inelastic hard disks (Pagonabarraga, Trizac, van Noije &amp; Ernst). Units "
-             "sigma = m = 1 and T_E = 1 (driven points); theory: docs/theory.md, analysis/kinetic_theory.py; "
+             "sigma = m = 1 and T_E = 1 (driven points); theory: docs/theory.md (the reference attributes of the file and `kickgas theory`); "
              "figures and conventions: docs/analysis.md.</p>",
              "<h2>Run</h2>", _metadata(res), "<h3>Points</h3>", _points_table(res),
              "<h2>Measured values and kinetic theory</h2>", _summary_table(res),

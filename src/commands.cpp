@@ -10,16 +10,20 @@
 #include <cmath>
 #include <iomanip>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <set>
+#include <system_error>
 #include <tuple>
 #include <utility>
 
 #include "kickgas/config.hpp"
+#include "kickgas/observable_info.hpp"
 #include "kickgas/pair_command.hpp"
 #include "kickgas/result_file.hpp"
 #include "kickgas/results.hpp"
 #include "kickgas/target.hpp"
+#include "kickgas/theory.hpp"
 #include "json_text.hpp"
 
 namespace kickgas {
@@ -454,6 +458,201 @@ int plan_command(int argc, const char* const* argv) {
               << " s of wall time (plus the rounds' waits)\n";
   }
   return status;
+}
+
+namespace {
+
+const char* kTheoryUsage =
+    "usage: kickgas theory --phi PHI [--dimension 2|3] [--alpha A,B,...] [--points N | --bins N]\n"
+    "                      [--injection-factor F] [--curves references,distributions,info]\n"
+    "                      [--measured NAME=MEAN[:STDERR],...]  (with one --alpha)\n";
+
+nlohmann::ordered_json number_or_null(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nullptr; }
+
+}  // namespace
+
+int theory_command(int argc, const char* const* argv) {
+  int dim = 2;
+  std::optional<double> phi;
+  std::vector<double> alphas;
+  int points = 401;
+  double injection_factor = 1.0;
+  int bins = 0;
+  bool references = true, distributions = true, info = false;
+  std::map<std::string, double> measured, measured_stderr;
+  try {
+    for (int k = 1; k < argc; ++k) {
+      const std::string a = argv[k];
+      if (a == "--help" || a == "-h") {
+        std::cout << kTheoryUsage
+                  << "  prints, as JSON, the kinetic-theory references of the statistics at each alpha (default:\n"
+                     "  0, 0.005, ..., 1) and the theory densities of the histograms on N points (docs/theory.md)\n";
+        return 0;
+      }
+      auto value = [&]() -> std::string {
+        if (k + 1 >= argc) throw UsageError(a + " needs a value");
+        return argv[++k];
+      };
+      if (a == "--dimension") {
+        const auto v = parse_list(a.substr(2), value());
+        if (v.size() != 1 || (v[0] != 2.0 && v[0] != 3.0)) throw UsageError("--dimension must be 2 or 3");
+        dim = static_cast<int>(v[0]);
+      } else if (a == "--phi") {
+        const auto v = parse_list(a.substr(2), value());
+        if (v.size() != 1 || !(v[0] > 0.0 && v[0] < 1.0)) throw UsageError("--phi must be one number in (0, 1)");
+        phi = v[0];
+      } else if (a == "--alpha") {
+        alphas = parse_list(a.substr(2), value());
+        for (double x : alphas)
+          if (!(x >= 0.0 && x <= 1.0)) throw UsageError("--alpha: every value must lie in [0, 1]");
+      } else if (a == "--points") {
+        const auto v = parse_list(a.substr(2), value());
+        if (v.size() != 1 || !(v[0] >= 2.0 && v[0] <= 1e5) || v[0] != std::floor(v[0]))
+          throw UsageError("--points must be an integer in [2, 100000]");
+        points = static_cast<int>(v[0]);
+      } else if (a == "--bins") {
+        const auto v = parse_list(a.substr(2), value());
+        if (v.size() != 1 || !(v[0] >= 1.0 && v[0] <= 1e5) || v[0] != std::floor(v[0]))
+          throw UsageError("--bins must be an integer in [1, 100000]");
+        bins = static_cast<int>(v[0]);
+      } else if (a == "--measured") {
+        const std::string list = value();
+        std::size_t start = 0;
+        while (start < list.size()) {
+          const std::size_t comma = std::min(list.find(',', start), list.size());
+          const std::string item = list.substr(start, comma - start);
+          const std::size_t eq = item.find('=');
+          if (eq == std::string::npos || eq == 0) throw UsageError("--measured: '" + item + "' is not NAME=MEAN[:STDERR]");
+          const std::string number = item.substr(eq + 1);
+          const std::size_t colon = number.find(':');
+          measured[item.substr(0, eq)] = parse_list(a.substr(2), number.substr(0, colon)).at(0);
+          if (colon != std::string::npos) measured_stderr[item.substr(0, eq)] = parse_list(a.substr(2), number.substr(colon + 1)).at(0);
+          start = comma + 1;
+        }
+      } else if (a == "--injection-factor") {
+        const auto v = parse_list(a.substr(2), value());
+        if (v.size() != 1 || !(v[0] > 0.0)) throw UsageError("--injection-factor must be one positive number");
+        injection_factor = v[0];
+      } else if (a == "--curves") {
+        references = distributions = info = false;
+        std::string list = value();
+        std::size_t start = 0;
+        while (start <= list.size()) {
+          const std::size_t comma = std::min(list.find(',', start), list.size());
+          const std::string item = list.substr(start, comma - start);
+          if (item == "references") references = true;
+          else if (item == "distributions") distributions = true;
+          else if (item == "info") info = true;
+          else throw UsageError("--curves: unknown curve set '" + item + "' (references, distributions, info)");
+          start = comma + 1;
+        }
+      } else {
+        throw UsageError("unknown option '" + a + "'");
+      }
+    }
+    if (!phi) throw UsageError("--phi is required");
+    if (!measured.empty() && alphas.size() != 1) throw UsageError("--measured needs exactly one --alpha");
+  } catch (const UsageError& e) {
+    std::cerr << "kickgas theory: error: " << e.what() << "\n" << kTheoryUsage;
+    return 2;
+  }
+  if (alphas.empty())
+    for (int k = 0; k <= 200; ++k) alphas.push_back(k / 200.0);
+
+  std::vector<ReferencePoint> where;
+  for (double alpha : alphas) {
+    ReferencePoint r;
+    r.alpha = alpha;
+    r.phi = *phi;
+    r.dim = dim;
+    r.driven = alpha < 1.0;
+    r.xi0_squared = r.driven ? theory::xi0_squared_for_TE(1.0, alpha, *phi, dim) : 0.0;
+    r.injection_factor = r.driven ? injection_factor : 1.0;
+    if (auto t = measured.find("T_over_TE"); t != measured.end()) r.measured_T_over_TE = t->second;
+    where.push_back(r);
+  }
+  nlohmann::ordered_json out;
+  out["dimension"] = dim;
+  out["phi"] = *phi;
+  out["injection_factor"] = injection_factor;
+  out["units"] = "sigma = m = T_E = 1";
+  out["constants"] = {{"chi_E", theory::chi_E(*phi, dim)},
+                      {"number_density", theory::number_density(*phi, dim)},
+                      {"omega_E", theory::omegaE(1.0, *phi, dim)},
+                      {"c1sq_coll_maxwellian", theory::coll_c1_squared(0.0, dim)}};
+  out["alpha"] = alphas;
+  if (info) {
+    nlohmann::ordered_json table = nlohmann::ordered_json::object();
+    for (const auto& name : observable_names()) {
+      const auto entry = observable_info(name);
+      table[name] = {{"description", entry->description},
+                     {"units", entry->units},
+                     {"equation_label", equation_labels(entry->equations)},
+                     {"equation", equation_numbers(entry->equations)}};
+    }
+    out["info"] = table;
+  }
+  if (references) {
+    nlohmann::ordered_json refs = nlohmann::ordered_json::object();
+    for (const auto& name : observable_names()) {
+      std::optional<Reference> first;
+      nlohmann::ordered_json values = nlohmann::ordered_json::array();
+      for (const auto& r : where) {
+        const auto ref = observable_reference(name, r);
+        values.push_back(ref ? number_or_null(ref->value) : nullptr);
+        if (ref && !first) first = ref;
+      }
+      if (!first) continue;
+      refs[name] = {{"value", values},
+                    {"kind", first->kind},
+                    {"temperature", first->temperature},
+                    {"equation_label", equation_labels(first->equations)},
+                    {"equation", equation_numbers(first->equations)},
+                    {"basis", first->basis}};
+    }
+    out["references"] = refs;
+  }
+  if (!measured.empty()) {
+    nlohmann::ordered_json predictions = nlohmann::ordered_json::object();
+    for (const auto& name : observable_names())
+      if (const auto pred = moment_prediction(name, where.front(), measured, measured_stderr))
+        predictions[name] = {{"value", number_or_null(pred->value)},
+                             {"stderr", number_or_null(pred->stderr_of_mean)},
+                             {"equation_label", equation_labels(pred->equations)},
+                             {"equation", equation_numbers(pred->equations)}};
+    out["from_moments"] = predictions;
+  }
+  if (distributions) {
+    nlohmann::ordered_json dists = nlohmann::ordered_json::object();
+    for (const auto& h : theory_histograms()) {
+      // Points: the midpoints of `points` equal cells (the 2D density of cos psi12 diverges at +-1);
+      // bins: the bin averages the result file's theory_density holds.
+      const int cells = bins > 0 ? bins : points;
+      std::vector<double> x(static_cast<std::size_t>(cells)), edges(static_cast<std::size_t>(cells) + 1);
+      for (int k = 0; k <= cells; ++k) edges[static_cast<std::size_t>(k)] = h.lo + (h.hi - h.lo) * k / cells;
+      for (int k = 0; k < cells; ++k) x[static_cast<std::size_t>(k)] = h.lo + (h.hi - h.lo) * (k + 0.5) / cells;
+      auto values = [&](double a2) {
+        return bins > 0 ? histogram_theory_density(h.name, edges, a2, dim)->density
+                        : *histogram_theory_curve(h.name, x, a2, dim);
+      };
+      const auto described = histogram_theory_density(h.name, {h.lo}, 0.0, dim);  // no bins: the basis only
+      nlohmann::ordered_json entry = {{"x", x}};
+      if (bins > 0) entry["edges"] = edges;
+      entry["basis"] = described->basis;
+      entry["equation_label"] = equation_labels(described->equations);
+      entry["equation"] = equation_numbers(described->equations);
+      entry["maxwellian"] = values(0.0);
+      if (h.depends_on_a2) {
+        nlohmann::ordered_json per_alpha = nlohmann::ordered_json::array();
+        for (double alpha : alphas) per_alpha.push_back(values(theory::a2_sonine(alpha, dim)));
+        entry["sonine"] = per_alpha;
+      }
+      dists[h.name] = entry;
+    }
+    out["distributions"] = dists;
+  }
+  std::cout << json_text(out);
+  return 0;
 }
 
 }  // namespace kickgas

@@ -14,11 +14,14 @@ void usage(std::ostream& out) {
          "       kickgas pair [options]             the two-particle scene (kickgas pair --help)\n"
          "       kickgas summary RESULT.h5 [--json]  print the summary of a result file\n"
          "       kickgas merge -o OUT.h5 IN.h5 ...   combine the results of separate jobs\n"
-         "       kickgas plan PILOT.h5 --target-stderr NAME=REL,...  core-hours a target run needs\n";
+         "       kickgas plan PILOT.h5 --target-stderr NAME=REL,...  core-hours a target run needs\n"
+         "       kickgas theory --phi PHI [--dimension D] [--alpha A,...]  kinetic-theory curves as JSON\n";
 }
 }  // namespace
 
 int main(int argc, char** argv) {
+  // `kickgas theory` needs no MPI, and the analysis calls it often: it skips MPI_Init (about 1 s).
+  if (argc >= 2 && std::strcmp(argv[1], "theory") == 0) return kickgas::theory_command(argc - 1, argv + 1);
   MPI_Init(&argc, &argv);
   int status = 0;
   const char* command = argc >= 2 ? argv[1] : "";

@@ -14,6 +14,8 @@
 #include <stdexcept>
 
 #include "kickgas/h5io.hpp"
+#include "kickgas/observable_info.hpp"
+#include "kickgas/theory.hpp"
 
 namespace kickgas {
 
@@ -135,6 +137,50 @@ void write_histogram_attributes(const h5::Object& o, const Histogram& h) {
   o.write_attribute<std::uint64_t>("overflow", h.overflow);
 }
 
+// What the point's theory references depend on (observable_info.hpp).
+ReferencePoint reference_point(const PointResult& pt, const std::map<std::string, Estimate>& estimates) {
+  ReferencePoint r;
+  r.alpha = pt.model.alpha;
+  r.phi = pt.model.phi;
+  r.dim = pt.model.dim;
+  r.driven = pt.units.driven;
+  r.xi0_squared = pt.units.xi0_squared;
+  const double uncorrected = static_cast<double>(pt.model.N) * 0.5 * pt.model.dim * pt.units.xi0_squared;
+  if (r.driven && uncorrected > 0.0) r.injection_factor = pt.units.injected_power / uncorrected;
+  if (auto t = estimates.find("T_over_TE"); t != estimates.end() && std::isfinite(t->second.mean))
+    r.measured_T_over_TE = t->second.mean;
+  return r;
+}
+
+// description, units, equation_label, equation: the entry of observable_info.hpp ("" when none).
+void write_info_attributes(const h5::Object& o, const std::string& name) {
+  const auto info = observable_info(name);
+  o.write_attribute<std::string>("description", info ? info->description : "");
+  o.write_attribute<std::string>("units", info ? info->units : "");
+  o.write_attribute<std::string>("equation_label", info ? equation_labels(info->equations) : "");
+  o.write_attribute<std::string>("equation", info ? equation_numbers(info->equations) : "");
+}
+
+// The attributes of observables/NAME beside its verdict (docs/output-format.md, "Observables").
+void write_theory_attributes(const h5::Dataset& d, const std::string& name, const ReferencePoint& where,
+                             const std::map<std::string, double>& means, const std::map<std::string, double>& stderrs) {
+  write_info_attributes(d, name);
+  if (const auto ref = observable_reference(name, where)) {
+    d.write_attribute<double>("reference", ref->value);
+    d.write_attribute<std::string>("reference_basis", ref->basis);
+    d.write_attribute<std::string>("reference_kind", ref->kind);
+    d.write_attribute<std::string>("reference_temperature", ref->temperature);
+    d.write_attribute<std::string>("reference_equation_label", equation_labels(ref->equations));
+    d.write_attribute<std::string>("reference_equation", equation_numbers(ref->equations));
+  }
+  if (const auto pred = moment_prediction(name, where, means, stderrs)) {
+    d.write_attribute<double>("from_moments", pred->value);
+    d.write_attribute<double>("from_moments_stderr", pred->stderr_of_mean);
+    d.write_attribute<std::string>("from_moments_equation_label", equation_labels(pred->equations));
+    d.write_attribute<std::string>("from_moments_equation", equation_numbers(pred->equations));
+  }
+}
+
 void write_point(const h5::Group& points_group, std::size_t position, const PointResult& pt,
                  const PointStreams& streams, int rank, int ranks, h5::Transfer& xfer) {
   const h5::Group g = points_group.create_group(point_name(position));
@@ -191,9 +237,17 @@ void write_point(const h5::Group& points_group, std::size_t position, const Poin
   {
     const h5::Group o = g.create_group("observables");
     const Verdicts verdicts = point_verdicts(pt);
-    for (const auto& [name, est] : point_estimates(pt)) {
+    const std::map<std::string, Estimate> estimates = point_estimates(pt);
+    std::map<std::string, double> means, stderrs;
+    for (const auto& [name, est] : estimates) {
+      means[name] = est.mean;
+      stderrs[name] = est.stderr_of_mean;
+    }
+    const ReferencePoint where = reference_point(pt, estimates);
+    for (const auto& [name, est] : estimates) {
       const h5::Dataset d = o.create_dataset<double>(name, {3});
       write_from_rank0<double>(d, {est.mean, est.stderr_of_mean, static_cast<double>(est.samples)}, rank, xfer);
+      write_theory_attributes(d, name, where, means, stderrs);
       auto note = pt.merged.notes.find(name);
       if (note != pt.merged.notes.end()) d.write_attribute<std::string>("note", note->second);
       if (auto v = verdicts.find(name); v != verdicts.end()) {
@@ -221,6 +275,16 @@ void write_point(const h5::Group& points_group, std::size_t position, const Poin
         edges[k] = k == bins ? h.hi : h.lo + (h.hi - h.lo) * static_cast<double>(k) / static_cast<double>(bins);
       const h5::Dataset e = hg.create_dataset<double>("edges", {bins + 1});
       write_from_rank0<double>(e, edges, rank, xfer);
+      write_info_attributes(hg, name);
+      const double a2 = theory::a2_sonine(m.alpha, m.dim);
+      if (const auto density = histogram_theory_density(name, edges, a2, m.dim)) {
+        const h5::Dataset t = hg.create_dataset<double>("theory_density", {bins});
+        write_from_rank0<double>(t, density->density, rank, xfer);
+        t.write_attribute<double>("a2", a2);
+        t.write_attribute<std::string>("basis", density->basis);
+        t.write_attribute<std::string>("equation_label", equation_labels(density->equations));
+        t.write_attribute<std::string>("equation", equation_numbers(density->equations));
+      }
     }
   }
 }

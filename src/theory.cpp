@@ -23,15 +23,14 @@ double dim(int d) {
   return static_cast<double>(d);
 }
 
-double thermal_speed(double T) { return std::sqrt(2.0 * T); }  // v0 = sqrt(2T/m), m = 1
-
 // Tanh-sinh (double-exponential) quadrature on [a, b], Boost.Math's: the psi12 integrands below have
 // kinks and logarithmic singularities at the corners of their domain, which it resolves without
 // knowing where they are, and it never evaluates an endpoint. Relative tolerance 1e-13; it agrees
 // with the hand-written integrator it replaced to all 16 digits (docs/theory.md).
 template <class F>
 double integrate(F&& f, double a, double b) {
-  boost::math::quadrature::tanh_sinh<double> rule;
+  // Abscissas computed once per thread (integrate refines the table lazily, so it is not shared).
+  thread_local boost::math::quadrature::tanh_sinh<double> rule;
   return rule.integrate(f, a, b, 1e-13);
 }
 
@@ -101,11 +100,6 @@ double number_density(double phi, int d) {
   return phi * dd / (omega_d(d) * std::pow(0.5, dd));
 }
 
-double packing_fraction(double n, int d) {
-  const double dd = dim(d);
-  return n * std::pow(0.5, dd) * omega_d(d) / dd;
-}
-
 double chi_E(double phi, int d) {
   require_dimension(d);
   if (d == 2) return (1.0 - 7.0 * phi / 16.0) / ((1.0 - phi) * (1.0 - phi));
@@ -126,8 +120,6 @@ double omega0(double T, double phi, int d) {
 
 double omegaE(double T, double phi, int d) { return chi_E(phi, d) * omega0(T, phi, d); }
 
-double omega_sonine_factor(double a2) { return 1.0 - a2 / 16.0; }
-
 double gamma0(double alpha, int d) { return (1.0 - alpha * alpha) / (2.0 * dim(d)); }
 
 double Gamma_E(double T, double alpha, double phi, int d) {
@@ -138,29 +130,9 @@ double xi0_squared_for_TE(double TE, double alpha, double phi, int d) {
   return Gamma_E(TE, alpha, phi, d);  // m = 1
 }
 
-double T_E(double xi0_squared, double alpha, double phi, int d) {
-  if (!(alpha < 1.0)) throw std::domain_error("kickgas::theory::T_E: needs alpha < 1 (no dissipation otherwise)");
-  const double denominator = 2.0 * gamma0(alpha, d) * omega_d(d) * chi_E(phi, d) * number_density(phi, d);
-  return std::pow(xi0_squared * std::sqrt(pi) / denominator, 2.0 / 3.0);
-}
-
 double Z_E(double alpha, double phi, int d) {
   const double dd = dim(d);
   return 1.0 + std::pow(2.0, dd - 2.0) * (1.0 + alpha) * chi_E(phi, d) * phi;
-}
-
-// ---- Exact relations with measured collisional data ---------------------------------------------
-
-double Z_from_collisions(double omega, double coll_abs_gn, double T, double alpha, int d) {
-  return 1.0 + (1.0 + alpha) / (2.0 * dim(d)) * omega * coll_abs_gn / thermal_speed(T);
-}
-
-double Gamma_from_collisions(double omega, double coll_gn_squared, double T, double alpha, int d) {
-  return gamma0(alpha, d) * omega * T * coll_gn_squared;
-}
-
-double chi_minus_from_collisions(double omega, double coll_inverse_abs_gn, double T, double phi, int d) {
-  return 2.0 * omega * coll_inverse_abs_gn / (omega_d(d) * number_density(phi, d) * thermal_speed(T));
 }
 
 // ---- Sonine coefficient ---------------------------------------------------------------------------
@@ -171,25 +143,12 @@ double a2_sonine(double alpha, int d) {
          (73.0 + 56.0 * dd - 24.0 * alpha * dd - 105.0 * alpha + 30.0 * (1.0 - alpha) * alpha * alpha);
 }
 
-double a2_from_c4(double mean_c4, int d) {
-  const double dd = dim(d);
-  return 4.0 / (dd * (dd + 2.0)) * (mean_c4 - 0.25 * dd * (dd + 2.0));
-}
-
 double sonine_S2(double c_squared, int d) {
   const double dd = dim(d);
   return 0.5 * c_squared * c_squared - 0.5 * (dd + 2.0) * c_squared + dd * (dd + 2.0) / 8.0;
 }
 
 // ---- Enskog hemisphere moments --------------------------------------------------------------------
-
-double ME_nm(int n, int m, double T, double phi, int d) {
-  const double dd = dim(d);
-  if (n + d <= 0 || m <= -1) throw std::domain_error("kickgas::theory::ME_nm: diverges unless n > -d and m > -1");
-  const double nn = n, mm = m;
-  return chi_E(phi, d) * std::pow(thermal_speed(T), nn) * std::pow(2.0, 0.5 * nn) * std::tgamma(0.5 * (dd + nn)) *
-         std::tgamma(0.5 * (mm + 1.0)) / (std::sqrt(pi) * std::tgamma(0.5 * (dd + mm)));
-}
 
 double coll_avg_E_gn_cosm(int n, int m, int d) {
   const double dd = dim(d);
@@ -199,12 +158,6 @@ double coll_avg_E_gn_cosm(int n, int m, int d) {
   return std::pow(2.0, 0.5 * nn) * std::tgamma(0.5 * (dd + nn + 1.0)) * std::tgamma(0.5 * (mm + 2.0)) /
          std::tgamma(0.5 * (dd + mm + 1.0));
 }
-
-double reduced_moment_B(int n, int m, double omega_over_omegaE, double T_over_TE, double coll_avg, int d) {
-  return omega_over_omegaE * std::pow(T_over_TE, 0.5 * (n - 1)) * coll_avg / coll_avg_E_gn_cosm(n - 1, m - 1, d);
-}
-
-double reduced_moment_b(int n, double B_nm, double T_over_TE) { return std::pow(T_over_TE, -0.5 * n) * B_nm; }
 
 // ---- Velocity correlations in terms of B_nm -------------------------------------------------------
 
@@ -231,6 +184,14 @@ double coll_c1_dot_c2_over_abs_gn_from_B(double B00, double B11, double B20, dou
 
 double c1_dot_c2_dyn_precollision_from_B(double B00, double B20, double T_over_TE, int d) {
   return 0.25 * dim(d) * (1.0 - B20 / (T_over_TE * B00));
+}
+
+double c1_dot_c2_dyn_from_B(double B00, double B20, double B22, double T_over_TE, double alpha, int d) {
+  return c1_dot_c2_dyn_precollision_from_B(B00, B20, T_over_TE, d) + 0.25 * (1.0 - alpha) / T_over_TE * B22 / B00;
+}
+
+double Z_from_B22(double B22, double T_over_TE, double alpha, double phi, int d) {
+  return 1.0 + B22 * (Z_E(alpha, phi, d) - 1.0) / T_over_TE;
 }
 
 // ---- Molecular-chaos collisional averages ---------------------------------------------------------
@@ -261,16 +222,6 @@ double coll_c1star_dot_c2star(double alpha, double a2, int d) {
   return coll_c1_dot_c2(a2, d) + 0.25 * (1.0 - alpha * alpha) * coll_gn_squared(a2, d);
 }
 
-double coll_c1_dot_c2_over_g(int d) {
-  require_dimension(d);
-  return 0.0;
-}
-
-double coll_c1_dot_c2_over_abs_gn(int d) {
-  require_dimension(d);
-  return 0.0;
-}
-
 double coll_impact_parameter(int d) {
   const double dd = dim(d);
   return (dd - 1.0) / dd;
@@ -281,12 +232,19 @@ double coll_abs_cos_theta(int d) {
   return std::tgamma(1.5) * std::tgamma(0.5 * (dd + 1.0)) / std::tgamma(0.5 * (dd + 2.0));
 }
 
+// Each value is a nested quadrature of a few milliseconds: computed once per dimension.
 double coll_cos_psi12(int d) {
-  return coll_avg_of_psi_function([](double psi) { return std::cos(psi); }, d);
+  auto value = [](int dd) { return coll_avg_of_psi_function([](double psi) { return std::cos(psi); }, dd); };
+  require_dimension(d);
+  static const double in_2d = value(2), in_3d = value(3);
+  return d == 2 ? in_2d : in_3d;
 }
 
 double coll_psi12_degrees(int d) {
-  return coll_avg_of_psi_function([](double psi) { return psi * 180.0 / pi; }, d);
+  auto value = [](int dd) { return coll_avg_of_psi_function([](double psi) { return psi * 180.0 / pi; }, dd); };
+  require_dimension(d);
+  static const double in_2d = value(2), in_3d = value(3);
+  return d == 2 ? in_2d : in_3d;
 }
 
 // ---- Molecular-chaos distributions ----------------------------------------------------------------
@@ -320,6 +278,13 @@ double P_colliding_speed(double v, int d) {
   return sqrt2 * std::exp(-v2) * (v2 * std::exp(-v2) / std::sqrt(pi) + (v2 * v + 0.5 * v) * std::erf(v));
 }
 
+double P_speed(double c, double a2, int d) {
+  const double dd = dim(d);
+  if (c < 0.0) return 0.0;
+  const double c2 = c * c;
+  return omega_d(d) * std::pow(c, dd - 1.0) * std::pow(pi, -0.5 * dd) * std::exp(-c2) * (1.0 + a2 * sonine_S2(c2, d));
+}
+
 double P_impact_parameter(double b, int d) {
   const double dd = dim(d);
   if (b < 0.0 || b > 1.0) return 0.0;
@@ -351,5 +316,13 @@ double P_c1_dot_c2(double y, int d) {
   const double root = std::sqrt(y);
   return std::exp(-2.0 * y) / std::sqrt(2.0 * pi) * (3.0 * root + (1.5 - 4.0 * y) * 0.5 * sqrt_pi * scaled_erfc(2.0 * root));
 }
+
+double P_log10_normal_speed(double y) {
+  const double x = std::pow(10.0, y);
+  if (!(x < 40.0)) return 0.0;  // below 1e-340
+  return std::numbers::ln10 * x * x * std::exp(-0.5 * x * x);
+}
+
+double fraction_normal_speed_below(double x) { return x <= 0.0 ? 0.0 : -std::expm1(-0.5 * x * x); }
 
 }  // namespace kickgas::theory

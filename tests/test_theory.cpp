@@ -25,6 +25,20 @@ namespace {
 
 constexpr double pi = std::numbers::pi;
 
+// The Enskog hemisphere moment M^E_nm(T) = chi_E v0^n 2^{n/2} Gamma((d+n)/2) Gamma((m+1)/2) / (sqrt(pi)
+// Gamma((d+m)/2)) (eq. Mnm with f2 = chi_E f f; printed eq. a3 is correct). Not a library function:
+// kickgas works with its ratios, coll_avg_E_gn_cosm; the tests below check both against the definition.
+double ME_nm(int n, int m, double T, double phi, int d) {
+  if (n + d <= 0 || m <= -1) throw std::domain_error("ME_nm diverges unless n > -d and m > -1");
+  return th::chi_E(phi, d) * std::pow(2.0 * T, 0.5 * n) * std::pow(2.0, 0.5 * n) * std::tgamma(0.5 * (d + n)) *
+         std::tgamma(0.5 * (m + 1.0)) / (std::sqrt(pi) * std::tgamma(0.5 * (d + m)));
+}
+
+// B_nm from a reduced collisional average (eqs. a6, a10), as observables/moments.hpp forms it.
+double reduced_moment_B(int n, int m, double omega_over_omegaE, double T_over_TE, double coll_avg, int d) {
+  return omega_over_omegaE * std::pow(T_over_TE, 0.5 * (n - 1)) * coll_avg / th::coll_avg_E_gn_cosm(n - 1, m - 1, d);
+}
+
 // ---- Small vector helpers (third component unused in 2D) ------------------------------------------
 
 using Vec = std::array<double, 3>;
@@ -245,9 +259,8 @@ TEST(TheoryGeometry, SphereSurfacesAndPackingFraction) {
   EXPECT_NEAR(th::omega_d(2), 2.0 * pi, 1e-14);
   EXPECT_NEAR(th::omega_d(3), 4.0 * pi, 1e-14);
   // phi = n x (volume of a sphere of radius 1/2): pi n/4 (2D), pi n/6 (3D).
-  EXPECT_NEAR(th::packing_fraction(1.0, 2), pi / 4.0, 1e-14);
-  EXPECT_NEAR(th::packing_fraction(1.0, 3), pi / 6.0, 1e-14);
-  for (int d : {2, 3}) EXPECT_NEAR(th::packing_fraction(th::number_density(0.37, d), d), 0.37, 1e-14);
+  EXPECT_NEAR(th::number_density(pi / 4.0, 2), 1.0, 1e-14);
+  EXPECT_NEAR(th::number_density(pi / 6.0, 3), 1.0, 1e-14);
   EXPECT_THROW(th::omega_d(4), std::invalid_argument);
   EXPECT_THROW(th::chi_E(0.1, 1), std::invalid_argument);
 }
@@ -272,18 +285,17 @@ TEST(TheoryCollisionFrequency, TextbookDiluteRatesPerParticle) {
   for (int d : {2, 3}) EXPECT_NEAR(th::omegaE(T, phi, d), th::chi_E(phi, d) * th::omega0(T, phi, d), 1e-12);
 }
 
-TEST(TheoryEnskogState, TemperatureAndNoiseStrengthAreInverse) {
+TEST(TheoryEnskogState, NoiseStrengthIsTheEnskogLossAtTE) {
   for (int d : {2, 3})
     for (double alpha : {0.0, 0.3, 0.9, 0.99})
       for (double phi : {0.05, 0.4})
         for (double TE : {0.25, 1.0, 3.0}) {
           const double xi0sq = th::xi0_squared_for_TE(TE, alpha, phi, d);
-          EXPECT_NEAR(th::T_E(xi0sq, alpha, phi, d), TE, 1e-12 * TE);
           EXPECT_NEAR(th::Gamma_E(TE, alpha, phi, d), xi0sq, 1e-12 * xi0sq);
-          // Gamma_E ~ T^{3/2}, so T_E ~ (xi0^2)^{2/3}.
-          EXPECT_NEAR(th::T_E(8.0 * xi0sq, alpha, phi, d), 4.0 * TE, 1e-11 * TE);
+          // eq. T-Ensk: T_E = [xi0^2 sqrt(pi) / (2 gamma0 Omega_d chi_E n)]^{2/3}.
+          const double denominator = 2.0 * th::gamma0(alpha, d) * th::omega_d(d) * th::chi_E(phi, d) * th::number_density(phi, d);
+          EXPECT_NEAR(std::pow(xi0sq * std::sqrt(pi) / denominator, 2.0 / 3.0), TE, 1e-12 * TE);
         }
-  EXPECT_THROW(th::T_E(1.0, 1.0, 0.1, 2), std::domain_error);
 }
 
 // ---- Enskog hemisphere moments -----------------------------------------------------------------------
@@ -304,12 +316,12 @@ TEST(TheoryMoments, EnskogMomentsMatchMonteCarlo) {
     for (std::size_t k = 0; k < nm.size(); ++k) {
       SCOPED_TRACE(nm[k][0] * 10 + nm[k][1]);
       const double scale = chi * std::pow(v0, nm[k][0]);
-      EXPECT_NEAR(estimate[k].mean() * scale, th::ME_nm(nm[k][0], nm[k][1], T, phi, d), 4.0 * estimate[k].standard_error() * scale);
+      EXPECT_NEAR(estimate[k].mean() * scale, ME_nm(nm[k][0], nm[k][1], T, phi, d), 4.0 * estimate[k].standard_error() * scale);
     }
-    EXPECT_NEAR(th::ME_nm(0, 0, T, phi, d), chi, 1e-13);  // M_00 is chi^(-) (eq. g-min)
+    EXPECT_NEAR(ME_nm(0, 0, T, phi, d), chi, 1e-13);  // M_00 is chi^(-) (eq. g-min)
   }
-  EXPECT_THROW(th::ME_nm(-2, 0, 1.0, 0.1, 2), std::domain_error);
-  EXPECT_THROW(th::ME_nm(0, -1, 1.0, 0.1, 2), std::domain_error);
+  EXPECT_THROW(ME_nm(-2, 0, 1.0, 0.1, 2), std::domain_error);
+  EXPECT_THROW(ME_nm(0, -1, 1.0, 0.1, 2), std::domain_error);
 }
 
 TEST(TheoryMoments, MomentRatiosGiveCollisionalAverages) {
@@ -318,7 +330,7 @@ TEST(TheoryMoments, MomentRatiosGiveCollisionalAverages) {
   for (int d : {2, 3})
     for (int n = -d; n <= 5; ++n)
       for (int m = -1; m <= 5; ++m) {
-        const double ratio = th::ME_nm(n + 1, m + 1, T, phi, d) / th::ME_nm(1, 1, T, phi, d);
+        const double ratio = ME_nm(n + 1, m + 1, T, phi, d) / ME_nm(1, 1, T, phi, d);
         const double expected = std::pow(2.0 * T, 0.5 * n) * th::coll_avg_E_gn_cosm(n, m, d);
         EXPECT_NEAR(ratio, expected, 1e-12 * expected) << "d=" << d << " n=" << n << " m=" << m;
       }
@@ -331,21 +343,15 @@ TEST(TheoryMoments, ThermodynamicsFromMoments) {
   for (int d : {2, 3}) {
     const double n = th::number_density(phi, d), half_sphere = 0.5 * th::omega_d(d), v0 = std::sqrt(2.0 * T);
     const double omega = th::omegaE(T, phi, d);
-    EXPECT_NEAR(omega, n * half_sphere * th::ME_nm(1, 1, T, phi, d), 1e-12 * omega);
+    EXPECT_NEAR(omega, n * half_sphere * ME_nm(1, 1, T, phi, d), 1e-12 * omega);
     EXPECT_NEAR(th::Z_E(alpha, phi, d) - 1.0,
-                (1.0 + alpha) / (2.0 * d) * n * half_sphere * th::ME_nm(2, 2, T, phi, d) / (v0 * v0), 1e-12);
+                (1.0 + alpha) / (2.0 * d) * n * half_sphere * ME_nm(2, 2, T, phi, d) / (v0 * v0), 1e-12);
     EXPECT_NEAR(th::Gamma_E(T, alpha, phi, d),
-                th::gamma0(alpha, d) * n * T * half_sphere * th::ME_nm(3, 3, T, phi, d) / (v0 * v0), 1e-12);
-    // The same quantities from Enskog collisional averages (eqs. press, gammadef, g-min-coll).
-    EXPECT_NEAR(th::Z_from_collisions(omega, th::coll_avg_E_gn_cosm(1, 1, d), T, alpha, d), th::Z_E(alpha, phi, d), 1e-12);
-    EXPECT_NEAR(th::Gamma_from_collisions(omega, th::coll_avg_E_gn_cosm(2, 2, d), T, alpha, d), th::Gamma_E(T, alpha, phi, d), 1e-12);
-    EXPECT_NEAR(th::chi_minus_from_collisions(omega, th::coll_avg_E_gn_cosm(-1, -1, d), T, phi, d), th::chi_E(phi, d), 1e-12);
-    // Enskog values give B_nm = 1 and b_nm = 1.
+                th::gamma0(alpha, d) * n * T * half_sphere * ME_nm(3, 3, T, phi, d) / (v0 * v0), 1e-12);
+    // Enskog values give B_nm = 1.
     for (int nn = 0; nn <= 3; ++nn)
-      for (int mm = 0; mm <= 3; ++mm) {
-        EXPECT_NEAR(th::reduced_moment_B(nn, mm, 1.0, 1.0, th::coll_avg_E_gn_cosm(nn - 1, mm - 1, d), d), 1.0, 1e-13);
-        EXPECT_NEAR(th::reduced_moment_b(nn, std::pow(1.7, 0.5 * nn), 1.7), 1.0, 1e-13);
-      }
+      for (int mm = 0; mm <= 3; ++mm)
+        EXPECT_NEAR(reduced_moment_B(nn, mm, 1.0, 1.0, th::coll_avg_E_gn_cosm(nn - 1, mm - 1, d), d), 1.0, 1e-13);
   }
 }
 
@@ -409,8 +415,8 @@ TEST(TheoryCollisionalAverages, MaxwellianAveragesMatchMonteCarlo) {
     EXPECT_WITHIN_4SE(psi_deg, th::coll_psi12_degrees(d));
     EXPECT_WITHIN_4SE(b, th::coll_impact_parameter(d));
     EXPECT_WITHIN_4SE(abs_cos, th::coll_abs_cos_theta(d));
-    EXPECT_WITHIN_4SE(c1c2_over_g, th::coll_c1_dot_c2_over_g(d));
-    EXPECT_WITHIN_4SE(c1c2_over_gn, th::coll_c1_dot_c2_over_abs_gn(d));
+    EXPECT_WITHIN_4SE(c1c2_over_g, 0.0);  // exactly 0 under molecular chaos (theory.hpp)
+    EXPECT_WITHIN_4SE(c1c2_over_gn, 0.0);
     for (std::size_t k = 0; k < nm.size(); ++k)
       EXPECT_WITHIN_4SE(gn_cosm[k], th::coll_avg_E_gn_cosm(nm[k][0], nm[k][1], d)) << "n=" << nm[k][0] << " m=" << nm[k][1];
     // The paper's printed <g*^2> = <g^2> - (1 - alpha^2) is far outside the errors.
@@ -448,7 +454,7 @@ TEST(TheoryCollisionalAverages, SonineCorrectionsMatchQuadrature) {
                                    dot(p.c1, p.c1), dot(p.c1, p.c2), dot(c1s, c2s), std::abs(p.gn)};
     });
     // The normalisation is omega (eq. omegadef): its relative a2 slope is the Sonine factor's.
-    EXPECT_NEAR(sums.D1 / sums.D0, th::omega_sonine_factor(1.0) - 1.0, 1e-12);
+    EXPECT_NEAR(sums.D1 / sums.D0, -1.0 / 16.0, 1e-12);  // omega = chi omega0 (1 - a2/16)
     // Pressure: omega <|g.s|>_coll has no a2 term (text above eq. pressmc), Gamma ~ omega <(g.s)^2> has 3/16.
     EXPECT_NEAR(sums.a2_slope(7) / sums.mean(7) + sums.D1 / sums.D0, 0.0, 1e-12);
     EXPECT_NEAR(sums.a2_slope(2) / sums.mean(2) + sums.D1 / sums.D0, 3.0 / 16.0, 1e-12);
@@ -537,7 +543,6 @@ TEST(TheorySonine, A2ShapeAndCumulant) {
       } else if (alpha > 0.71 && alpha < 0.999) {
         EXPECT_LT(a2, 0.0);
       }
-      EXPECT_NEAR(th::a2_from_c4(0.25 * d * (d + 2) * (1.0 + a2), d), a2, 1e-14);
     }
   }
   EXPECT_NEAR(th::sonine_S2(1.5, 2), S2(1.5, 2), 1e-15);
@@ -578,7 +583,7 @@ TEST(TheoryReducedMoments, RelationsHoldForSyntheticPairFunction) {
     // eq. a6: B_nm recovered from measured collisional averages and omega/omega_E = B_11.
     for (std::size_t k = 0; k < nm.size(); ++k) {
       const int n = nm[k][0], m = nm[k][1];
-      const double from_average = th::reduced_moment_B(n, m, B(1, 1), tau, lowered[k].mean(), d);
+      const double from_average = reduced_moment_B(n, m, B(1, 1), tau, lowered[k].mean(), d);
       const double error = from_average / lowered[k].mean() * lowered[k].standard_error();
       EXPECT_NEAR(from_average, B(n, m), 4.0 * error) << "n=" << n << " m=" << m;
     }

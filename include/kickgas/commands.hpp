@@ -32,6 +32,11 @@ std::vector<std::string> merge_result_files(const std::vector<std::string>& inpu
 // Exit status 0, or 2 for bad input or a pilot that does not resolve a target.
 int plan_command(int argc, const char* const* argv);
 
+// `kickgas theory --phi PHI [--dimension D] [--alpha LIST] [--points N] [--curves ...]`: the
+// kinetic-theory references of the statistics (observable_info.hpp) over alpha and the theory
+// densities of the histograms, as JSON on stdout (docs/theory.md, "kickgas theory"). No MPI.
+int theory_command(int argc, const char* const* argv);
+
 // The options that may differ between the inputs of a merge (besides the seed, which may differ
 // between different points only).
 const std::vector<std::string>& merge_ignored_options();

@@ -19,8 +19,6 @@ namespace kickgas::theory {
 double omega_d(int d);
 // n = phi d / (Omega_d (sigma/2)^d), inverting phi = n (sigma/2)^d Omega_d / d (text below eq. vlcs).
 double number_density(double phi, int d);
-// phi = n (sigma/2)^d Omega_d / d.
-double packing_fraction(double n, int d);
 // chi_E: Verlet-Levesque (1 - 7 phi/16)/(1 - phi)^2 in 2D, Carnahan-Starling (2 - phi)/(2 (1 - phi)^3)
 // in 3D (eq. vlcs).
 double chi_E(double phi, int d);
@@ -36,9 +34,6 @@ double omega0(double T, double phi, int d);
 // Enskog collision frequency per particle, omega_E(T) = chi_E omega0(T) (eq. omega-Ensk; the paper's
 // argument-free omega_E is omegaE(T_E)). a2 corrections neglected, as in the paper.
 double omegaE(double T, double phi, int d);
-// First-order Sonine factor of the molecular-chaos collision frequency, omega = chi omega0 (1 - a2/16)
-// (any d; from eq. omegadef with the Sonine f, docs/theory.md). omegaE and T_E ignore it, as the paper.
-double omega_sonine_factor(double a2);
 // gamma0 = (1 - alpha^2)/(2d), the dimensionless damping constant (below eq. gammadef).
 double gamma0(double alpha, int d);
 // Gamma_E(T) = 2 gamma0 omega_E(T) T, the Enskog collisional energy-loss rate (eq. gamma-Ensk);
@@ -47,49 +42,24 @@ double Gamma_E(double T, double alpha, double phi, int d);
 // Noise strength xi0^2 that makes T_E the Enskog reference temperature: m xi0^2 = Gamma_E(T_E)
 // (eq. T-Ensk-implicit).
 double xi0_squared_for_TE(double TE, double alpha, double phi, int d);
-// T_E = m [xi0^2 sqrt(pi) / (2 gamma0 Omega_d chi_E n sigma^{d-1})]^{2/3} (eq. T-Ensk); the inverse of
-// xi0_squared_for_TE. Requires alpha < 1.
-double T_E(double xi0_squared, double alpha, double phi, int d);
 // Enskog compressibility factor p_E/(nT) = 1 + 2^{d-2} (1 + alpha) chi_E phi (eq. pressmc with
 // chi = chi_E).
 double Z_E(double alpha, double phi, int d);
-
-// ---- Exact relations between thermodynamic quantities and measured collisional data -------------
-
-// p/(nT) = 1 + ((1 + alpha)/(2d)) sigma omega <|g.s|>_coll / v0 (eq. press, second line); omega is the
-// measured per-particle collision frequency.
-double Z_from_collisions(double omega, double coll_abs_gn, double T, double alpha, int d);
-// Gamma = gamma0 omega T <(g.s)^2>_coll (eq. gammadef, second line).
-double Gamma_from_collisions(double omega, double coll_gn_squared, double T, double alpha, int d);
-// chi^(-) = (2 omega / (Omega_d n sigma^{d-1} v0)) <|g.s|^{-1}>_coll (eq. g-min-coll).
-double chi_minus_from_collisions(double omega, double coll_inverse_abs_gn, double T, double phi, int d);
 
 // ---- Sonine coefficient ---------------------------------------------------------------------------
 
 // a2 = 16 (1 - alpha)(1 - 2 alpha^2) / (73 + 56 d - 24 alpha d - 105 alpha + 30 (1 - alpha) alpha^2)
 // (eq. a2; printed form confirmed by re-deriving the first Sonine approximation, docs/theory.md).
 double a2_sonine(double alpha, int d);
-// a2 = 4/(d(d+2)) [<c^4> - d(d+2)/4] from the measured unconstrained mean of c^4 (eq. cumul).
-double a2_from_c4(double mean_c4, int d);
 // Second Sonine polynomial S2(x) = x^2/2 - (d+2) x/2 + d(d+2)/8 at x = c^2 (eq. expansion).
 double sonine_S2(double c_squared, int d);
 
 // ---- Enskog hemisphere moments (Appendix) --------------------------------------------------------
 
-// M^E_nm(T) = (2/Omega_d) chi_E int dv1 dv2 f f int_{v12.s<0} ds v12^n |cos theta|^m
-//           = chi_E v0^n 2^{n/2} Gamma((d+n)/2) Gamma((m+1)/2) / (sqrt(pi) Gamma((d+m)/2))
-// (eq. Mnm with f2 = chi_E f f, f Maxwellian at T; printed eq. a3 is correct). Needs n > -d, m > -1.
-double ME_nm(int n, int m, double T, double phi, int d);
 // <g^n |cos theta|^m>^E_coll = 2^{n/2} Gamma((d+n+1)/2) Gamma((m+2)/2) / Gamma((d+m+1)/2), reduced
 // units, Maxwellian (printed eq. MEnm is correct; = M^E_{n+1,m+1}/M^E_11 / v0^n, eq. a1).
 // Needs n > -(d+1), m > -2.
 double coll_avg_E_gn_cosm(int n, int m, int d);
-// B_nm = (omega/omega_E) (T/T_E)^{(n-1)/2} <g^{n-1}|cos|^{m-1}>_coll / <g^{n-1}|cos|^{m-1}>^E_coll
-// from a measured reduced collisional average (eqs. a6, a10; omega_E = omegaE(T_E)).
-double reduced_moment_B(int n, int m, double omega_over_omegaE, double T_over_TE, double coll_avg, int d);
-// b_nm = M_nm(T)/M^E_nm(T) = (T_E/T)^{n/2} B_nm (eq. a25).
-double reduced_moment_b(int n, double B_nm, double T_over_TE);
-
 // ---- Velocity correlations expressed in B_nm (Appendix; assume G independent of g, <G^2> = d/4) ---
 
 // <c1.c2>_coll = d/4 - ((d+1)/4)(T_E/T) B31/B11 (eq. a16).
@@ -104,6 +74,12 @@ double coll_c1_dot_c2_over_g_from_B(double B01, double B11, double B21, double T
 double coll_c1_dot_c2_over_abs_gn_from_B(double B00, double B11, double B20, double T_over_TE, int d);
 // <c1.c2>^(-)_dyn = <c1.c2 |g cos|^{-1}>/<|g cos|^{-1}> = (d/4)[1 - (T_E/T) B20/B00] (eq. a23).
 double c1_dot_c2_dyn_precollision_from_B(double B00, double B20, double T_over_TE, int d);
+// <c1.c2>_dyn = <c1.c2>^(-)_dyn + ((1 - alpha)/4)(T_E/T) B22/B00 (eq. a22, derived in
+// docs/observables.md). Enskog (all B = 1, T = T_E): (1 - alpha)/4.
+double c1_dot_c2_dyn_from_B(double B00, double B20, double B22, double T_over_TE, double alpha, int d);
+// p/(nT) from the measured B22 = p_ex(T)/p_ex,E(T_E) (eq. B22 corrected, docs/theory.md #4):
+// 1 + B22 (Z_E - 1) T_E/T.
+double Z_from_B22(double B22, double T_over_TE, double alpha, double phi, int d);
 
 // ---- Molecular-chaos collisional averages (eq. averages, general d, first order in a2) -----------
 
@@ -121,10 +97,8 @@ double coll_c1_squared(double a2, int d);
 double coll_c1_dot_c2(double a2, int d);
 // <c1*.c2*>_coll = <c1.c2>_coll + (1/2)(1 - alpha^2)(1 + a2/4).
 double coll_c1star_dot_c2star(double alpha, double a2, int d);
-// <c1.c2/g>_coll and <c1.c2/|g.s|>_coll: exactly 0 under molecular chaos for any isotropic f (the
-// sigma integral turns them into unconstrained averages of c1.c2), so no a2 term.
-double coll_c1_dot_c2_over_g(int d);
-double coll_c1_dot_c2_over_abs_gn(int d);
+// <c1.c2/g>_coll and <c1.c2/|g.s|>_coll are exactly 0 under molecular chaos for any isotropic f (the
+// sigma integral turns them into unconstrained averages of c1.c2), so no a2 term and no function.
 // <b>_coll = (d-1)/d (from eq. b33; 1/2 in 2D), independent of f.
 double coll_impact_parameter(int d);
 // <sqrt(1-b^2)>_coll = <|cos theta|>_coll = Gamma(3/2) Gamma((d+1)/2)/Gamma((d+2)/2): pi/4 (2D), 2/3 (3D).
@@ -146,6 +120,9 @@ double P_cm_speed(double G, double a2, int d);
 //   2D: sqrt2 v e^{-3v^2/2}[(1+v^2) I0(v^2/2) + v^2 I1(v^2/2)] (printed form correct);
 //   3D: sqrt2 e^{-v^2}[v^2 e^{-v^2}/sqrt(pi) + (v^3 + v/2) erf(v)].
 double P_colliding_speed(double v, int d);
+// Unconstrained speed distribution of the Sonine f: Omega_d c^{d-1} pi^{-d/2} e^{-c^2} [1 + a2 S2(c^2)]
+// (eq. expansion; a2 = 0 is the Maxwellian).
+double P_speed(double c, double a2, int d);
 // Impact parameter b = sin(theta): (d-1) b^{d-2} on [0, 1] (eqs. b33, b3), independent of f.
 double P_impact_parameter(double b, int d);
 // Density of psi12 on [0, pi], Maxwellian, by quadrature.
@@ -155,5 +132,11 @@ double P_cos_psi12(double x, int d);
 // Density of y = c1.c2, Maxwellian (closed form; from the independence of g and G under the collisional
 // weight: P(y) = int dg P_r(g) P_CM(G)/(2G) with G^2 = y + g^2/4).
 double P_c1_dot_c2(double y, int d);
+// Density of y = log10(|v12.n|/v_E) over collisions under Enskog at T = T_E: the flux-weighted normal
+// component x = |g.n| (reduced at T_E) has density x e^{-x^2/2}, so P(y) = ln(10) x^2 e^{-x^2/2},
+// x = 10^y; its distribution function is 1 - e^{-x^2/2}.
+double P_log10_normal_speed(double y);
+// Fraction of collisions with |v12.n| < x v_E under Enskog at T_E: 1 - e^{-x^2/2}.
+double fraction_normal_speed_below(double x);
 
 }  // namespace kickgas::theory

@@ -7,8 +7,11 @@ the analysis without a simulation.
 
 The values are NOT physics: they are smooth functions of alpha shaped after the paper's figures
 (T/T_E somewhat above 1, omega/omega_E rising steeply towards 5.6, B_00 diverging, grazing
-collisions at small alpha, ...) around the kinetic-theory values of analysis/kinetic_theory.py,
-with Gaussian batch noise. Histograms are multinomial samples of such distorted distributions.
+collisions at small alpha, ...) around kickgas's kinetic-theory values (`kickgas theory`, so the
+binary must be found: KICKGAS_BINARY or build/kickgas), with Gaussian batch noise. Histograms are
+multinomial samples of such distorted distributions. The theory attributes of observables/NAME and
+the histograms' theory_density datasets are those kickgas writes, from `kickgas theory` at each point
+(with --measured for the references at the measured T and the predictions from the moments).
 Every observable mean and standard error is computed from its own series exactly as the C++
 code does (plain mean over all batches of all replicas, sample standard deviation / sqrt(n)),
 so tests can check the reader against the series.
@@ -22,35 +25,66 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "analysis"))
-import kinetic_theory as kt  # noqa: E402
+import kickgas_results as kr  # noqa: E402
+
+# Every fake histogram has this many bins on the range kickgas bins it on (kickgas theory --bins).
+FAKE_BINS = 60
 
 
 HEAVY = "heavy tail: <1/|g.n|>_coll has infinite variance even under molecular chaos (synthetic note)"
 
 
 def _interp_recollisions(alpha, column):
-    a = np.array(sorted(kt.PAPER_RECOLLISIONS))
-    v = np.array([kt.PAPER_RECOLLISIONS[x][column] for x in a]) / 100.0
+    a = np.array(sorted(kr.PAPER_RECOLLISIONS))
+    v = np.array([kr.PAPER_RECOLLISIONS[x][column] for x in a]) / 100.0
     return float(np.interp(alpha, a, v))
 
 
-def model_values(alpha, phi, d):
-    """Synthetic 'true' means of every observable at (alpha, phi)."""
+class Theory:
+    """kickgas's theory at the fake's alphas of one (phi, d): references and histogram densities."""
+
+    def __init__(self, alphas, phi, d):
+        self.alphas, self.phi, self.d = sorted(alphas), phi, d
+        self.refs = kr.theory_curves(d, phi, alphas=self.alphas, curves=("references", "info"))
+        self.fine = kr.theory_curves(d, phi, alphas=self.alphas, curves=("distributions",), points=1200)
+        self.binned = kr.theory_curves(d, phi, alphas=self.alphas, curves=("distributions",), bins=FAKE_BINS)
+        self.constants = self.refs["constants"]
+
+    def ref(self, name, alpha):
+        return self.refs["references"][name]["value"][self.alphas.index(alpha)]
+
+    def _curve(self, table, hist, alpha, sonine):
+        dist = table["distributions"][hist]
+        return np.asarray(dist["sonine"][self.alphas.index(alpha)] if sonine else dist["maxwellian"], float)
+
+    def density(self, hist, alpha, sonine=False):
+        """The theory density as a function (interpolated on kickgas's fine grid, 0 outside)."""
+        x = np.asarray(self.fine["distributions"][hist]["x"], float)
+        y = self._curve(self.fine, hist, alpha, sonine)
+        return lambda t: np.interp(t, x, y, left=0.0, right=0.0)
+
+    def binned_density(self, hist, alpha, sonine):
+        dist = self.binned["distributions"][hist]
+        return np.asarray(dist["edges"], float), self._curve(self.binned, hist, alpha, sonine), dist
+
+
+def model_values(alpha, phi, d, th):
+    """Synthetic 'true' means of every observable at (alpha, phi); th: Theory of (phi, d)."""
     e = 1.0 - alpha
-    chiE = float(kt.chi_E(phi, d))
-    a2t = float(kt.a2_sonine(alpha, d))
+    chiE = float(th.constants["chi_E"])
+    a2t = float(th.ref("a2", alpha))
     T = 1.0 + 0.4 * e ** 1.5
     w = math.sqrt(T) * (1.0 + 4.0 * e ** 4)
     v = {}
     driven = alpha < 1.0
     v["T"] = T
-    v["omega"] = w * float(kt.omegaE(1.0, phi, d))
+    v["omega"] = w * float(th.constants["omega_E"])
     if driven:
         v["T_over_TE"] = T
         v["omega_over_omegaE"] = w
         v["energy_balance"] = 1.0
     v["omega_over_omegaE_T"] = w / math.sqrt(T)
-    v["Z"] = float(kt.Z_E(alpha, phi, d)) * (1.0 + 0.03 * e)
+    v["Z"] = float(th.ref("Z", alpha)) * (1.0 + 0.03 * e)
     v["a2"] = a2t + 0.05 * e ** 2
     if driven:
         v["collisions_per_second"] = 4.0e5
@@ -65,16 +99,16 @@ def model_values(alpha, phi, d):
     for (n, m), b in B.items():
         v[f"B_{n}_{m}"] = b
         v[f"b_{n}_{m}"] = b * T ** (-0.5 * n)
-    v["g2_coll"] = float(kt.coll_g_squared(a2t, d)) - 2.2 * e ** 2
-    v["G2_coll"] = float(kt.coll_G_squared(a2t, d))
+    v["g2_coll"] = th.ref("g2_coll", alpha) - 2.2 * e ** 2
+    v["G2_coll"] = th.ref("G2_coll", alpha)
     v["gstar2_coll"] = v["g2_coll"] - (1.0 - alpha ** 2) * 2.0 * (1.0 - 0.5 * e)
-    v["c1sq_coll"] = float(kt.coll_c1_squared(a2t, d)) - 0.55 * e ** 2
-    v["c1c2_coll"] = float(kt.coll_c1_dot_c2(a2t, d)) + 0.55 * e ** 2
-    v["c1starc2star_coll"] = float(kt.coll_c1star_dot_c2star(alpha, a2t, d)) + 0.3 * e ** 2
-    v["cos_psi12_coll"] = kt.COS_PSI12_MC[d] + 0.73 * e ** 2
-    v["psi12_deg_coll"] = kt.PSI12_DEG_MC[d] - 47.0 * e ** 2
-    v["b_coll"] = kt.coll_impact_parameter(d) + 0.25 * e ** 3
-    v["sqrt1mb2_coll"] = kt.coll_abs_cos_theta(d) - 0.2 * e ** 3
+    v["c1sq_coll"] = th.ref("c1sq_coll", alpha) - 0.55 * e ** 2
+    v["c1c2_coll"] = th.ref("c1c2_coll", alpha) + 0.55 * e ** 2
+    v["c1starc2star_coll"] = th.ref("c1starc2star_coll", alpha) + 0.3 * e ** 2
+    v["cos_psi12_coll"] = th.ref("cos_psi12_coll", alpha) + 0.73 * e ** 2
+    v["psi12_deg_coll"] = th.ref("psi12_deg_coll", alpha) - 47.0 * e ** 2
+    v["b_coll"] = th.ref("b_coll", alpha) + 0.25 * e ** 3
+    v["sqrt1mb2_coll"] = th.ref("sqrt1mb2_coll", alpha) - 0.2 * e ** 3
     v["c1c2_over_g_coll"] = 0.05 * e ** 2
     v["c1c2_over_gcos_coll"] = 0.2 * e ** 2
     Y = chiE * (1.0 + 20.0 * e ** 4)
@@ -83,13 +117,13 @@ def model_values(alpha, phi, d):
     v["Y"], v["Y_plus"], v["Y_minus"] = Y, Yp, ratio * Yp
     v["chi_minus"] = chiE * B[(0, 0)]
     v["c1c2_contact"] = 0.3 * e ** 2
-    v["c1c2_dyn_minus"] = float(kt.c1_dot_c2_dyn_precollision_from_B(B[(0, 0)], B[(2, 0)], T, d))
-    v["c1c2_dyn"] = float(kt.c1_dot_c2_dyn_from_B(B[(0, 0)], B[(2, 0)], B[(2, 2)], T, alpha, d))
+    v["c1c2_dyn_minus"] = th.ref("c1c2_dyn_minus", alpha) - 0.1 * e ** 2
+    v["c1c2_dyn"] = th.ref("c1c2_dyn", alpha) + 0.05 * e ** 2
     v["R0"] = _interp_recollisions(alpha, 0)
     v["R1"] = _interp_recollisions(alpha, 1)
     v["a3"] = -0.01 * e
     if driven:
-        v["Gamma"] = float(kt.Gamma_E(1.0, alpha, phi, d))
+        v["Gamma"] = th.ref("Gamma", alpha)    # m xi0^2 (injection factor 1)
     return v
 
 
@@ -119,29 +153,70 @@ def _write_histogram(grp, name, edges, counts, underflow=0, overflow=0):
     h.attrs["overflow"] = np.uint64(overflow)
 
 
-def _distribution_histograms(rng, grp, alpha, d, vals, total):
-    e = 1.0 - alpha
-    a2t = float(kt.a2_sonine(alpha, d))
+def _bin_average(density, edges, points_per_bin=16):
+    """Midpoint-rule average of a density over each bin (the fake's sampling probabilities)."""
+    u = (np.arange(points_per_bin) + 0.5) / points_per_bin
+    pts = edges[:-1, None] + np.diff(edges)[:, None] * u[None, :]
+    return density(pts.ravel()).reshape(pts.shape).mean(axis=1)
 
-    def put(name, lo, hi, bins, density):
-        edges = np.linspace(lo, hi, bins + 1)
-        probs = kt.bin_average(density, edges) * np.diff(edges)
+
+def _distribution_histograms(rng, grp, alpha, d, vals, total, th):
+    """The collisional and speed histograms on kickgas's ranges, with kickgas's theory_density."""
+    e = 1.0 - alpha
+
+    def put(name, density, sonine):
+        edges, theory, dist = th.binned_density(name, alpha, sonine)
+        probs = np.clip(_bin_average(density, edges), 0.0, None) * np.diff(edges)
         counts, outside = _multinomial(rng, probs, total)
         _write_histogram(grp, name, edges, counts, overflow=outside)
+        t = grp[name].create_dataset("theory_density", data=theory)
+        if sonine:
+            t.attrs["a2"] = float(th.ref("a2", alpha))
+        for key in ("basis", "equation_label", "equation"):
+            t.attrs[key] = dist[key]
+        info = th.refs["info"][name]
+        for key in ("description", "units", "equation_label", "equation"):
+            grp[name].attrs[key] = info[key]
 
-    s_g = math.sqrt(max(vals["g2_coll"], 0.3) / float(kt.coll_g_squared(a2t, d)))
-    put("P_g", 0.0, 6.0, 60, lambda g: kt.P_relative_speed(g / s_g, a2t, d) / s_g)
-    put("P_G", 0.0, 3.0, 60, lambda G: kt.P_cm_speed(G, a2t, d))
-    s_v = math.sqrt(max(vals["c1sq_coll"], 0.3) / float(kt.coll_c1_squared(0.0, d)))
-    put("P_v", 0.0, 4.0, 80, lambda v: kt.P_colliding_speed(v / s_v, d) / s_v)
+    s_g = math.sqrt(max(vals["g2_coll"], 0.3) / th.ref("g2_coll", alpha))
+    p_g = th.density("P_g", alpha, sonine=True)
+    put("P_g", lambda g: p_g(g / s_g) / s_g, True)
+    put("P_G", th.density("P_G", alpha, sonine=True), True)
+    s_v = math.sqrt(max(vals["c1sq_coll"], 0.3) / float(th.constants["c1sq_coll_maxwellian"]))
+    p_v = th.density("P_v", alpha)
+    put("P_v", lambda v: p_v(v / s_v) / s_v, False)
     p = min(0.5 * e ** 2, 0.9)
-    put("P_b", 0.0, 1.0, 50, lambda b: (1.0 - p) * kt.P_impact_parameter(b, d) + p * 30.0 * np.clip(b, 0, 1) ** 29)
+    p_b = th.density("P_b", alpha)
+    put("P_b", lambda b: (1.0 - p) * p_b(b) + p * 30.0 * np.clip(b, 0, 1) ** 29, False)
     q = min(0.5 * e ** 2, 0.9)
-    put("P_cos_psi12", -1.0, 1.0, 50,
-        lambda x: (1.0 - q) * kt.P_cos_psi12(x, d) + q * 8.0 * ((1.0 + np.clip(x, -1, 1)) / 2.0) ** 15)
+    p_cos = th.density("P_cos_psi12", alpha)
+    put("P_cos_psi12", lambda x: (1.0 - q) * p_cos(x) + q * 8.0 * ((1.0 + np.clip(x, -1, 1)) / 2.0) ** 15, False)
     s_y = max(1.0 - 0.6 * e, 0.2)
-    put("P_c1c2", -3.0, 3.0, 120, lambda y: kt.P_c1_dot_c2((y - 0.2 * e ** 2) / s_y, d) / s_y)
-    put("f_c", 0.0, 6.0, 120, lambda c: kt.P_speed(c, vals["a2"], d))
+    p_y = th.density("P_c1c2", alpha)
+    put("P_c1c2", lambda y: p_y((y - 0.2 * e ** 2) / s_y) / s_y, False)
+    put("f_c", th.density("f_c", alpha, sonine=True), True)
+
+
+def _theory_attributes(ds, name, info, point_theory):
+    """The attributes kickgas writes on observables/NAME (docs/output-format.md), from `kickgas
+    theory` at the point (point_theory: its JSON with --measured)."""
+    entry = info.get(name)
+    for key in ("description", "units", "equation_label", "equation"):
+        ds.attrs[key] = entry[key] if entry else ""
+    ref = point_theory["references"].get(name)
+    if ref is not None and ref["value"][0] is not None:
+        ds.attrs["reference"] = float(ref["value"][0])
+        ds.attrs["reference_basis"] = ref["basis"]
+        ds.attrs["reference_kind"] = ref["kind"]
+        ds.attrs["reference_temperature"] = ref["temperature"]
+        ds.attrs["reference_equation_label"] = ref["equation_label"]
+        ds.attrs["reference_equation"] = ref["equation"]
+    pred = point_theory.get("from_moments", {}).get(name)
+    if pred is not None:
+        ds.attrs["from_moments"] = float(pred["value"])
+        ds.attrs["from_moments_stderr"] = float(pred["stderr"])
+        ds.attrs["from_moments_equation_label"] = pred["equation_label"]
+        ds.attrs["from_moments_equation"] = pred["equation"]
 
 
 ROWS_NOTE = "per-batch rows of 150 bins, r_k = 1 + 0.02 (k + 1/2), k = 0..149"
@@ -240,22 +315,24 @@ def make_fake_result(path, alphas=(0.0, 0.1, 0.3, 0.5, 0.7, 0.9, 1.0), phis=(0.0
         par.attrs["seed"] = np.uint64(seed)
         pts = f.create_group("points")
         index = 0
+        theories = {phi: Theory(alphas, phi, d) for phi in phis}
         for alpha in alphas:
             for phi in phis:
+                th = theories[phi]
                 g = pts.create_group(f"point_{index:03d}")
                 index += 1
-                n = float(kt.number_density(phi, d))
+                n = float(th.constants["number_density"])
                 L = (N / n) ** (1.0 / d)
                 driven = alpha < 1.0
-                omegaE = float(kt.omegaE(1.0, phi, d))
-                xi0 = float(kt.Gamma_E(1.0, alpha, phi, d)) if driven else 0.0
-                vals = model_values(alpha, phi, d)
+                omegaE = float(th.constants["omega_E"])
+                xi0 = float(th.ref("Gamma", alpha)) if driven else 0.0
+                vals = model_values(alpha, phi, d, th)
                 if thermo_only:
                     vals = {k: v for k, v in vals.items() if k in thermo}
                 coll_per_replica = int(200 * N)
                 attrs = {"alpha": float(alpha), "phi": float(phi), "N": np.int64(N), "dim": np.int64(d),
                          "kicks_per_collision": float(K), "driven": np.int64(driven),
-                         "chi_E": float(kt.chi_E(phi, d)), "omega_E": omegaE, "xi0_squared": xi0,
+                         "chi_E": float(th.constants["chi_E"]), "omega_E": omegaE, "xi0_squared": xi0,
                          "box_length": L, "number_density": n,
                          "injected_power": N * 0.5 * d * xi0 * (1.0 - 1.0 / N),
                          "collisions": np.uint64(coll_per_replica * replicas), "replicas": np.int64(replicas)}
@@ -270,6 +347,7 @@ def make_fake_result(path, alphas=(0.0, 0.1, 0.3, 0.5, 0.7, 0.9, 1.0), phis=(0.0
                 rep.create_dataset("failed", data=np.zeros(replicas, np.int64))
                 ser = rep.create_group("series")
                 obs = g.create_group("observables")
+                estimates = {}
                 for name, mean in vals.items():
                     data = mean + rng.normal(0.0, _noise_scale(name, mean), size=(replicas, batches))
                     if replicas > 1:
@@ -278,12 +356,18 @@ def make_fake_result(path, alphas=(0.0, 0.1, 0.3, 0.5, 0.7, 0.9, 1.0), phis=(0.0
                     flat = data[np.isfinite(data)]
                     se = flat.std(ddof=1) / math.sqrt(flat.size) if flat.size > 1 else math.nan
                     ds = obs.create_dataset(name, data=np.array([flat.mean(), se, flat.size], float))
+                    estimates[name] = (flat.mean(), se)
                     if name in ("B_0_0", "chi_minus", "B_1_0", "B_0_1"):
                         ds.attrs["note"] = HEAVY
+                # The reference attributes at this point: `kickgas theory` with the measured means.
+                at_point = kr.theory_curves(d, phi, alphas=[alpha], curves=("references",),
+                                            measured=estimates, injection_factor=1.0 - 1.0 / N)
+                for name in vals:
+                    _theory_attributes(obs[name], name, th.refs["info"], at_point)
                 if thermo_only:
                     continue
                 hg = g.create_group("histograms")
-                _distribution_histograms(rng, hg, alpha, d, vals, total=200000)
+                _distribution_histograms(rng, hg, alpha, d, vals, 200000, th)
                 notes = {"B_0_0": HEAVY, "chi_minus": HEAVY}
                 nb = [batches] * replicas
                 if replicas > 1:

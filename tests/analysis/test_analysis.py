@@ -9,6 +9,7 @@ whose `run --output` writes a result file, on a real tiny run too (skipped other
 reason). Registered with ctest as `analysis` (label unit).
 """
 import base64
+import json
 import math
 import os
 import re
@@ -30,7 +31,6 @@ import h5py  # noqa: E402
 import numpy as np  # noqa: E402
 
 import kickgas_results as kr  # noqa: E402
-import kinetic_theory as kt  # noqa: E402
 import make_fake_result  # noqa: E402
 
 PYTHON = "/usr/bin/python3"
@@ -66,64 +66,81 @@ def run_scripts(*calls, timeout=300):
     return outs
 
 
-class KineticTheory(unittest.TestCase):
-    """The Python formulas reproduce the values docs/theory.md quotes (and the C++ library tests)."""
+def theory(*args):
+    """The JSON of `kickgas theory ARGS` (the binary as the analysis finds it)."""
+    proc = subprocess.run([kr.kickgas_binary(), "theory", *args], capture_output=True, text=True, timeout=120)
+    if proc.returncode != 0:
+        raise AssertionError(f"kickgas theory {' '.join(args)} failed ({proc.returncode}): {proc.stderr}")
+    return json.loads(proc.stdout)
 
-    def test_enskog_reference_state(self):
-        self.assertAlmostEqual(float(kt.chi_E(0.05, 2)), 1.0837950138504155, places=13)  # paper: 1.084
-        for phi in (0.05, 0.2, 0.5):
-            for d in (2, 3):
-                self.assertAlmostEqual(float(kt.Z_E(1.0, phi, d)), float(kt.Z_elastic_reference(phi, d)), places=12)
-        # T_E inverts xi0^2 = Gamma_E(T_E)
-        for alpha in (0.0, 0.5, 0.9):
-            xi = float(kt.Gamma_E(1.7, alpha, 0.2, 2))
-            self.assertAlmostEqual(float(kt.T_E(xi, alpha, 0.2, 2)), 1.7, places=12)
-        # 2D textbook collision rate 2 n sigma sqrt(pi T/m)
-        n = float(kt.number_density(0.1, 2))
-        self.assertAlmostEqual(float(kt.omega0(1.3, 0.1, 2)), 2 * n * math.sqrt(math.pi * 1.3), places=12)
 
-    def test_a2(self):
-        self.assertAlmostEqual(float(kt.a2_sonine(0.0, 2)), 16 / 185, places=14)
-        self.assertAlmostEqual(float(kt.a2_sonine(0.0, 3)), 16 / 241, places=14)
-        self.assertEqual(float(kt.a2_sonine(1.0, 2)), 0.0)
-        self.assertAlmostEqual(float(kt.a2_sonine(1 / math.sqrt(2), 2)), 0.0, places=14)
+class TheoryCommand(unittest.TestCase):
+    """`kickgas theory`, the only source of the analysis's theory, against known numbers."""
 
-    def test_molecular_chaos_averages(self):
-        self.assertAlmostEqual(float(kt.coll_c1_squared(0.1, 2)), 1.25 * (1 + 0.35 * 0.1), places=14)
-        self.assertAlmostEqual(float(kt.coll_G_squared(0.1, 2)), 0.5 * (1 + 0.05), places=14)
-        self.assertAlmostEqual(float(kt.coll_gstar_squared(0.6, 0.0, 2)), 3 - 2 * (1 - 0.36), places=14)
-        self.assertAlmostEqual(kt.coll_abs_cos_theta(2), math.pi / 4, places=14)
-        for d in (2, 3):
-            self.assertAlmostEqual(kt.coll_cos_psi12(d), kt.COS_PSI12_MC[d], places=8)
-            self.assertAlmostEqual(kt.coll_psi12_degrees(d), kt.PSI12_DEG_MC[d], places=6)
-            self.assertAlmostEqual(kt.coll_avg_E_gn_cosm(0, 1, d), 2.0 ** 0 * math.gamma((d + 1) / 2)
-                                   * math.gamma(1.5) / math.gamma((d + 2) / 2), places=14)
+    def test_known_values(self):
+        t2 = theory("--dimension", "2", "--phi", "0.2", "--alpha", "0,0.5,1", "--curves", "references")
+        ref = {k: v["value"] for k, v in t2["references"].items()}
+        self.assertEqual(t2["alpha"], [0.0, 0.5, 1.0])
+        self.assertAlmostEqual(ref["cos_psi12_coll"][1], -0.2334062260353303, places=12)   # docs/theory.md
+        self.assertAlmostEqual(ref["psi12_deg_coll"][1], 107.13008769833314, places=9)
+        # chi_E at phi = 0.2 from the Henderson equation of state Z = (1 + phi^2/8)/(1 - phi)^2 = 1 + 2 phi chi_E.
+        henderson = (1.0 + 0.2 ** 2 / 8.0) / 0.8 ** 2
+        self.assertAlmostEqual(t2["constants"]["chi_E"], (henderson - 1.0) / 0.4, places=13)
+        self.assertAlmostEqual(ref["Y"][1], (henderson - 1.0) / 0.4, places=13)
+        self.assertAlmostEqual(ref["Z"][2], henderson, places=13)                # Z_E(alpha = 1)
+        self.assertAlmostEqual(ref["Z"][1], 1.0 + 1.5 * 0.2 * (henderson - 1.0) / 0.4, places=13)
+        self.assertAlmostEqual(ref["a2"][0], 16.0 / 185.0, places=14)
+        self.assertAlmostEqual(ref["a2"][2], 0.0, places=15)
+        self.assertAlmostEqual(ref["c1c2_dyn"][1], 0.125, places=15)
+        self.assertAlmostEqual(ref["sqrt1mb2_coll"][0], math.pi / 4.0, places=14)
+        self.assertAlmostEqual(ref["frac_gn_below_0p1"][1], -math.expm1(-0.005), places=15)
+        self.assertIsNone(ref["T_over_TE"][2])              # no T_E without driving
+        self.assertEqual(t2["references"]["Z"]["equation"], "(13)")
+        self.assertEqual(t2["references"]["Z"]["equation_label"], "eq:pressmc")
+        t3 = theory("--dimension", "3", "--phi", "0.2", "--alpha", "0.5", "--curves", "references")
+        self.assertAlmostEqual(t3["references"]["cos_psi12_coll"]["value"][0], -0.16094757082487300, places=12)
+        self.assertAlmostEqual(t3["references"]["b_coll"]["value"][0], 2.0 / 3.0, places=14)
+        self.assertAlmostEqual(t3["constants"]["chi_E"], 1.8 / (2.0 * 0.8 ** 3), places=13)   # Carnahan-Starling
 
-    def test_distributions_are_normalised(self):
-        x = np.linspace(0.0, 14.0, 140001)
-        for d in (2, 3):
-            for f, second in ((lambda v: kt.P_colliding_speed(v, d), (2 * d + 1) / 4),
-                              (lambda g: kt.P_relative_speed(g, 0.05, d), (d + 1) * (1 + 0.05 / 4)),
-                              (lambda G: kt.P_cm_speed(G, 0.05, d), d / 4 + (d + 2) * 0.05 / 16),
-                              (lambda c: kt.P_speed(c, 0.05, d), d / 2)):
-                p = f(x)
-                self.assertAlmostEqual(np.trapz(p, x), 1.0, places=6)
-                self.assertAlmostEqual(np.trapz(p * x * x, x), second, places=6)
-            y = np.linspace(-30.0, 30.0, 600001)
-            p = kt.P_c1_dot_c2(y, d)
-            self.assertAlmostEqual(np.trapz(p, y), 1.0, places=7)
-            self.assertAlmostEqual(np.trapz(p * y, y), -0.25, places=7)
-            xs, w = kt._tanh_sinh(-1.0, 1.0)
-            self.assertAlmostEqual(float((kt.P_cos_psi12(xs, d) * w).sum()), 1.0, places=6)
-            self.assertAlmostEqual(float(np.trapz(kt.P_impact_parameter(x[x <= 1], d), x[x <= 1])), 1.0, places=6)
+    def test_distributions_and_moments(self):
+        t = theory("--dimension", "2", "--phi", "0.2", "--alpha", "0.3", "--curves", "distributions", "--bins", "400")
+        for name, inside in (("P_b", 1.0), ("P_cos_psi12", 1.0), ("P_g", 1.0), ("P_G", 1.0), ("P_v", 1.0),
+                             ("P_c1c2", 0.99), ("f_c", 1.0), ("P_log10_gn", 1.0)):
+            d = t["distributions"][name]
+            w = np.diff(d["edges"])
+            for curve in [d["maxwellian"]] + d.get("sonine", []):
+                self.assertAlmostEqual(float(np.dot(curve, w)), inside, delta=0.011 if inside < 1 else 2e-4, msg=name)
+        self.assertEqual(len(t["distributions"]["P_g"]["sonine"]), 1)
+        m = theory("--dimension", "2", "--phi", "0.2", "--alpha", "0.5", "--curves", "references",
+                   "--measured", "B_1_1=1,B_3_1=1,B_2_2=1:0.01,T_over_TE=1")
+        self.assertAlmostEqual(m["from_moments"]["c1c2_coll"]["value"], -0.25, places=14)    # eq. a16, Enskog
+        self.assertAlmostEqual(m["from_moments"]["Z"]["value"], m["references"]["Z"]["value"][0], places=14)
+        self.assertGreater(m["from_moments"]["Z"]["stderr"], 0.0)
+        self.assertAlmostEqual(m["references"]["Gamma_over_GammaE_T"]["value"][0], 1.0, places=14)
 
-    def test_B_relations_at_enskog(self):
-        # All B = 1 and T = T_E: the appendix formulas return the molecular-chaos values.
-        self.assertAlmostEqual(float(kt.coll_c1_dot_c2_from_B(1, 1, 1, 2)), -0.25, places=14)
-        self.assertAlmostEqual(float(kt.coll_c1_squared_from_B(1, 1, 1, 2)), 1.25, places=14)
-        self.assertAlmostEqual(float(kt.c1_dot_c2_dyn_precollision_from_B(1, 1, 1, 2)), 0.0, places=14)
-        self.assertAlmostEqual(float(kt.c1_dot_c2_dyn_from_B(1, 1, 1, 1, 0.4, 2)), 0.15, places=14)
-        self.assertAlmostEqual(float(kt.Z_from_B22(1.0, 1.0, 0.3, 0.2, 2)), float(kt.Z_E(0.3, 0.2, 2)), places=14)
+    def test_table_agrees_with_the_docs(self):
+        """Every name of the C++ table is documented in docs/observables.md, and every equation it
+        cites has the number docs/theory.md gives it."""
+        info = theory("--phi", "0.2", "--alpha", "0.5", "--curves", "info")["info"]
+        with open(os.path.join(ROOT, "docs", "observables.md"), encoding="utf-8") as fh:
+            observables_md = fh.read()
+        with open(os.path.join(ROOT, "docs", "theory.md"), encoding="utf-8") as fh:
+            numbers = dict(re.findall(r"\| `([^`]+)` \| \(([0-9A.]+)\)", fh.read()))
+        family = re.compile(r"^(B|b)_\d_\d|_cut0p\d+$|^frac_gn_below_|^n_contact_1em\d$")
+        for name, entry in info.items():
+            self.assertTrue(entry["description"], name)
+            if not family.search(name):
+                self.assertIn(f"`{name}`", observables_md, name)
+            labels = [x for x in entry["equation_label"].split(", ") if x]
+            nums = [x.strip("()") for x in entry["equation"].split(", ") if x]
+            self.assertEqual([numbers.get(x) for x in labels], nums, name)
+
+    def test_bad_input(self):
+        for args in ([], ["--phi", "2"], ["--phi", "0.2", "--dimension", "4"], ["--phi", "0.2", "--curves", "x"],
+                     ["--phi", "0.2", "--measured", "T_over_TE=1"]):
+            proc = subprocess.run([kr.kickgas_binary(), "theory", *args], capture_output=True, text=True, timeout=60)
+            self.assertEqual(proc.returncode, 2, args)
+            self.assertIn("kickgas theory: error:", proc.stderr)
 
 
 class FakeResultFile(unittest.TestCase):
@@ -178,6 +195,19 @@ class FakeResultFile(unittest.TestCase):
         undriven = [p for p in self.res["points"] if p["alpha"] == 1.0]
         self.assertTrue(undriven and all("T_over_TE" not in p["observables"] for p in undriven))
         self.assertIn("heavy tail", self.res["points"][0]["observables"]["B_0_0"]["note"])
+
+    def test_theory_attributes_as_kickgas_writes_them(self):
+        for p in self.res["points"]:
+            for name in ("Z", "a2", "cos_psi12_coll", "Y_minus"):
+                o = p["observables"][name]
+                self.assertTrue(o["description"] and o["equation_label"] and o["reference_basis"], name)
+            self.assertAlmostEqual(p["observables"]["Y_minus"]["reference"], p["chi_E"], places=14)
+            self.assertIn("from_moments", p["observables"]["c1c2_coll"])
+            if p["alpha"] < 1.0:
+                self.assertAlmostEqual(p["observables"]["B_3_3"]["reference"], 1.0 - 1.0 / p["N"], places=14)
+            h = p["histograms"]["P_cos_psi12"]
+            self.assertEqual(h.theory_density.shape, h.counts.shape)
+            self.assertIn("molecular chaos", h.theory_basis)
 
     def test_histogram_densities(self):
         for p in self.res["points"]:
@@ -369,6 +399,36 @@ class RealRun(unittest.TestCase):
                 self.assertGreater(p["observables"]["T_over_TE"]["mean"], 0.9)
                 eb = p["observables"]["energy_balance"]          # exactly 1 in the steady state
                 self.assertLess(abs(eb["mean"] - 1.0), 5.0 * eb["stderr"] + 0.01)
+
+    def test_theory_attributes(self):
+        """Every observable of a real run has its entry of the C++ table, and its reference and the
+        histograms' theory densities are those of `kickgas theory` at the point."""
+        res = kr.read_result(self.path)
+        for p in res["points"]:
+            means = {n: (o["mean"], o["stderr"]) for n, o in p["observables"].items()}
+            t = theory("--dimension", str(p["dim"]), "--phi", repr(p["phi"]), "--alpha", repr(p["alpha"]),
+                       "--curves", "references", "--injection-factor", repr(1.0 - 1.0 / p["N"]), "--measured",
+                       ",".join(f"{n}={m!r}" for n, (m, e) in sorted(means.items()) if math.isfinite(m)))
+            for name, o in p["observables"].items():
+                self.assertTrue(o.get("description"), f"{name}: no description (no entry in observable_info.cpp)")
+                self.assertIn("units", o, name)
+                ref = t["references"].get(name)
+                if ref is None or ref["value"][0] is None:
+                    self.assertNotIn("reference", o, name)
+                    continue
+                self.assertAlmostEqual(o["reference"], ref["value"][0], delta=1e-13 * max(1.0, abs(o["reference"])),
+                                       msg=name)
+                self.assertEqual(o["reference_basis"], ref["basis"], name)
+                if name in t["from_moments"]:
+                    self.assertAlmostEqual(o["from_moments"], t["from_moments"][name]["value"], places=12, msg=name)
+            self.assertAlmostEqual(p["observables"]["cos_psi12_coll"]["reference"], -0.2334062260353303, places=12)
+            self.assertEqual(p["observables"]["T_over_TE"]["reference_temperature"], "T_E")
+            self.assertIn("Gamma_over_GammaE_T", t["references"])
+            for name in ("P_b", "P_g", "P_cos_psi12", "f_c"):
+                h = p["histograms"][name]
+                self.assertEqual(h.theory_density.shape, h.counts.shape, name)
+                self.assertAlmostEqual(float((h.theory_density * h.widths).sum()), 1.0, delta=2e-3, msg=name)
+            np.testing.assert_allclose(p["histograms"]["P_b"].theory_density, 1.0, rtol=1e-12)   # uniform in 2D
 
     def test_figures_and_report(self):
         out = os.path.join(self.tmp, "figs")
