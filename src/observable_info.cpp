@@ -160,11 +160,21 @@ bool moment_indices(const std::string& name, char letter, int& n, int& m) {
   return true;
 }
 
-// (suffix index, cutoff) when name ends in one of the cutoff scan's suffixes.
+// The statistics with a cutoff scan NAME_cut0p1 ... (plain means of 1/|v12.n|; docs/observables.md,
+// "Heavy tails").
+bool has_cutoff_scan(const std::string& base) {
+  if (base == "chi_minus" || base == "c1c2_dyn_minus" || base == "c1c2_dyn" || base == "c1c2_over_gcos_coll") return true;
+  int n = 0, m = 0;
+  return moment_indices(base, 'B', n, m) && m == 0;
+}
+
+// The index of the cutoff when name is a cutoff-scan variant of a statistic that has one.
 std::optional<int> cutoff_index(const std::string& name) {
   for (int j = 0; j < obs::kCutoffs; ++j) {
     const std::string suffix = obs::cutoff_suffix(j);
-    if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) return j;
+    if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0 &&
+        has_cutoff_scan(name.substr(0, name.size() - suffix.size())))
+      return j;
   }
   return std::nullopt;
 }
@@ -244,7 +254,6 @@ std::optional<ObservableInfo> observable_info(const std::string& name) {
   if (auto j = cutoff_index(name)) {
     const std::string base = name.substr(0, name.size() - obs::cutoff_suffix(*j).size());
     auto info = observable_info(base);
-    if (!info || base.find("_cut") != std::string::npos) return std::nullopt;
     info->description = info->description.substr(0, info->description.find(" (plain mean)")) +
                         ", with 1/|v12.n| replaced by 2/x_c below x_c = " +
                         shortest(obs::kNormalSpeedCutoffs[static_cast<std::size_t>(*j)]) + " v_E";
@@ -260,11 +269,11 @@ std::vector<std::string> observable_names() {
     for (int m = 0; m <= 4; ++m)
       for (const char* letter : {"B_", "b_"}) names.insert(letter + std::to_string(n) + "_" + std::to_string(m));
   for (int M = 1; M <= 6; ++M) names.insert("n_contact_1em" + std::to_string(M));
-  std::vector<std::string> scanned{"chi_minus", "c1c2_dyn_minus", "c1c2_dyn", "c1c2_over_gcos_coll"};
-  for (int n = 0; n <= 4; ++n) scanned.push_back("B_" + std::to_string(n) + "_0");
+  const std::set<std::string> bases = names;
   for (int j = 0; j < obs::kCutoffs; ++j) {
     names.insert(std::string("frac_gn_below_") + obs::kCutoffLabels[static_cast<std::size_t>(j)]);
-    for (const auto& base : scanned) names.insert(base + obs::cutoff_suffix(j));
+    for (const auto& base : bases)
+      if (has_cutoff_scan(base)) names.insert(base + obs::cutoff_suffix(j));
   }
   return {names.begin(), names.end()};
 }

@@ -12,11 +12,14 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
+#include "kickgas/observable_info.hpp"
 #include "kickgas/theory.hpp"
 
 namespace th = kickgas::theory;
@@ -709,4 +712,163 @@ TEST(TheoryDistributions, MaxwellianDistributionsMatchMonteCarloHistograms) {
     check(psi, [&](double x) { return th::P_psi12(x, d); }, "P(psi12)");
     check(y, [&](double x) { return th::P_c1_dot_c2(x, d); }, "P(c1.c2)");
   }
+}
+
+// ---- The table behind the result file's attributes and `kickgas theory` (observable_info.hpp) ------
+
+namespace {
+
+kickgas::ReferencePoint driven_point(double alpha, double phi, int d) {
+  kickgas::ReferencePoint p;
+  p.alpha = alpha;
+  p.phi = phi;
+  p.dim = d;
+  p.driven = alpha < 1.0;
+  p.xi0_squared = th::xi0_squared_for_TE(1.0, alpha, phi, d);
+  p.injection_factor = 1.0 - 1.0 / 500.0;
+  return p;
+}
+
+double reference_value(const std::string& name, const kickgas::ReferencePoint& p) {
+  const auto ref = kickgas::observable_reference(name, p);
+  if (!ref) throw std::runtime_error("no reference for " + name);
+  return ref->value;
+}
+
+}  // namespace
+
+TEST(ObservableTable, EveryNameHasADescriptionAndNumberedEquations) {
+  const auto names = kickgas::observable_names();
+  EXPECT_GT(names.size(), 150u);
+  for (const auto& name : names) {
+    const auto info = kickgas::observable_info(name);
+    ASSERT_TRUE(info) << name;
+    EXPECT_FALSE(info->description.empty()) << name;
+    EXPECT_FALSE(info->units.empty()) << name;
+    for (const auto& e : info->equations) EXPECT_EQ(kickgas::paper_equation(e.label).number, e.number) << name;
+  }
+  EXPECT_FALSE(kickgas::observable_info("no_such_series"));
+  EXPECT_FALSE(kickgas::observable_info("B_5"));
+  EXPECT_FALSE(kickgas::observable_info("T_cut0p1"));  // T has no cutoff scan, but the name parses
+  EXPECT_TRUE(kickgas::observable_info("chi_minus_cut0p003"));
+  EXPECT_THROW(kickgas::paper_equation("eq:nonexistent"), std::invalid_argument);
+  // The two omega_E labels of the paper (docs/theory.md, "Equation numbers").
+  EXPECT_EQ(kickgas::paper_equation("eq:omega-Ensk").number, "9");
+  EXPECT_EQ(kickgas::paper_equation("omega-Ensk").number, "19");
+  EXPECT_EQ(kickgas::equation_numbers(kickgas::observable_info("omega_over_omegaE")->equations), "(5), (19)");
+  EXPECT_EQ(kickgas::equation_labels(kickgas::observable_info("omega_over_omegaE")->equations),
+            "eq:omegadef, omega-Ensk");
+}
+
+TEST(ObservableTable, ReferencesAreTheTheoryFunctions) {
+  for (int d : {2, 3})
+    for (double alpha : {0.0, 0.5, 0.9}) {
+      SCOPED_TRACE(100 * d + alpha);
+      const double phi = 0.2, a2 = th::a2_sonine(alpha, d);
+      auto p = driven_point(alpha, phi, d);
+      EXPECT_EQ(reference_value("a2", p), a2);
+      EXPECT_EQ(reference_value("Z", p), th::Z_E(alpha, phi, d));
+      EXPECT_EQ(reference_value("g2_coll", p), th::coll_g_squared(a2, d));
+      EXPECT_EQ(reference_value("G2_coll", p), th::coll_G_squared(a2, d));
+      EXPECT_EQ(reference_value("gstar2_coll", p), th::coll_gstar_squared(alpha, a2, d));
+      EXPECT_EQ(reference_value("gn2_coll", p), th::coll_gn_squared(a2, d));
+      EXPECT_EQ(reference_value("c1sq_coll", p), th::coll_c1_squared(a2, d));
+      EXPECT_EQ(reference_value("c1c2_coll", p), th::coll_c1_dot_c2(a2, d));
+      EXPECT_EQ(reference_value("c1starc2star_coll", p), th::coll_c1star_dot_c2star(alpha, a2, d));
+      EXPECT_EQ(reference_value("cos_psi12_coll", p), th::coll_cos_psi12(d));
+      EXPECT_EQ(reference_value("psi12_deg_coll", p), th::coll_psi12_degrees(d));
+      EXPECT_EQ(reference_value("b_coll", p), th::coll_impact_parameter(d));
+      EXPECT_EQ(reference_value("sqrt1mb2_coll", p), th::coll_abs_cos_theta(d));
+      for (const char* name : {"Y", "Y_minus", "Y_plus", "chi_minus", "chi_minus_cut0p01"})
+        EXPECT_EQ(reference_value(name, p), th::chi_E(phi, d)) << name;
+      EXPECT_EQ(reference_value("c1c2_dyn", p), 0.25 * (1.0 - alpha));
+      EXPECT_EQ(reference_value("Gamma", p), p.injection_factor * th::Gamma_E(1.0, alpha, phi, d));
+      EXPECT_EQ(reference_value("B_3_3", p), p.injection_factor);
+      EXPECT_EQ(reference_value("Gamma_over_GammaE", p), p.injection_factor);
+      EXPECT_EQ(reference_value("B_2_2", p), 1.0);
+      EXPECT_NEAR(reference_value("frac_gn_below_0p1", p), 1.0 - std::exp(-0.005), 1e-15);
+      // n(delta) = n chi_E x (shell volume): 2 pi n chi_E delta (1 + delta/2) in 2D.
+      const double n = th::number_density(phi, d), delta = 1e-3;
+      const double shell = d == 2 ? pi * delta * (2.0 + delta) : 4.0 * pi / 3.0 * (std::pow(1.0 + delta, 3) - 1.0);
+      EXPECT_NEAR(reference_value("n_contact_1em3", p), n * th::chi_E(phi, d) * shell, 1e-13);
+      // Taken at the measured T only when there is one.
+      EXPECT_FALSE(kickgas::observable_reference("Gamma_over_GammaE_T", p));
+      p.measured_T_over_TE = 1.21;
+      EXPECT_NEAR(reference_value("Gamma_over_GammaE_T", p), p.injection_factor / (1.1 * 1.1 * 1.1), 1e-14);
+      EXPECT_EQ(kickgas::observable_reference("Gamma_over_GammaE_T", p)->temperature, "measured T");
+      EXPECT_EQ(kickgas::observable_reference("T_over_TE", p)->temperature, "T_E");
+    }
+  // Undriven: no T_E, so nothing that compares with it.
+  auto elastic = driven_point(1.0, 0.2, 2);
+  elastic.xi0_squared = 0.0;
+  for (const char* name : {"T_over_TE", "omega_over_omegaE", "energy_balance", "Gamma", "frac_gn_below_0p1"})
+    EXPECT_FALSE(kickgas::observable_reference(name, elastic)) << name;
+  EXPECT_NEAR(reference_value("Z", elastic), th::Z_elastic_reference(0.2, 2), 1e-14);
+  for (const char* name : {"R0", "R1", "collisions_per_second", "Y_fit_systematic", "T", "a3"})
+    EXPECT_FALSE(kickgas::observable_reference(name, driven_point(0.5, 0.2, 2))) << name;
+}
+
+TEST(ObservableTable, MomentPredictionsAreEnskogAtEnskogMoments) {
+  for (int d : {2, 3}) {
+    const auto p = driven_point(0.4, 0.3, d);
+    std::map<std::string, double> means{{"T_over_TE", 1.0}};
+    for (int n = 0; n <= 4; ++n)
+      for (int m = 0; m <= 4; ++m) means["B_" + std::to_string(n) + "_" + std::to_string(m)] = 1.0;
+    auto predicted = [&](const char* name) { return kickgas::moment_prediction(name, p, means)->value; };
+    EXPECT_NEAR(predicted("c1c2_coll"), th::coll_c1_dot_c2(0.0, d), 1e-14);
+    EXPECT_NEAR(predicted("c1sq_coll"), th::coll_c1_squared(0.0, d), 1e-14);
+    EXPECT_NEAR(predicted("c1c2_over_g_coll"), 0.0, 1e-14);
+    EXPECT_NEAR(predicted("c1c2_over_gcos_coll"), 0.0, 1e-14);
+    EXPECT_NEAR(predicted("c1c2_dyn_minus"), 0.0, 1e-14);
+    EXPECT_NEAR(predicted("c1c2_dyn"), 0.25 * (1.0 - 0.4), 1e-14);
+    EXPECT_NEAR(predicted("Z"), th::Z_E(0.4, 0.3, d), 1e-14);
+    // p/(nT) through B_22 at a hotter state: 1 + B22 (Z_E - 1)/(T/T_E), with the error of B_22 carried.
+    means["T_over_TE"] = 1.25;
+    means["B_2_2"] = 1.1;
+    const auto z = kickgas::moment_prediction("Z", p, means, {{"B_2_2", 0.02}});
+    EXPECT_NEAR(z->value, 1.0 + 1.1 * (th::Z_E(0.4, 0.3, d) - 1.0) / 1.25, 1e-14);
+    EXPECT_NEAR(z->stderr_of_mean, 0.02 * (th::Z_E(0.4, 0.3, d) - 1.0) / 1.25, 1e-15);
+    means.erase("T_over_TE");
+    EXPECT_FALSE(kickgas::moment_prediction("c1c2_coll", p, means));
+    EXPECT_FALSE(kickgas::moment_prediction("a2", p, {{"T_over_TE", 1.0}}));
+  }
+}
+
+TEST(ObservableTable, HistogramDensitiesAreBinAveragesOfTheDistributions) {
+  for (int d : {2, 3}) {
+    SCOPED_TRACE(d);
+    const double a2 = th::a2_sonine(0.2, d);
+    for (const auto& h : kickgas::theory_histograms()) {
+      SCOPED_TRACE(h.name);
+      const int bins = 200;
+      std::vector<double> edges(bins + 1);
+      for (int k = 0; k <= bins; ++k) edges[static_cast<std::size_t>(k)] = h.lo + (h.hi - h.lo) * k / bins;
+      const auto t = kickgas::histogram_theory_density(h.name, edges, a2, d);
+      ASSERT_TRUE(t);
+      ASSERT_EQ(t->density.size(), static_cast<std::size_t>(bins));
+      double mass = 0.0;
+      for (int k = 0; k < bins; ++k) mass += t->density[static_cast<std::size_t>(k)] * (h.hi - h.lo) / bins;
+      // In-range probability: 1 but for the tails beyond the range (P(|c1.c2| > 3) = 1 %, P(g > 6) in
+      // 3D = 1.4e-6), to the quadrature's accuracy.
+      EXPECT_NEAR(mass, 1.0, h.name == "P_c1c2" ? 1.5e-2 : 2e-6);
+      // A bin far from singularities: its average is close to the midpoint value.
+      const std::size_t k = bins / 3;
+      const auto mid = kickgas::histogram_theory_curve(h.name, {0.5 * (edges[k] + edges[k + 1])}, a2, d);
+      EXPECT_NEAR(t->density[k], mid->front(), 1e-3 * std::max(1.0, std::abs(mid->front())));
+    }
+    EXPECT_FALSE(kickgas::histogram_theory_density("pair_n", {0.0, 1.0}, 0.0, d));
+  }
+  // The Sonine speed distribution (eq. expansion) is normalised and has <c^2> = d/2 for any a2.
+  for (int d : {2, 3})
+    for (double a2 : {0.0, 0.08}) {
+      double norm = 0.0, second = 0.0;
+      const int n = 20000;
+      for (int k = 0; k < n; ++k) {
+        const double c = 8.0 * (k + 0.5) / n, w = th::P_speed(c, a2, d) * 8.0 / n;
+        norm += w;
+        second += w * c * c;
+      }
+      EXPECT_NEAR(norm, 1.0, 1e-7);  // midpoint rule: O(h^2) = 1.4e-8 from the c^{d-1} at 0
+      EXPECT_NEAR(second, 0.5 * d, 1e-7);
+    }
 }

@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Tests of analysis/: kinetic_theory.py, kickgas_results.py, figures.py, report.py.
+"""Tests of analysis/: kickgas_results.py, figures.py, report.py, and the `kickgas theory` command
+they take their theory curves from.
 
     /usr/bin/python3 tests/analysis/test_analysis.py [-v]
 
@@ -202,8 +203,8 @@ class FakeResultFile(unittest.TestCase):
                 o = p["observables"][name]
                 self.assertTrue(o["description"] and o["equation_label"] and o["reference_basis"], name)
             self.assertAlmostEqual(p["observables"]["Y_minus"]["reference"], p["chi_E"], places=14)
-            self.assertIn("from_moments", p["observables"]["c1c2_coll"])
-            if p["alpha"] < 1.0:
+            if p["alpha"] < 1.0:   # the Appendix relations need T/T_E
+                self.assertIn("from_moments", p["observables"]["c1c2_coll"])
                 self.assertAlmostEqual(p["observables"]["B_3_3"]["reference"], 1.0 - 1.0 / p["N"], places=14)
             h = p["histograms"]["P_cos_psi12"]
             self.assertEqual(h.theory_density.shape, h.counts.shape)
