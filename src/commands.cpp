@@ -13,7 +13,6 @@
 #include <optional>
 #include <sstream>
 #include <set>
-#include <system_error>
 #include <tuple>
 #include <utility>
 

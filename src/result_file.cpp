@@ -280,7 +280,8 @@ void write_point(const h5::Group& points_group, std::size_t position, const Poin
       if (const auto density = histogram_theory_density(name, edges, a2, m.dim)) {
         const h5::Dataset t = hg.create_dataset<double>("theory_density", {bins});
         write_from_rank0<double>(t, density->density, rank, xfer);
-        t.write_attribute<double>("a2", a2);
+        for (const auto& known : theory_histograms())
+          if (known.name == name && known.depends_on_a2) t.write_attribute<double>("a2", a2);
         t.write_attribute<std::string>("basis", density->basis);
         t.write_attribute<std::string>("equation_label", equation_labels(density->equations));
         t.write_attribute<std::string>("equation", equation_numbers(density->equations));
