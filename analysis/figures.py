@@ -1076,6 +1076,7 @@ def main(argv=None):
     if a.dpi <= 0:
         ap.error(f"--dpi {a.dpi}: must be a positive number of dots per inch")
     res = kr.read_result_or_exit(ap, a.result)
+    kr.require_theory_or_exit(ap)
     only = [s for s in a.only.split(",") if s]
     records = save_figures(res, a.out, dpi=a.dpi, only=only)
     if only and not records:

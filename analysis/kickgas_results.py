@@ -451,7 +451,11 @@ def group_label(key, show_N=True, show_K=True):
 # ---- Theory curves from the C++ (`kickgas theory`, docs/theory.md) -------------------------------
 
 class KickgasNotFound(RuntimeError):
-    pass
+    """No kickgas binary to ask for theory curves."""
+
+
+class TheoryCommandFailed(RuntimeError):
+    """`kickgas theory` exited with an error (e.g. a binary older than the command)."""
 
 
 def kickgas_binary():
@@ -480,7 +484,8 @@ def _theory_json(args):
     cmd = [kickgas_binary(), "theory"] + list(args)
     run = subprocess.run(cmd, capture_output=True, text=True)
     if run.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed ({run.returncode}): {run.stderr.strip()}")
+        raise TheoryCommandFailed(f"kickgas theory failed: {cmd[0]} theory ... exited with status {run.returncode}"
+                                  + (f": {run.stderr.strip()[-500:]}" if run.stderr.strip() else ""))
     return json.loads(run.stdout)
 
 
@@ -491,7 +496,7 @@ def theory_curves(dim, phi, alphas=None, curves=("references", "distributions"),
     "maxwellian"[, "sonine": [per alpha]]}}[, "from_moments"]. alphas None: kickgas's grid 0, 0.005,
     ..., 1. measured: {NAME: (mean, stderr)} of one point (one alpha), for the references at the
     measured T and "from_moments". Cached per argument list; raises KickgasNotFound without a
-    binary."""
+    binary and TheoryCommandFailed when the command fails."""
     args = ["--dimension", str(int(dim)), "--phi", repr(float(phi)), "--curves", ",".join(curves)]
     if alphas is not None:
         args += ["--alpha", ",".join(repr(float(a)) for a in alphas)]
@@ -524,3 +529,12 @@ def reference(point, name):
     if o is None or "reference" not in o or not np.isfinite(o["reference"]):
         return None
     return o["reference"]
+
+
+def require_theory_or_exit(parser):
+    """For a command-line script that draws theory curves: a missing or unusable kickgas binary is a
+    usage error (parser.error: the message and exit status 2), not a traceback."""
+    try:
+        theory_curves(2, 0.1, alphas=(0.5,), curves=("references",))
+    except (KickgasNotFound, TheoryCommandFailed) as err:
+        parser.error(str(err))

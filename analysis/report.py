@@ -268,6 +268,7 @@ def main(argv=None):
     if a.dpi <= 0:
         ap.error(f"--dpi {a.dpi}: must be a positive number of dots per inch")
     res = kr.read_result_or_exit(ap, a.result)
+    kr.require_theory_or_exit(ap)
     text, nfig, skipped = build_report(res, dpi=a.dpi)
     tmp = a.out + ".tmp"
     with open(tmp, "w", encoding="utf-8") as f:

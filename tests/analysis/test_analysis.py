@@ -528,6 +528,16 @@ class CommandLineErrors(unittest.TestCase):
                 self.assertEqual(proc.returncode, 2, (script, args, proc.stderr))
                 self.assertIn(named, proc.stderr)
                 self.assertNotIn("Traceback", proc.stderr)
+            # The theory curves need `kickgas theory`: a binary that cannot give them is named.
+            fake = os.path.join(tmp, "fake.h5")
+            make_fake_result.make_fake_result(fake, alphas=(0.5,), phis=(0.2,), N=100, replicas=1, batches=3,
+                                              thermo_only=True)
+            for script, out_arg in (("figures.py", out), ("report.py", os.path.join(tmp, "r.html"))):
+                proc = subprocess.run([PYTHON, os.path.join(ROOT, "analysis", script), fake, "--out", out_arg],
+                                      capture_output=True, text=True, env=dict(os.environ, KICKGAS_BINARY="/bin/false"))
+                self.assertEqual(proc.returncode, 2, (script, proc.stderr))
+                self.assertIn("kickgas theory", proc.stderr)
+                self.assertNotIn("Traceback", proc.stderr)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 
