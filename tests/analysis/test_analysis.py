@@ -5,7 +5,8 @@ they take their theory curves from.
     /usr/bin/python3 tests/analysis/test_analysis.py [-v]
 
 Runs on synthetic result files written by make_fake_result.py (the full set of observables and
-a thermo-only file) and, when the environment variable KICKGAS_BINARY names a kickgas binary
+a thermo-only file; these, like the figures, need a kickgas binary for `kickgas theory`:
+KICKGAS_BINARY, else build/kickgas) and, when the environment variable KICKGAS_BINARY names a kickgas binary
 whose `run --output` writes a result file, on a real tiny run too (skipped otherwise, with the
 reason). Registered with ctest as `analysis` (label unit).
 """
