@@ -179,13 +179,13 @@ std::optional<int> cutoff_index(const std::string& name) {
   return std::nullopt;
 }
 
-std::string shortest(double v) {
+std::string six_digits(double v) {  // for sentences: "0.998", "0.003"
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", v);
   return buf;
 }
 
-Reference make(double value, const char* kind, const char* temperature, std::vector<PaperEquation> equations,
+Reference reference_of(double value, const char* kind, const char* temperature, std::vector<PaperEquation> equations,
                std::string formula) {
   Reference r;
   r.value = value;
@@ -243,7 +243,7 @@ std::optional<ObservableInfo> observable_info(const std::string& name) {
     for (int j = 0; j < obs::kCutoffs; ++j)
       if (name == std::string("frac_gn_below_") + obs::kCutoffLabels[static_cast<std::size_t>(j)])
         return ObservableInfo{"fraction of collisions with |v12.n| below " +
-                                  shortest(obs::kNormalSpeedCutoffs[static_cast<std::size_t>(j)]) + " v_E",
+                                  six_digits(obs::kNormalSpeedCutoffs[static_cast<std::size_t>(j)]) + " v_E",
                               "1", eqs({"eq:collav"})};
     return std::nullopt;
   }
@@ -256,7 +256,7 @@ std::optional<ObservableInfo> observable_info(const std::string& name) {
     auto info = observable_info(base);
     info->description = info->description.substr(0, info->description.find(" (plain mean)")) +
                         ", with 1/|v12.n| replaced by 2/x_c below x_c = " +
-                        shortest(obs::kNormalSpeedCutoffs[static_cast<std::size_t>(*j)]) + " v_E";
+                        six_digits(obs::kNormalSpeedCutoffs[static_cast<std::size_t>(*j)]) + " v_E";
     return info;
   }
   return std::nullopt;
@@ -284,7 +284,7 @@ std::optional<Reference> observable_reference(const std::string& name, const Ref
     auto base = observable_reference(name.substr(0, name.size() - obs::cutoff_suffix(*j).size()), p);
     if (base)
       base->basis += "; 1/|v12.n| regularised below " +
-                     shortest(obs::kNormalSpeedCutoffs[static_cast<std::size_t>(*j)]) + " v_E";
+                     six_digits(obs::kNormalSpeedCutoffs[static_cast<std::size_t>(*j)]) + " v_E";
     return base;
   }
   const double a2 = th::a2_sonine(p.alpha, d);
@@ -296,89 +296,89 @@ std::optional<Reference> observable_reference(const std::string& name, const Ref
   const char* exact = "exact steady state";
   // Driven-only references: T_E, omega_E(T_E) and the injected power exist only with noise.
   if (driven) {
-    if (name == "T_over_TE") return make(1.0, enskog, "T_E", eqs({"eq:T-Ensk"}), "T = T_E");
+    if (name == "T_over_TE") return reference_of(1.0, enskog, "T_E", eqs({"eq:T-Ensk"}), "T = T_E");
     if (name == "omega_over_omegaE")
-      return make(1.0, enskog, "T_E", eqs({"omega-Ensk"}), "omega = omega_E(T_E) = chi_E omega0(T_E)");
+      return reference_of(1.0, enskog, "T_E", eqs({"omega-Ensk"}), "omega = omega_E(T_E) = chi_E omega0(T_E)");
     if (name == "energy_balance")
-      return make(1.0, exact, "any", eqs({"eq:gammadef", "B33"}), "collisional loss = injected power");
+      return reference_of(1.0, exact, "any", eqs({"eq:gammadef", "B33"}), "collisional loss = injected power");
     if (name == "Gamma_over_GammaE")
-      return make(p.injection_factor, exact, "any", eqs({"B33"}),
-                  "Gamma(T) = Gamma_E(T_E), times the injection factor " + shortest(p.injection_factor));
+      return reference_of(p.injection_factor, exact, "any", eqs({"B33"}),
+                  "Gamma(T) = Gamma_E(T_E), times the injection factor " + six_digits(p.injection_factor));
     if (name == "Gamma")
-      return make(p.injection_factor * p.xi0_squared, exact, "any", eqs({"eq:gammadef"}),
-                  "Gamma = m xi0^2, times the injection factor " + shortest(p.injection_factor));
+      return reference_of(p.injection_factor * p.xi0_squared, exact, "any", eqs({"eq:gammadef"}),
+                  "Gamma = m xi0^2, times the injection factor " + six_digits(p.injection_factor));
     if (name == "Gamma_over_GammaE_T" && p.measured_T_over_TE && *p.measured_T_over_TE > 0.0)
-      return make(p.injection_factor * std::pow(*p.measured_T_over_TE, -1.5), exact, "measured T",
+      return reference_of(p.injection_factor * std::pow(*p.measured_T_over_TE, -1.5), exact, "measured T",
                   eqs({"eq:ratio-gamma"}), "Gamma(T)/Gamma_E(T) = (T_E/T)^{3/2}, times the injection factor");
     if (name == "p_over_pE")
-      return make(1.0, enskog, "T_E", eqs({"eq:pressmc", "eq:T-Ensk"}), "p = p_E(T_E)");
-    if (name == "pex_over_pexE") return make(1.0, enskog, "T_E", eqs({"B22"}), "B_22 = 1");
+      return reference_of(1.0, enskog, "T_E", eqs({"eq:pressmc", "eq:T-Ensk"}), "p = p_E(T_E)");
+    if (name == "pex_over_pexE") return reference_of(1.0, enskog, "T_E", eqs({"B22"}), "B_22 = 1");
     for (int j = 0; j < obs::kCutoffs; ++j) {
       const double x = obs::kNormalSpeedCutoffs[static_cast<std::size_t>(j)];
       if (name == std::string("frac_gn_below_") + obs::kCutoffLabels[static_cast<std::size_t>(j)])
-        return make(th::fraction_normal_speed_below(x), enskog, "T_E", eqs({"eq:collav"}),
+        return reference_of(th::fraction_normal_speed_below(x), enskog, "T_E", eqs({"eq:collav"}),
                     "P(|v12.n| < x_c v_E) = 1 - exp(-x_c^2/2), the flux-weighted normal component");
     }
     if (name == "B_3_3")
-      return make(p.injection_factor, exact, "any", eqs({"B33"}),
+      return reference_of(p.injection_factor, exact, "any", eqs({"B33"}),
                   "B_33 = Gamma(T)/Gamma_E(T_E) = 1, times the injection factor (1 - 1/N with the mean kick removed)");
   }
   if (name == "omega_over_omegaE_T")
-    return make(1.0, enskog, "measured T", eqs({"eq:omega-Ensk"}), "omega = omega_E(T) = chi_E omega0(T)");
+    return reference_of(1.0, enskog, "measured T", eqs({"eq:omega-Ensk"}), "omega = omega_E(T) = chi_E omega0(T)");
   if (name == "Z")
-    return make(th::Z_E(alpha, p.phi, d), enskog, "any", eqs({"eq:pressmc"}),
+    return reference_of(th::Z_E(alpha, p.phi, d), enskog, "any", eqs({"eq:pressmc"}),
                 "p_E/(nT) = 1 + 2^{d-2}(1 + alpha) chi_E phi");
   if (name == "a2")
-    return make(a2, "first Sonine approximation", "any", eqs({"eq:a2"}),
+    return reference_of(a2, "first Sonine approximation", "any", eqs({"eq:a2"}),
                 "a2 = 16(1 - alpha)(1 - 2 alpha^2)/(73 + 56d - 24 alpha d - 105 alpha + 30(1 - alpha) alpha^2)");
   if (name == "g2_coll")
-    return make(th::coll_g_squared(a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}), "<g^2> = (d+1)(1 + a2/4)");
+    return reference_of(th::coll_g_squared(a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}), "<g^2> = (d+1)(1 + a2/4)");
   if (name == "G2_coll")
-    return make(th::coll_G_squared(a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}), "<G^2> = d/4 + (d+2) a2/16");
+    return reference_of(th::coll_G_squared(a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}), "<G^2> = d/4 + (d+2) a2/16");
   if (name == "gstar2_coll")
-    return make(th::coll_gstar_squared(alpha, a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}),
+    return reference_of(th::coll_gstar_squared(alpha, a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}),
                 "<g*^2> = <g^2> - 2(1 - alpha^2)(1 + a2/4) (the paper drops the 2)");
   if (name == "gn2_coll")
-    return make(th::coll_gn_squared(a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}), "<(g.n)^2> = 2(1 + a2/4)");
+    return reference_of(th::coll_gn_squared(a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}), "<(g.n)^2> = 2(1 + a2/4)");
   if (name == "c1sq_coll")
-    return make(th::coll_c1_squared(a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}),
+    return reference_of(th::coll_c1_squared(a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}),
                 "<c1^2> = (2d+1)/4 + (2d+3) a2/16");
   if (name == "c1c2_coll")
-    return make(th::coll_c1_dot_c2(a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}), "<c1.c2> = -(1/4)(1 - a2/4)");
+    return reference_of(th::coll_c1_dot_c2(a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}), "<c1.c2> = -(1/4)(1 - a2/4)");
   if (name == "c1starc2star_coll")
-    return make(th::coll_c1star_dot_c2star(alpha, a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}),
+    return reference_of(th::coll_c1star_dot_c2star(alpha, a2, d), mc, "any", eqs({"eq:averages", "eq:a2"}),
                 "<c1*.c2*> = <c1.c2> + (1/2)(1 - alpha^2)(1 + a2/4)");
   if (name == "cos_psi12_coll")
-    return make(th::coll_cos_psi12(d), mc, "any", eqs({"eq:averages"}), "Maxwellian f, by quadrature");
+    return reference_of(th::coll_cos_psi12(d), mc, "any", eqs({"eq:averages"}), "Maxwellian f, by quadrature");
   if (name == "psi12_deg_coll")
-    return make(th::coll_psi12_degrees(d), mc, "any", eqs({"eq:averages"}), "Maxwellian f, by quadrature");
+    return reference_of(th::coll_psi12_degrees(d), mc, "any", eqs({"eq:averages"}), "Maxwellian f, by quadrature");
   if (name == "b_coll")
-    return make(th::coll_impact_parameter(d), mc, "any", eqs({"b33"}), "P(b) = (d-1) b^{d-2}, <b> = (d-1)/d");
+    return reference_of(th::coll_impact_parameter(d), mc, "any", eqs({"b33"}), "P(b) = (d-1) b^{d-2}, <b> = (d-1)/d");
   if (name == "sqrt1mb2_coll")
-    return make(th::coll_abs_cos_theta(d), mc, "any", eqs({"b33"}),
+    return reference_of(th::coll_abs_cos_theta(d), mc, "any", eqs({"b33"}),
                 "<|cos theta|> = Gamma(3/2) Gamma((d+1)/2)/Gamma((d+2)/2)");
   if (name == "c1c2_over_g_coll")
-    return make(0.0, mc, "any", eqs({"a19"}), "exactly 0 for any isotropic f");
+    return reference_of(0.0, mc, "any", eqs({"a19"}), "exactly 0 for any isotropic f");
   if (name == "c1c2_over_gcos_coll")
-    return make(0.0, mc, "any", eqs({"a20"}), "exactly 0 for any isotropic f");
-  if (name == "Y") return make(chi, "elastic hard spheres", "any", eqs({"eq:vlcs"}), "chi_E at the same phi");
-  if (name == "Y_minus" || name == "Y_plus") return make(chi, enskog, "any", eqs({"eq:vlcs"}), "chi_E");
+    return reference_of(0.0, mc, "any", eqs({"a20"}), "exactly 0 for any isotropic f");
+  if (name == "Y") return reference_of(chi, "elastic hard spheres", "any", eqs({"eq:vlcs"}), "chi_E at the same phi");
+  if (name == "Y_minus" || name == "Y_plus") return reference_of(chi, enskog, "any", eqs({"eq:vlcs"}), "chi_E");
   if (name == "chi_minus")
-    return make(chi, enskog, "any", eqs({"B00", "eq:vlcs"}), "chi(-) = chi_E B_00 with B_00 = 1");
-  if (name == "c1c2_contact") return make(0.0, mc, "any", eqs({"a21"}), "no velocity correlations");
+    return reference_of(chi, enskog, "any", eqs({"B00", "eq:vlcs"}), "chi(-) = chi_E B_00 with B_00 = 1");
+  if (name == "c1c2_contact") return reference_of(0.0, mc, "any", eqs({"a21"}), "no velocity correlations");
   if (name == "c1c2_dyn_minus")
-    return make(0.0, enskog, "T_E", eqs({"a23"}), "(d/4)[1 - (T_E/T) B20/B00] with B = 1, T = T_E");
+    return reference_of(0.0, enskog, "T_E", eqs({"a23"}), "(d/4)[1 - (T_E/T) B20/B00] with B = 1, T = T_E");
   if (name == "c1c2_dyn")
-    return make(0.25 * (1.0 - alpha), enskog, "T_E", eqs({"a22"}), "(1 - alpha)/4 (all B = 1, T = T_E)");
+    return reference_of(0.25 * (1.0 - alpha), enskog, "T_E", eqs({"a22"}), "(1 - alpha)/4 (all B = 1, T = T_E)");
   if (name.rfind("n_contact_1em", 0) == 0 && name.size() == 14 && name[13] >= '1' && name[13] <= '6') {
     const double delta = std::pow(10.0, -(name[13] - '0'));
     const double shell = th::omega_d(d) / d * (std::pow(1.0 + delta, d) - 1.0);
-    return make(th::number_density(p.phi, d) * chi * shell, "elastic hard spheres", "any", eqs({"eq:vlcs", "eq:g-unc"}),
+    return reference_of(th::number_density(p.phi, d) * chi * shell, "elastic hard spheres", "any", eqs({"eq:vlcs", "eq:g-unc"}),
                 "n(delta) = n chi_E (Omega_d/d)((1 + delta)^d - 1), g = chi_E in the shell");
   }
   int n = 0, m = 0;
   if (moment_indices(name, 'B', n, m) || moment_indices(name, 'b', n, m))
-    return make(1.0, enskog, name[0] == 'B' ? "T_E" : "measured T", eqs({"a4", "a25"}), "M_nm = M^E_nm");
+    return reference_of(1.0, enskog, name[0] == 'B' ? "T_E" : "measured T", eqs({"a4", "a25"}), "M_nm = M^E_nm");
   return std::nullopt;
 }
 
