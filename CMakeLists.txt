@@ -32,6 +32,7 @@ find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 # kickgas_core: the driver (the only code that touches MPI), configuration and I/O, on top.
 add_library(kickgas_physics
   src/theory.cpp
+  src/observable_info.cpp
   src/params.cpp
   src/lattice.cpp
   src/observables.cpp

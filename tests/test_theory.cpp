@@ -12,11 +12,14 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
+#include "kickgas/observable_info.hpp"
 #include "kickgas/theory.hpp"
 
 namespace th = kickgas::theory;
@@ -24,6 +27,20 @@ namespace th = kickgas::theory;
 namespace {
 
 constexpr double pi = std::numbers::pi;
+
+// The Enskog hemisphere moment M^E_nm(T) = chi_E v0^n 2^{n/2} Gamma((d+n)/2) Gamma((m+1)/2) / (sqrt(pi)
+// Gamma((d+m)/2)) (eq. Mnm with f2 = chi_E f f; printed eq. a3 is correct). Not a library function:
+// kickgas works with its ratios, coll_avg_E_gn_cosm; the tests below check both against the definition.
+double ME_nm(int n, int m, double T, double phi, int d) {
+  if (n + d <= 0 || m <= -1) throw std::domain_error("ME_nm diverges unless n > -d and m > -1");
+  return th::chi_E(phi, d) * std::pow(2.0 * T, 0.5 * n) * std::pow(2.0, 0.5 * n) * std::tgamma(0.5 * (d + n)) *
+         std::tgamma(0.5 * (m + 1.0)) / (std::sqrt(pi) * std::tgamma(0.5 * (d + m)));
+}
+
+// B_nm from a reduced collisional average (eqs. a6, a10), as observables/moments.hpp forms it.
+double reduced_moment_B(int n, int m, double omega_over_omegaE, double T_over_TE, double coll_avg, int d) {
+  return omega_over_omegaE * std::pow(T_over_TE, 0.5 * (n - 1)) * coll_avg / th::coll_avg_E_gn_cosm(n - 1, m - 1, d);
+}
 
 // ---- Small vector helpers (third component unused in 2D) ------------------------------------------
 
@@ -245,9 +262,8 @@ TEST(TheoryGeometry, SphereSurfacesAndPackingFraction) {
   EXPECT_NEAR(th::omega_d(2), 2.0 * pi, 1e-14);
   EXPECT_NEAR(th::omega_d(3), 4.0 * pi, 1e-14);
   // phi = n x (volume of a sphere of radius 1/2): pi n/4 (2D), pi n/6 (3D).
-  EXPECT_NEAR(th::packing_fraction(1.0, 2), pi / 4.0, 1e-14);
-  EXPECT_NEAR(th::packing_fraction(1.0, 3), pi / 6.0, 1e-14);
-  for (int d : {2, 3}) EXPECT_NEAR(th::packing_fraction(th::number_density(0.37, d), d), 0.37, 1e-14);
+  EXPECT_NEAR(th::number_density(pi / 4.0, 2), 1.0, 1e-14);
+  EXPECT_NEAR(th::number_density(pi / 6.0, 3), 1.0, 1e-14);
   EXPECT_THROW(th::omega_d(4), std::invalid_argument);
   EXPECT_THROW(th::chi_E(0.1, 1), std::invalid_argument);
 }
@@ -272,18 +288,17 @@ TEST(TheoryCollisionFrequency, TextbookDiluteRatesPerParticle) {
   for (int d : {2, 3}) EXPECT_NEAR(th::omegaE(T, phi, d), th::chi_E(phi, d) * th::omega0(T, phi, d), 1e-12);
 }
 
-TEST(TheoryEnskogState, TemperatureAndNoiseStrengthAreInverse) {
+TEST(TheoryEnskogState, NoiseStrengthIsTheEnskogLossAtTE) {
   for (int d : {2, 3})
     for (double alpha : {0.0, 0.3, 0.9, 0.99})
       for (double phi : {0.05, 0.4})
         for (double TE : {0.25, 1.0, 3.0}) {
           const double xi0sq = th::xi0_squared_for_TE(TE, alpha, phi, d);
-          EXPECT_NEAR(th::T_E(xi0sq, alpha, phi, d), TE, 1e-12 * TE);
           EXPECT_NEAR(th::Gamma_E(TE, alpha, phi, d), xi0sq, 1e-12 * xi0sq);
-          // Gamma_E ~ T^{3/2}, so T_E ~ (xi0^2)^{2/3}.
-          EXPECT_NEAR(th::T_E(8.0 * xi0sq, alpha, phi, d), 4.0 * TE, 1e-11 * TE);
+          // eq. T-Ensk: T_E = [xi0^2 sqrt(pi) / (2 gamma0 Omega_d chi_E n)]^{2/3}.
+          const double denominator = 2.0 * th::gamma0(alpha, d) * th::omega_d(d) * th::chi_E(phi, d) * th::number_density(phi, d);
+          EXPECT_NEAR(std::pow(xi0sq * std::sqrt(pi) / denominator, 2.0 / 3.0), TE, 1e-12 * TE);
         }
-  EXPECT_THROW(th::T_E(1.0, 1.0, 0.1, 2), std::domain_error);
 }
 
 // ---- Enskog hemisphere moments -----------------------------------------------------------------------
@@ -304,12 +319,12 @@ TEST(TheoryMoments, EnskogMomentsMatchMonteCarlo) {
     for (std::size_t k = 0; k < nm.size(); ++k) {
       SCOPED_TRACE(nm[k][0] * 10 + nm[k][1]);
       const double scale = chi * std::pow(v0, nm[k][0]);
-      EXPECT_NEAR(estimate[k].mean() * scale, th::ME_nm(nm[k][0], nm[k][1], T, phi, d), 4.0 * estimate[k].standard_error() * scale);
+      EXPECT_NEAR(estimate[k].mean() * scale, ME_nm(nm[k][0], nm[k][1], T, phi, d), 4.0 * estimate[k].standard_error() * scale);
     }
-    EXPECT_NEAR(th::ME_nm(0, 0, T, phi, d), chi, 1e-13);  // M_00 is chi^(-) (eq. g-min)
+    EXPECT_NEAR(ME_nm(0, 0, T, phi, d), chi, 1e-13);  // M_00 is chi^(-) (eq. g-min)
   }
-  EXPECT_THROW(th::ME_nm(-2, 0, 1.0, 0.1, 2), std::domain_error);
-  EXPECT_THROW(th::ME_nm(0, -1, 1.0, 0.1, 2), std::domain_error);
+  EXPECT_THROW(ME_nm(-2, 0, 1.0, 0.1, 2), std::domain_error);
+  EXPECT_THROW(ME_nm(0, -1, 1.0, 0.1, 2), std::domain_error);
 }
 
 TEST(TheoryMoments, MomentRatiosGiveCollisionalAverages) {
@@ -318,7 +333,7 @@ TEST(TheoryMoments, MomentRatiosGiveCollisionalAverages) {
   for (int d : {2, 3})
     for (int n = -d; n <= 5; ++n)
       for (int m = -1; m <= 5; ++m) {
-        const double ratio = th::ME_nm(n + 1, m + 1, T, phi, d) / th::ME_nm(1, 1, T, phi, d);
+        const double ratio = ME_nm(n + 1, m + 1, T, phi, d) / ME_nm(1, 1, T, phi, d);
         const double expected = std::pow(2.0 * T, 0.5 * n) * th::coll_avg_E_gn_cosm(n, m, d);
         EXPECT_NEAR(ratio, expected, 1e-12 * expected) << "d=" << d << " n=" << n << " m=" << m;
       }
@@ -331,21 +346,15 @@ TEST(TheoryMoments, ThermodynamicsFromMoments) {
   for (int d : {2, 3}) {
     const double n = th::number_density(phi, d), half_sphere = 0.5 * th::omega_d(d), v0 = std::sqrt(2.0 * T);
     const double omega = th::omegaE(T, phi, d);
-    EXPECT_NEAR(omega, n * half_sphere * th::ME_nm(1, 1, T, phi, d), 1e-12 * omega);
+    EXPECT_NEAR(omega, n * half_sphere * ME_nm(1, 1, T, phi, d), 1e-12 * omega);
     EXPECT_NEAR(th::Z_E(alpha, phi, d) - 1.0,
-                (1.0 + alpha) / (2.0 * d) * n * half_sphere * th::ME_nm(2, 2, T, phi, d) / (v0 * v0), 1e-12);
+                (1.0 + alpha) / (2.0 * d) * n * half_sphere * ME_nm(2, 2, T, phi, d) / (v0 * v0), 1e-12);
     EXPECT_NEAR(th::Gamma_E(T, alpha, phi, d),
-                th::gamma0(alpha, d) * n * T * half_sphere * th::ME_nm(3, 3, T, phi, d) / (v0 * v0), 1e-12);
-    // The same quantities from Enskog collisional averages (eqs. press, gammadef, g-min-coll).
-    EXPECT_NEAR(th::Z_from_collisions(omega, th::coll_avg_E_gn_cosm(1, 1, d), T, alpha, d), th::Z_E(alpha, phi, d), 1e-12);
-    EXPECT_NEAR(th::Gamma_from_collisions(omega, th::coll_avg_E_gn_cosm(2, 2, d), T, alpha, d), th::Gamma_E(T, alpha, phi, d), 1e-12);
-    EXPECT_NEAR(th::chi_minus_from_collisions(omega, th::coll_avg_E_gn_cosm(-1, -1, d), T, phi, d), th::chi_E(phi, d), 1e-12);
-    // Enskog values give B_nm = 1 and b_nm = 1.
+                th::gamma0(alpha, d) * n * T * half_sphere * ME_nm(3, 3, T, phi, d) / (v0 * v0), 1e-12);
+    // Enskog values give B_nm = 1.
     for (int nn = 0; nn <= 3; ++nn)
-      for (int mm = 0; mm <= 3; ++mm) {
-        EXPECT_NEAR(th::reduced_moment_B(nn, mm, 1.0, 1.0, th::coll_avg_E_gn_cosm(nn - 1, mm - 1, d), d), 1.0, 1e-13);
-        EXPECT_NEAR(th::reduced_moment_b(nn, std::pow(1.7, 0.5 * nn), 1.7), 1.0, 1e-13);
-      }
+      for (int mm = 0; mm <= 3; ++mm)
+        EXPECT_NEAR(reduced_moment_B(nn, mm, 1.0, 1.0, th::coll_avg_E_gn_cosm(nn - 1, mm - 1, d), d), 1.0, 1e-13);
   }
 }
 
@@ -409,8 +418,8 @@ TEST(TheoryCollisionalAverages, MaxwellianAveragesMatchMonteCarlo) {
     EXPECT_WITHIN_4SE(psi_deg, th::coll_psi12_degrees(d));
     EXPECT_WITHIN_4SE(b, th::coll_impact_parameter(d));
     EXPECT_WITHIN_4SE(abs_cos, th::coll_abs_cos_theta(d));
-    EXPECT_WITHIN_4SE(c1c2_over_g, th::coll_c1_dot_c2_over_g(d));
-    EXPECT_WITHIN_4SE(c1c2_over_gn, th::coll_c1_dot_c2_over_abs_gn(d));
+    EXPECT_WITHIN_4SE(c1c2_over_g, 0.0);  // exactly 0 under molecular chaos (theory.hpp)
+    EXPECT_WITHIN_4SE(c1c2_over_gn, 0.0);
     for (std::size_t k = 0; k < nm.size(); ++k)
       EXPECT_WITHIN_4SE(gn_cosm[k], th::coll_avg_E_gn_cosm(nm[k][0], nm[k][1], d)) << "n=" << nm[k][0] << " m=" << nm[k][1];
     // The paper's printed <g*^2> = <g^2> - (1 - alpha^2) is far outside the errors.
@@ -448,7 +457,7 @@ TEST(TheoryCollisionalAverages, SonineCorrectionsMatchQuadrature) {
                                    dot(p.c1, p.c1), dot(p.c1, p.c2), dot(c1s, c2s), std::abs(p.gn)};
     });
     // The normalisation is omega (eq. omegadef): its relative a2 slope is the Sonine factor's.
-    EXPECT_NEAR(sums.D1 / sums.D0, th::omega_sonine_factor(1.0) - 1.0, 1e-12);
+    EXPECT_NEAR(sums.D1 / sums.D0, -1.0 / 16.0, 1e-12);  // omega = chi omega0 (1 - a2/16)
     // Pressure: omega <|g.s|>_coll has no a2 term (text above eq. pressmc), Gamma ~ omega <(g.s)^2> has 3/16.
     EXPECT_NEAR(sums.a2_slope(7) / sums.mean(7) + sums.D1 / sums.D0, 0.0, 1e-12);
     EXPECT_NEAR(sums.a2_slope(2) / sums.mean(2) + sums.D1 / sums.D0, 3.0 / 16.0, 1e-12);
@@ -537,7 +546,6 @@ TEST(TheorySonine, A2ShapeAndCumulant) {
       } else if (alpha > 0.71 && alpha < 0.999) {
         EXPECT_LT(a2, 0.0);
       }
-      EXPECT_NEAR(th::a2_from_c4(0.25 * d * (d + 2) * (1.0 + a2), d), a2, 1e-14);
     }
   }
   EXPECT_NEAR(th::sonine_S2(1.5, 2), S2(1.5, 2), 1e-15);
@@ -578,7 +586,7 @@ TEST(TheoryReducedMoments, RelationsHoldForSyntheticPairFunction) {
     // eq. a6: B_nm recovered from measured collisional averages and omega/omega_E = B_11.
     for (std::size_t k = 0; k < nm.size(); ++k) {
       const int n = nm[k][0], m = nm[k][1];
-      const double from_average = th::reduced_moment_B(n, m, B(1, 1), tau, lowered[k].mean(), d);
+      const double from_average = reduced_moment_B(n, m, B(1, 1), tau, lowered[k].mean(), d);
       const double error = from_average / lowered[k].mean() * lowered[k].standard_error();
       EXPECT_NEAR(from_average, B(n, m), 4.0 * error) << "n=" << n << " m=" << m;
     }
@@ -704,4 +712,163 @@ TEST(TheoryDistributions, MaxwellianDistributionsMatchMonteCarloHistograms) {
     check(psi, [&](double x) { return th::P_psi12(x, d); }, "P(psi12)");
     check(y, [&](double x) { return th::P_c1_dot_c2(x, d); }, "P(c1.c2)");
   }
+}
+
+// ---- The table behind the result file's attributes and `kickgas theory` (observable_info.hpp) ------
+
+namespace {
+
+kickgas::ReferencePoint driven_point(double alpha, double phi, int d) {
+  kickgas::ReferencePoint p;
+  p.alpha = alpha;
+  p.phi = phi;
+  p.dim = d;
+  p.driven = alpha < 1.0;
+  p.xi0_squared = th::xi0_squared_for_TE(1.0, alpha, phi, d);
+  p.injection_factor = 1.0 - 1.0 / 500.0;
+  return p;
+}
+
+double reference_value(const std::string& name, const kickgas::ReferencePoint& p) {
+  const auto ref = kickgas::observable_reference(name, p);
+  if (!ref) throw std::runtime_error("no reference for " + name);
+  return ref->value;
+}
+
+}  // namespace
+
+TEST(ObservableTable, EveryNameHasADescriptionAndNumberedEquations) {
+  const auto names = kickgas::observable_names();
+  EXPECT_GT(names.size(), 150u);
+  for (const auto& name : names) {
+    const auto info = kickgas::observable_info(name);
+    ASSERT_TRUE(info) << name;
+    EXPECT_FALSE(info->description.empty()) << name;
+    EXPECT_FALSE(info->units.empty()) << name;
+    for (const auto& e : info->equations) EXPECT_EQ(kickgas::paper_equation(e.label).number, e.number) << name;
+  }
+  EXPECT_FALSE(kickgas::observable_info("no_such_series"));
+  EXPECT_FALSE(kickgas::observable_info("B_5"));
+  EXPECT_FALSE(kickgas::observable_info("T_cut0p1"));  // T has no cutoff scan, but the name parses
+  EXPECT_TRUE(kickgas::observable_info("chi_minus_cut0p003"));
+  EXPECT_THROW(kickgas::paper_equation("eq:nonexistent"), std::invalid_argument);
+  // The two omega_E labels of the paper (docs/theory.md, "Equation numbers").
+  EXPECT_EQ(kickgas::paper_equation("eq:omega-Ensk").number, "9");
+  EXPECT_EQ(kickgas::paper_equation("omega-Ensk").number, "19");
+  EXPECT_EQ(kickgas::equation_numbers(kickgas::observable_info("omega_over_omegaE")->equations), "(5), (19)");
+  EXPECT_EQ(kickgas::equation_labels(kickgas::observable_info("omega_over_omegaE")->equations),
+            "eq:omegadef, omega-Ensk");
+}
+
+TEST(ObservableTable, ReferencesAreTheTheoryFunctions) {
+  for (int d : {2, 3})
+    for (double alpha : {0.0, 0.5, 0.9}) {
+      SCOPED_TRACE(100 * d + alpha);
+      const double phi = 0.2, a2 = th::a2_sonine(alpha, d);
+      auto p = driven_point(alpha, phi, d);
+      EXPECT_EQ(reference_value("a2", p), a2);
+      EXPECT_EQ(reference_value("Z", p), th::Z_E(alpha, phi, d));
+      EXPECT_EQ(reference_value("g2_coll", p), th::coll_g_squared(a2, d));
+      EXPECT_EQ(reference_value("G2_coll", p), th::coll_G_squared(a2, d));
+      EXPECT_EQ(reference_value("gstar2_coll", p), th::coll_gstar_squared(alpha, a2, d));
+      EXPECT_EQ(reference_value("gn2_coll", p), th::coll_gn_squared(a2, d));
+      EXPECT_EQ(reference_value("c1sq_coll", p), th::coll_c1_squared(a2, d));
+      EXPECT_EQ(reference_value("c1c2_coll", p), th::coll_c1_dot_c2(a2, d));
+      EXPECT_EQ(reference_value("c1starc2star_coll", p), th::coll_c1star_dot_c2star(alpha, a2, d));
+      EXPECT_EQ(reference_value("cos_psi12_coll", p), th::coll_cos_psi12(d));
+      EXPECT_EQ(reference_value("psi12_deg_coll", p), th::coll_psi12_degrees(d));
+      EXPECT_EQ(reference_value("b_coll", p), th::coll_impact_parameter(d));
+      EXPECT_EQ(reference_value("sqrt1mb2_coll", p), th::coll_abs_cos_theta(d));
+      for (const char* name : {"Y", "Y_minus", "Y_plus", "chi_minus", "chi_minus_cut0p01"})
+        EXPECT_EQ(reference_value(name, p), th::chi_E(phi, d)) << name;
+      EXPECT_EQ(reference_value("c1c2_dyn", p), 0.25 * (1.0 - alpha));
+      EXPECT_EQ(reference_value("Gamma", p), p.injection_factor * th::Gamma_E(1.0, alpha, phi, d));
+      EXPECT_EQ(reference_value("B_3_3", p), p.injection_factor);
+      EXPECT_EQ(reference_value("Gamma_over_GammaE", p), p.injection_factor);
+      EXPECT_EQ(reference_value("B_2_2", p), 1.0);
+      EXPECT_NEAR(reference_value("frac_gn_below_0p1", p), 1.0 - std::exp(-0.005), 1e-15);
+      // n(delta) = n chi_E x (shell volume): 2 pi n chi_E delta (1 + delta/2) in 2D.
+      const double n = th::number_density(phi, d), delta = 1e-3;
+      const double shell = d == 2 ? pi * delta * (2.0 + delta) : 4.0 * pi / 3.0 * (std::pow(1.0 + delta, 3) - 1.0);
+      EXPECT_NEAR(reference_value("n_contact_1em3", p), n * th::chi_E(phi, d) * shell, 1e-13);
+      // Taken at the measured T only when there is one.
+      EXPECT_FALSE(kickgas::observable_reference("Gamma_over_GammaE_T", p));
+      p.measured_T_over_TE = 1.21;
+      EXPECT_NEAR(reference_value("Gamma_over_GammaE_T", p), p.injection_factor / (1.1 * 1.1 * 1.1), 1e-14);
+      EXPECT_EQ(kickgas::observable_reference("Gamma_over_GammaE_T", p)->temperature, "measured T");
+      EXPECT_EQ(kickgas::observable_reference("T_over_TE", p)->temperature, "T_E");
+    }
+  // Undriven: no T_E, so nothing that compares with it.
+  auto elastic = driven_point(1.0, 0.2, 2);
+  elastic.xi0_squared = 0.0;
+  for (const char* name : {"T_over_TE", "omega_over_omegaE", "energy_balance", "Gamma", "frac_gn_below_0p1"})
+    EXPECT_FALSE(kickgas::observable_reference(name, elastic)) << name;
+  EXPECT_NEAR(reference_value("Z", elastic), th::Z_elastic_reference(0.2, 2), 1e-14);
+  for (const char* name : {"R0", "R1", "Y_fit_systematic", "T", "a3"})
+    EXPECT_FALSE(kickgas::observable_reference(name, driven_point(0.5, 0.2, 2))) << name;
+}
+
+TEST(ObservableTable, MomentPredictionsAreEnskogAtEnskogMoments) {
+  for (int d : {2, 3}) {
+    const auto p = driven_point(0.4, 0.3, d);
+    std::map<std::string, double> means{{"T_over_TE", 1.0}};
+    for (int n = 0; n <= 4; ++n)
+      for (int m = 0; m <= 4; ++m) means["B_" + std::to_string(n) + "_" + std::to_string(m)] = 1.0;
+    auto predicted = [&](const char* name) { return kickgas::moment_prediction(name, p, means)->value; };
+    EXPECT_NEAR(predicted("c1c2_coll"), th::coll_c1_dot_c2(0.0, d), 1e-14);
+    EXPECT_NEAR(predicted("c1sq_coll"), th::coll_c1_squared(0.0, d), 1e-14);
+    EXPECT_NEAR(predicted("c1c2_over_g_coll"), 0.0, 1e-14);
+    EXPECT_NEAR(predicted("c1c2_over_gcos_coll"), 0.0, 1e-14);
+    EXPECT_NEAR(predicted("c1c2_dyn_minus"), 0.0, 1e-14);
+    EXPECT_NEAR(predicted("c1c2_dyn"), 0.25 * (1.0 - 0.4), 1e-14);
+    EXPECT_NEAR(predicted("Z"), th::Z_E(0.4, 0.3, d), 1e-14);
+    // p/(nT) through B_22 at a hotter state: 1 + B22 (Z_E - 1)/(T/T_E), with the error of B_22 carried.
+    means["T_over_TE"] = 1.25;
+    means["B_2_2"] = 1.1;
+    const auto z = kickgas::moment_prediction("Z", p, means, {{"B_2_2", 0.02}});
+    EXPECT_NEAR(z->value, 1.0 + 1.1 * (th::Z_E(0.4, 0.3, d) - 1.0) / 1.25, 1e-14);
+    EXPECT_NEAR(z->stderr_of_mean, 0.02 * (th::Z_E(0.4, 0.3, d) - 1.0) / 1.25, 1e-15);
+    means.erase("T_over_TE");
+    EXPECT_FALSE(kickgas::moment_prediction("c1c2_coll", p, means));
+    EXPECT_FALSE(kickgas::moment_prediction("a2", p, {{"T_over_TE", 1.0}}));
+  }
+}
+
+TEST(ObservableTable, HistogramDensitiesAreBinAveragesOfTheDistributions) {
+  for (int d : {2, 3}) {
+    SCOPED_TRACE(d);
+    const double a2 = th::a2_sonine(0.2, d);
+    for (const auto& h : kickgas::theory_histograms()) {
+      SCOPED_TRACE(h.name);
+      const int bins = 200;
+      std::vector<double> edges(bins + 1);
+      for (int k = 0; k <= bins; ++k) edges[static_cast<std::size_t>(k)] = h.lo + (h.hi - h.lo) * k / bins;
+      const auto t = kickgas::histogram_theory_density(h.name, edges, a2, d);
+      ASSERT_TRUE(t);
+      ASSERT_EQ(t->density.size(), static_cast<std::size_t>(bins));
+      double mass = 0.0;
+      for (int k = 0; k < bins; ++k) mass += t->density[static_cast<std::size_t>(k)] * (h.hi - h.lo) / bins;
+      // In-range probability: 1 but for the tails beyond the range (P(|c1.c2| > 3) = 1 %, P(g > 6) in
+      // 3D = 1.4e-6), to the quadrature's accuracy.
+      EXPECT_NEAR(mass, 1.0, h.name == "P_c1c2" ? 1.5e-2 : 2e-6);
+      // A bin far from singularities: its average is close to the midpoint value.
+      const std::size_t k = bins / 3;
+      const auto mid = kickgas::histogram_theory_curve(h.name, {0.5 * (edges[k] + edges[k + 1])}, a2, d);
+      EXPECT_NEAR(t->density[k], mid->front(), 1e-3 * std::max(1.0, std::abs(mid->front())));
+    }
+    EXPECT_FALSE(kickgas::histogram_theory_density("pair_n", {0.0, 1.0}, 0.0, d));
+  }
+  // The Sonine speed distribution (eq. expansion) is normalised and has <c^2> = d/2 for any a2.
+  for (int d : {2, 3})
+    for (double a2 : {0.0, 0.08}) {
+      double norm = 0.0, second = 0.0;
+      const int n = 20000;
+      for (int k = 0; k < n; ++k) {
+        const double c = 8.0 * (k + 0.5) / n, w = th::P_speed(c, a2, d) * 8.0 / n;
+        norm += w;
+        second += w * c * c;
+      }
+      EXPECT_NEAR(norm, 1.0, 1e-7);  // midpoint rule: O(h^2) = 1.4e-8 from the c^{d-1} at 0
+      EXPECT_NEAR(second, 0.5 * d, 1e-7);
+    }
 }
