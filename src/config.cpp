@@ -64,6 +64,7 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
     ("cell-side", po::value(&cfg.control.min_cell_side)->default_value(1.0), "engine tuning: smallest cell side, sigma; 1 <= x <= 10")
     ("max-cells-per-particle", po::value(&cfg.control.max_cells_per_particle)->default_value(4.0), "engine tuning: cap on cells / N at low density; 0.1 <= x <= 100")
     ("pair-list-skin", po::value(&cfg.control.pair_list_skin)->default_value(0.5), "engine tuning: Verlet-list skin for frequent synchronous kicks, sigma (used when sqrt(2) dt <= skin / 20); 0 (off) <= x <= 2")
+    ("sort-interval", po::value(&cfg.control.sort_interval)->default_value(2.0), "engine tuning: renumber the particles in memory along a space-filling curve every this many collisions per particle, from N = 16384 on; 0 (off) <= x <= 1000")
     ("collapse-guard", po::value(&guard)->default_value(guard), "none | rotation | rotation-no-recollision | velocity-cutoff | tc | viscoelastic (docs/collapse-guards.md)")
     ("rotation-max-angle", po::value(&cfg.control.guard.rotation_max_angle_deg)->default_value(2.5), "rotation guards: largest rotation angle, degrees; 0 < x <= 90")
     ("guard-max-alpha", po::value(&cfg.control.guard.max_alpha)->default_value(0.5), "rotation guards act only when alpha <= this (the paper, Sec. IV: for alpha <= 0.5, none above); 0 <= x <= 1")
@@ -114,6 +115,7 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
   require("cell-side", c.min_cell_side, c.min_cell_side >= 1.0 && c.min_cell_side <= 10.0, "1 <= x <= 10");
   require("max-cells-per-particle", c.max_cells_per_particle, c.max_cells_per_particle >= 0.1 && c.max_cells_per_particle <= 100.0, "0.1 <= x <= 100");
   require("pair-list-skin", c.pair_list_skin, c.pair_list_skin >= 0.0 && c.pair_list_skin <= 2.0, "0 (off) <= x <= 2");
+  require("sort-interval", c.sort_interval, c.sort_interval >= 0.0 && c.sort_interval <= 1000.0, "0 (off) <= x <= 1000");
   require("checkpoint-interval", cfg.checkpoint_interval, cfg.checkpoint_interval >= 0.0, ">= 0");
   require("progress-interval", cfg.progress_interval, cfg.progress_interval > 0.0, "> 0");
   require("max-walltime", cfg.max_walltime, cfg.max_walltime >= 0.0 && std::isfinite(cfg.max_walltime),

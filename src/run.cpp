@@ -32,6 +32,8 @@ void put_snapshot(ByteWriter& w, const typename Engine<D>::Snapshot& s) {
   w.put_vector(s.burst_particles);
   w.put(s.kick_stream); w.put(s.poisson_time_stream); w.put(s.poisson_value_stream);
   w.put_vector(s.pair_list_origins);
+  w.put_vector(s.slot_labels);
+  w.put(s.sorted_at);
 }
 
 template <int D>
@@ -51,6 +53,8 @@ typename Engine<D>::Snapshot get_snapshot(ByteReader& r) {
   s.poisson_time_stream = r.get<RandomStream::State>();
   s.poisson_value_stream = r.get<RandomStream::State>();
   s.pair_list_origins = r.get_vector<Vec<D>>();
+  s.slot_labels = r.get_vector<int>();
+  s.sorted_at = r.get<std::uint64_t>();
   return s;
 }
 
@@ -79,6 +83,7 @@ EngineConfig engine_config(const ModelParams& model, const RunControl& control, 
   cfg.min_cell_side = control.min_cell_side;
   cfg.max_cells_per_particle = control.max_cells_per_particle;
   cfg.pair_list_skin = control.pair_list_skin;
+  cfg.sort_interval = control.sort_interval;
   cfg.collapse_burst_limit = control.collapse_burst_limit;
   cfg.label = describe(model) + " replica " + std::to_string(key.replica);
   return cfg;

@@ -32,6 +32,7 @@ kickgas_test(test_physics_driven SOURCES test_physics_driven.cpp LABEL physics F
 kickgas_test(test_physics_3d SOURCES test_physics_3d.cpp LABEL physics FAST_FILTER "Fast3D.*:Kolafa.*")
 kickgas_test(test_guards SOURCES test_guards.cpp LABEL unit)
 kickgas_test(test_pair_scene SOURCES test_pair_scene.cpp LABEL unit)
+kickgas_test(test_locality SOURCES test_locality.cpp LABEL unit)
 
 # Checkpoint/restart: bit-identical results after SIGTERM and SIGKILL.
 add_test(NAME checkpoint_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:kickgas>)

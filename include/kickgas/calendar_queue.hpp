@@ -10,14 +10,17 @@
 // the log2 N sift of a binary heap, which after every event sinks the particle's new, later key
 // through every level with two unpredictable compares.
 //
-// The order is exactly that of a heap on (key, particle index): key1 < key2 implies
+// The order is exactly that of a heap on (key, rank of the particle): key1 < key2 implies
 // floor(key1 / width) <= floor(key2 / width), and equal keys share a bucket, where the lower
-// index wins. Trajectories do not depend on the bucket width.
+// rank wins (the engine's ranks are the particles' labels, which do not change when it
+// renumbers them in memory). Trajectories do not depend on the bucket width.
 #include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <limits>
 #include <vector>
+
+#include "kickgas/huge_pages.hpp"
 
 namespace kickgas {
 
@@ -35,9 +38,12 @@ class CalendarQueue {
   }
 
   // Builds the queue from every particle i < n whose key(i) is below `limit` (O(n)), choosing
-  // the bucket width so that the earliest entries have about two per bucket.
+  // the bucket width so that the earliest entries have about two per bucket. Ties between equal
+  // keys go to the lower rank[i] until the next rebuild (rank must stay valid until then;
+  // null: the lower index).
   template <class Key>
-  void rebuild(int n, Key&& key, double limit) {
+  void rebuild(int n, Key&& key, double limit, const int* rank = nullptr) {
+    rank_ = rank;
     // Without branches on whether a key is in the window (with short windows, a coin toss per
     // particle): the queued particles are listed in active_ as they come.
     // (The count is a local: as the member size_ it went through memory, a store-to-load
@@ -122,6 +128,7 @@ class CalendarQueue {
   // j, or the dummy entry if j = -1, by arithmetic: the compiler made a branch of `j >= 0 ? j : n`,
   // and it goes either way at random.
   int or_dummy(int j) const { return j + ((j >> 31) & (n_ + 1)); }
+  int rank_of(int i) const { return rank_ ? rank_[i] : i; }
   int head_slot(std::int64_t day) const { return n_ + 1 + static_cast<int>(static_cast<std::uint64_t>(day) & mask_); }
   // The smallest (key, index) of today's entries; days without entries are skipped, and after
   // a full turn of empty buckets the next day is found directly.
@@ -138,7 +145,7 @@ class CalendarQueue {
       }
       int best = -1;
       for (int i = link_[head_slot(today_)]; i >= 0; i = link_[i])
-        if (entry_[i].day == today_ && (best < 0 || entry_[i].key < entry_[best].key || (entry_[i].key == entry_[best].key && i < best))) best = i;
+        if (entry_[i].day == today_ && (best < 0 || entry_[i].key < entry_[best].key || (entry_[i].key == entry_[best].key && rank_of(i) < rank_of(best)))) best = i;
       if (best >= 0) {
         min_ = best;
         return;
@@ -155,8 +162,8 @@ class CalendarQueue {
     std::int32_t day = kAbsent;  // floor(key / width) (at most 2^30), or kAbsent when not queued
     int prev = -1;               // the link_ slot pointing to this entry
   };
-  std::vector<Entry> entry_;
-  std::vector<int> link_;
+  BigVector<Entry> entry_;
+  BigVector<int> link_;
   int n_ = 0;
   std::vector<int> active_;           // rebuild: the particles to queue
   std::uint32_t mask_ = 0;           // bucket count - 1 (a power of 2)
@@ -165,6 +172,7 @@ class CalendarQueue {
   int size_ = 0;
   int min_ = -1;
   bool stale_min_ = true;
+  const int* rank_ = nullptr;       // the tie order (see rebuild)
 };
 
 }  // namespace kickgas

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "kickgas/huge_pages.hpp"
 #include "kickgas/vec.hpp"
 
 namespace kickgas {
@@ -285,10 +286,10 @@ class CellGrid {
   // cell is link_[j], link_[n] = -1 (the sweep's sentinel), cell c's first particle is
   // link_[n + 1 + c]. The rest of a particle's place
   // in the grid is read and written together, when it moves or looks around.
-  std::vector<int> link_;
+  BigVector<int> link_;
   int n_ = 0, head0_ = 1;
 
-  std::vector<Place> place_;
+  BigVector<Place> place_;
   std::vector<std::uint8_t> edge_cell_;  // 1 for cells on the box edge
   std::array<int, kStencil> interior_offset_{};  // stencil index offsets off the edge
 };

@@ -11,6 +11,15 @@
 // (calendar_queue.hpp) keeps the particles ordered by the earliest of the three. At the window
 // end all particles are drifted to the end, wrapped into the box, and clocks are rebased to
 // zero, so times and positions keep full precision however long the run.
+//
+// Memory order is not identity. Particle p (its label: the index in the initial state, in every
+// record, view and snapshot) lives in memory slot s, label_[s] = p; between windows the slots
+// are renumbered along a Morton curve of the particles' cells (renumber), so that what an event
+// touches (the particle, its neighbours, their cells) sits together in memory. Every choice
+// that could depend on the numbering is made by label: ties in the queue and between partners,
+// which particle of a pair is i, the synchronous kick a particle gets. So a renumbering
+// changes no trajectory; only sums over all particles (a kick's energy and momentum) are added
+// in slot order and differ by round-off, and checkpoints keep the slot order for that.
 #include <algorithm>
 #include <array>
 #include <cassert>
@@ -29,6 +38,7 @@
 #include "kickgas/cell_grid.hpp"
 #include "kickgas/collision.hpp"
 #include "kickgas/collision_policy.hpp"
+#include "kickgas/huge_pages.hpp"
 #include "kickgas/calendar_queue.hpp"
 #include "kickgas/kinematics.hpp"
 #include "kickgas/observer.hpp"
@@ -55,6 +65,11 @@ struct EngineConfig {
   // Synchronous kicks: the window-start sweep tests the pairs of a Verlet list with this skin
   // (pair_list.hpp) instead of every pair in adjacent cells. 0: cells only.
   double pair_list_skin = 0.0;
+  // Locality: renumber the particles in memory along a Morton curve of their cells every
+  // sort_interval collisions per particle (0: never), with at least sort_min_particles particles
+  // (below that the engine's arrays fit in the caches; docs/performance.md).
+  double sort_interval = 2.0;
+  int sort_min_particles = 16384;
   int collapse_burst_limit = 20000;    // watchdog: collisions within collapse_time_span...
   double collapse_time_span = 1e-9;    // ...of simulated time means inelastic collapse
   std::string label;               // names the run in error messages (alpha, phi, replica)
@@ -72,7 +87,8 @@ class Engine {
          const StreamKey& key, CollisionPolicy<D>* policy = nullptr)
       : cfg_(config),
         policy_(policy),
-        particles_(to_particles(positions, velocities)),
+        label_(identity_labels(positions.size())),
+        particles_(to_particles(positions, velocities, label_)),
         box_(config.box_length),
         inv_box_(1.0 / config.box_length),
         kick_stream_(key, StreamPurpose::SynchronousKicks),
@@ -114,6 +130,10 @@ class Engine {
     short_windows_ = synchronous;
     if (cfg_.drive == DriveMode::Poisson)
       for (auto& t : next_kick_) t = poisson_time_stream_.exponential() / cfg_.poisson_rate;
+    // (Small boxes sum the kinetic energy in slot order to size a window: not renumbered.)
+    sort_every_ = cfg_.sort_interval > 0.0 && n >= cfg_.sort_min_particles && !small_box_ && !grid_.single_cell()
+                      ? std::max<std::uint64_t>(1, static_cast<std::uint64_t>(cfg_.sort_interval * n)) : 0;
+    if (sort_every_ > 0) renumber();
   }
 
   void add_observer(Observer<D>* obs) { observers_.push_back(obs); }
@@ -159,6 +179,9 @@ class Engine {
   std::uint64_t cell_crossings() const { return crossings_; }
   bool uses_pair_list() const { return pair_list_.skin() > 0.0; }
   std::uint64_t pair_list_builds() const { return pair_list_.builds(); }
+  std::uint64_t renumberings() const { return renumberings_; }
+  // The label of the particle in each memory slot (identity until the first renumbering).
+  std::span<const int> slot_labels() const { return {label_.data(), static_cast<std::size_t>(size())}; }
   double box_length() const { return box_; }
   // Between windows (every clock is 0): the positions and velocities as contiguous arrays.
   StateView<D> state() const {
@@ -175,12 +198,13 @@ class Engine {
   }
   std::size_t memory_bytes() const {
     const std::size_t n = particles_.capacity();
-    return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + sizeof(std::uint32_t) + sizeof(int) + sizeof(double)) +
+    return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + sizeof(std::uint32_t) + 2 * sizeof(int) + sizeof(double)) +
            kick_buffer_.capacity() * sizeof(Vec<D>) + queue_.memory_bytes() + grid_.memory_bytes() +
            pair_list_.memory_bytes() + outliers_.capacity() * sizeof(int);
   }
 
   // Everything needed to continue the run exactly, taken between windows (all clocks are 0).
+  // Per-particle arrays are in label order; slot_labels keeps the memory order (see the top).
   struct Snapshot {
     std::vector<Vec<D>> positions, velocities;
     std::vector<double> next_kick;
@@ -190,18 +214,30 @@ class Engine {
     std::vector<int> burst_particles;
     RandomStream::State kick_stream, poisson_time_stream, poisson_value_stream;
     std::vector<Vec<D>> pair_list_origins;  // empty: no pair list built
+    std::vector<int> slot_labels;           // label_ (empty: identity)
+    std::uint64_t sorted_at = 0;            // collisions at the last renumbering
   };
   Snapshot snapshot() const {
     refresh_views();
-    return {pos_view_, vel_view_, next_kick_, elapsed_, clock_error_, time_to_kick_, time_to_sample_,
+    bool identity = true;
+    for (int i = 0; i < size(); ++i) identity = identity && label_[i] == i;
+    return {pos_view_, vel_view_, to_labels(next_kick_), elapsed_, clock_error_, time_to_kick_, time_to_sample_,
             burst_start_time_, collisions_, kicks_, poisson_kicks_, windows_, crossings_,
             burst_count_, burst_particles_, kick_stream_.state(), poisson_time_stream_.state(),
-            poisson_value_stream_.state(), pair_list_.origins()};
+            poisson_value_stream_.state(), to_labels(pair_list_.origins()),
+            identity ? std::vector<int>{} : std::vector<int>(label_.begin(), label_.end() - 1), sorted_at_};
   }
   void restore(const Snapshot& s) {
-    particles_ = to_particles(s.positions, s.velocities);
+    if (s.slot_labels.empty()) {
+      label_ = identity_labels(s.positions.size());
+    } else {
+      label_.assign(s.slot_labels.begin(), s.slot_labels.end());
+      label_.push_back(static_cast<int>(s.slot_labels.size()));  // the sentinel's
+    }
+    sorted_at_ = s.sorted_at;
+    particles_ = to_particles(s.positions, s.velocities, label_);
     views_stale_ = true;
-    next_kick_ = s.next_kick;
+    next_kick_ = to_slots(s.next_kick);
     elapsed_ = s.elapsed;
     clock_error_ = s.clock_error;
     time_to_kick_ = s.time_to_kick;
@@ -218,12 +254,13 @@ class Engine {
     poisson_time_stream_.restore(s.poisson_time_stream);
     poisson_value_stream_.restore(s.poisson_value_stream);
     if (s.pair_list_origins.empty() || pair_list_.skin() <= 0.0) pair_list_.clear();
-    else pair_list_.build(s.pair_list_origins, box_);
+    else pair_list_.build(to_slots(s.pair_list_origins), box_);
     grid_.build(size(), [&](int i) -> const Vec<D>& { return particles_[i].x; });
   }
 
  private:
   double begin_window() {
+    if (sort_every_ > 0 && collisions_ - sorted_at_ >= sort_every_) renumber();
     // (Static samples do not end a window: they are taken inside it, see sample_inside.)
     double window = std::min(time_to_kick_, cfg_.max_window);
     if (small_box_) {
@@ -244,7 +281,7 @@ class Engine {
       particles_[i].cross_time = kNever;
       if (cells) find_crossing(i);
       return next_event_time(i);
-    }, window);
+    }, window, label_.data());
     ++windows_;
     return window;
   }
@@ -296,8 +333,7 @@ class Engine {
       rebuild = rebuild || outliers_.size() > static_cast<std::size_t>(size()) / 32;
     }
     if (rebuild) {
-      refresh_views();
-      pair_list_.build(pos_view_, box_);
+      pair_list_.build(size(), [&](int i) -> const Vec<D>& { return particles_[i].x; }, box_);
       outliers_.clear();
       for (int i = 0; i < size(); ++i)
         if (particles_[i].v.squaredNorm() * window * window >= half_skin2) outliers_.push_back(i);
@@ -315,8 +351,8 @@ class Engine {
   }
 
   void offer_collision(int i, int j, double t) {
-    // Ties go to the lower partner index, so the choice never depends on the scan order.
-    if (t < particles_[i].coll_time || (t == particles_[i].coll_time && j < particles_[i].partner)) {
+    // Ties go to the lower partner label, so the choice never depends on the scan or memory order.
+    if (t < particles_[i].coll_time || (t == particles_[i].coll_time && label_[j] < label_[particles_[i].partner])) {
       particles_[i].coll_time = t;
       particles_[i].partner = j;
       particles_[i].partner_count = counts_[j];
@@ -480,7 +516,7 @@ class Engine {
       if (tc < window_) {
         offer_collision(i, j, tc);
         // j may now have i as its earliest partner
-        if (tc < particles_[j].coll_time || (tc == particles_[j].coll_time && i < particles_[j].partner)) {
+        if (tc < particles_[j].coll_time || (tc == particles_[j].coll_time && label_[i] < label_[particles_[j].partner])) {
           offer_collision(j, i, tc);
           reschedule(j);
         }
@@ -510,6 +546,7 @@ class Engine {
     const int n = size();
     Particle* const particle = particles_.data();
     const Vec<D>* const kicks = kick_buffer_.data();
+    const int* const label = label_.data();
     for (int i = 0; i < n; ++i) {
       Particle& p = particle[i];
       p.x += p.v * (end - p.clock);
@@ -523,7 +560,11 @@ class Engine {
         if (x >= box) x -= box;  // round-off can leave x == L
         grid_.rebase(i, k, -static_cast<int>(images));
       }
-      if (kick_in_drift) apply_kick(p.v, kicks[i] - mean_kick, sums);
+      if (kick_in_drift) {
+        // (The kicks are in label order: a gather once renumbered, prefetched ahead.)
+        __builtin_prefetch(kicks + label[std::min(i + 16, n)]);
+        apply_kick(p.v, kicks[label[i]] - mean_kick, sums);
+      }
     }
     views_stale_ = true;
     if (cfg_.drive == DriveMode::Poisson)
@@ -538,7 +579,7 @@ class Engine {
       time_to_kick_ = cfg_.kick_interval;
       if (!kick_in_drift) {
         mean_kick = draw_kicks();
-        for (int i = 0; i < size(); ++i) apply_kick(particles_[i].v, kick_buffer_[i] - mean_kick, sums);
+        for (int i = 0; i < size(); ++i) apply_kick(particles_[i].v, kick_buffer_[label_[i]] - mean_kick, sums);
       }
       const KickRecord<D> kick_record{elapsed_, sums.energy, sums.momentum};
       ++kicks_;
@@ -561,8 +602,8 @@ class Engine {
         x[k] -= std::floor(x[k] * inv_box_) * box_;
         if (x[k] >= box_) x[k] -= box_;  // round-off can leave x == L
       }
-      pos_view_[i] = x;
-      vel_view_[i] = p.v;
+      pos_view_[label_[i]] = x;
+      vel_view_[label_[i]] = p.v;
     }
     views_stale_ = true;  // they hold the sample, not the particles
     const StateView<D> view{elapsed_ + t, box_, pos_view_, vel_view_};
@@ -596,8 +637,8 @@ class Engine {
     CollisionRecord<D> rec;
     rec.index = collisions_;
     rec.time = elapsed_ + t;
-    rec.i = i;
-    rec.j = j;
+    rec.i = label_[i];
+    rec.j = label_[j];
     rec.distance = distance;
     rec.normal = normal;
     rec.vi_before = vi;
@@ -614,7 +655,7 @@ class Engine {
     ++counts_[i];
     ++counts_[j];
     ++collisions_;
-    watchdog(i, j, t);
+    watchdog(label_[i], label_[j], t);
     for (auto* o : observers_) o->on_collision(rec);
     // A pair that separates (or slides, g.n = 0 at alpha = 0) cannot touch again before one of
     // them changes velocity: skipping it avoids a spurious zero-time re-collision from round-off.
@@ -628,7 +669,8 @@ class Engine {
 
   // The synchronous kick: every particle gets xi0 sqrt(dt) eta per component, by default with
   // the mean kick removed so the total momentum stays zero. draw_kicks fills kick_buffer_ and
-  // returns the mean to subtract (zero if it is kept); apply_kick adds one particle's kick and
+  // returns the mean to subtract (zero if it is kept); particle p gets kick_buffer_[p], whatever
+  // its slot. apply_kick adds one particle's kick and
   // its energy and momentum to the sums.
   Vec<D> draw_kicks() {
     const double amplitude = std::sqrt(cfg_.noise_strength_sq * cfg_.kick_interval);
@@ -710,34 +752,99 @@ class Engine {
   static_assert(D != 2 || sizeof(Particle) == 64);
   // Particle N is the cell sweep's sentinel for an empty cell (CellGrid::for_each_pair): at
   // rest at a NaN position, so that every contact test with it fails (NaN compares false).
-  static std::vector<Particle> to_particles(const std::vector<Vec<D>>& x, const std::vector<Vec<D>>& v) {
-    std::vector<Particle> out(x.size() + 1);
-    for (std::size_t i = 0; i < x.size(); ++i) out[i].x = x[i], out[i].v = v[i];
+  // (x and v in label order, the particles in slot order.)
+  static BigVector<Particle> to_particles(const std::vector<Vec<D>>& x, const std::vector<Vec<D>>& v,
+                                          const std::vector<int>& label) {
+    BigVector<Particle> out(x.size() + 1);
+    for (std::size_t i = 0; i < x.size(); ++i) out[i].x = x[label[i]], out[i].v = v[label[i]];
     out.back().x = Vec<D>::Constant(std::numeric_limits<double>::quiet_NaN()), out.back().v = Vec<D>::Zero();
     return out;
   }
-  // Contiguous copies for StateView, rebuilt when asked for after a change.
+  // Contiguous copies for StateView in label order, rebuilt when asked for after a change.
   void refresh_views() const {
     if (!views_stale_) return;
     const auto n = static_cast<std::size_t>(size());
     pos_view_.resize(n);
     vel_view_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-      pos_view_[i] = particles_[i].x;
-      vel_view_[i] = particles_[i].v;
+      pos_view_[label_[i]] = particles_[i].x;
+      vel_view_[label_[i]] = particles_[i].v;
     }
     views_stale_ = false;
   }
-  std::vector<Particle> particles_;
+  // Labels 0..n-1 in slots 0..n-1, and the sentinel's (n) in slot n.
+  static std::vector<int> identity_labels(std::size_t n) {
+    std::vector<int> out(n + 1);
+    for (std::size_t i = 0; i <= n; ++i) out[i] = static_cast<int>(i);
+    return out;
+  }
+  // A per-particle array from slot order to label order, and back.
+  template <class V>
+  std::vector<typename V::value_type> to_labels(const V& by_slot) const {
+    std::vector<typename V::value_type> out(by_slot.size());
+    for (std::size_t i = 0; i < by_slot.size(); ++i) out[label_[i]] = by_slot[i];
+    return out;
+  }
+  template <class T>
+  BigVector<T> to_slots(const std::vector<T>& by_label) const {
+    BigVector<T> out(by_label.size());
+    for (std::size_t i = 0; i < by_label.size(); ++i) out[i] = by_label[label_[i]];
+    return out;
+  }
+
+  // Renumbers the slots along a Morton curve of the particles' cells (ties by label, so the
+  // order is a function of the state alone), between windows: every clock is 0 and no
+  // prediction is kept, so only the per-particle arrays move; the cell lists are rebuilt in slot
+  // order and the pair list's pairs from its (moved) origins.
+  void renumber() {
+    const int n = size();
+    const double inv_side = 1.0 / grid_.side();
+    const int per_side = grid_.cells_per_side();
+    std::vector<std::pair<std::uint64_t, int>> key(static_cast<std::size_t>(n));
+    for (int s = 0; s < n; ++s) {
+      std::uint64_t code = 0;
+      for (int k = 0; k < D; ++k) {
+        const auto c = static_cast<std::uint64_t>(std::clamp(static_cast<int>(particles_[s].x[k] * inv_side), 0, per_side - 1));
+        for (int b = 0; b < 64 / D; ++b) code |= ((c >> b) & 1u) << (D * b + k);
+      }
+      key[static_cast<std::size_t>(s)] = {code, s};
+    }
+    const auto by_curve = [&](const auto& a, const auto& b) {
+      return a.first < b.first || (a.first == b.first && label_[a.second] < label_[b.second]);
+    };
+    std::sort(key.begin(), key.end(), by_curve);
+    const auto permute = [&](auto& v) {  // v[new slot] = v[old slot], slots 0..n-1
+      std::remove_reference_t<decltype(v)> moved(v.size());
+      for (int s = 0; s < n; ++s) moved[s] = v[key[s].second];
+      for (std::size_t s = n; s < v.size(); ++s) moved[s] = v[s];  // the sentinel's
+      v.swap(moved);
+    };
+    permute(particles_);
+    permute(counts_);
+    permute(cross_code_);
+    permute(next_kick_);
+    permute(label_);
+    if (pair_list_.built()) {
+      std::vector<Vec<D>> origins = pair_list_.origins();
+      permute(origins);
+      pair_list_.renumber(origins, box_);
+    }
+    grid_.build(n, [&](int i) -> const Vec<D>& { return particles_[i].x; });
+    views_stale_ = true;
+    sorted_at_ = collisions_;
+    ++renumberings_;
+  }
+  std::vector<int> label_;  // label_[slot]; label_[n] = n (the sentinel)
+  BigVector<Particle> particles_;
   mutable std::vector<Vec<D>> pos_view_, vel_view_;
   mutable bool views_stale_ = true;
   // Each particle's event counter (collisions and kicks), for lazy invalidation, and the
   // direction of its next cell crossing (2 k + (1 if in +k), -1: none in this window).
-  std::vector<std::uint32_t> counts_;
-  std::vector<int> cross_code_;
-  std::vector<double> next_kick_;  // Poisson kicks only (kNever otherwise)
+  BigVector<std::uint32_t> counts_;
+  BigVector<int> cross_code_;
+  BigVector<double> next_kick_;  // Poisson kicks only (kNever otherwise)
   CalendarQueue queue_;
-  std::vector<Vec<D>> kick_buffer_;
+  BigVector<Vec<D>> kick_buffer_;
   std::vector<Observer<D>*> observers_;
   CellGrid<D> grid_;
   PairList<D> pair_list_;
@@ -751,6 +858,9 @@ class Engine {
   double elapsed_ = 0.0, clock_error_ = 0.0;
   std::uint64_t collisions_ = 0, kicks_ = 0, poisson_kicks_ = 0, windows_ = 0, crossings_ = 0;
   double burst_start_time_ = -1.0;
+  std::uint64_t sort_every_ = 0;    // collisions between renumberings (0: never)
+  std::uint64_t sorted_at_ = 0;     // collisions at the last renumbering
+  std::uint64_t renumberings_ = 0;
   int burst_count_ = 0;
   std::vector<int> burst_particles_;
   RandomStream kick_stream_, poisson_time_stream_, poisson_value_stream_;

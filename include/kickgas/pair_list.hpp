@@ -40,6 +40,25 @@ class PairList {
   void build(std::span<const Vec<D>> origins, double box) {
     origins_.assign(origins.begin(), origins.end());
     ++builds_;
+    build_pairs(box);
+  }
+  // The same from position(i) for i < n.
+  template <class Position>
+  void build(int n, Position&& position, double box) {
+    origins_.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) origins_[static_cast<std::size_t>(i)] = position(i);
+    ++builds_;
+    build_pairs(box);
+  }
+  // The particles were renumbered: the same origins (and so the same pairs) under new indices.
+  // Not a build: the list is unchanged.
+  void renumber(std::vector<Vec<D>> origins, double box) {
+    origins_ = std::move(origins);
+    build_pairs(box);
+  }
+
+ private:
+  void build_pairs(double box) {
     pairs_.clear();
     const int n = static_cast<int>(origins_.size());
     const double reach = 1.0 + skin_, reach2 = reach * reach;
@@ -95,6 +114,8 @@ class PairList {
     }
   }
 
+
+ public:
   std::size_t memory_bytes() const {
     return origins_.capacity() * sizeof(Vec<D>) + pairs_.capacity() * sizeof(std::array<int, 2>) +
            (cell_.capacity() + start_.capacity() + order_.capacity() + fill_.capacity()) * sizeof(int);

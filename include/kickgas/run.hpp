@@ -24,6 +24,7 @@ struct RunControl {
   double min_cell_side = 1.0;            // engine tuning (docs/performance.md)
   double max_cells_per_particle = 4.0;
   double pair_list_skin = 0.5;           // frequent synchronous kicks: Verlet-list skin, sigma (0: off)
+  double sort_interval = 2.0;            // renumber in memory every this many collisions per particle (0: never)
   GuardParams guard;                     // collapse guard (none by default)
   std::vector<double> snapshot_times;    // snapshot observer: Enskog mean free times after production start
   int collapse_burst_limit = 20000;      // watchdog (see EngineConfig)

@@ -1,0 +1,186 @@
+// Renumbering the particles in memory (engine.hpp, renumber) is a relabelling and nothing else:
+// a run that renumbers often gives the collisions, positions and velocities of one that never
+// does (bit for bit), every record and view names particles by label, and a checkpoint taken after
+// renumberings continues bit for bit.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "kickgas/collapse_guards.hpp"
+#include "kickgas/setup.hpp"
+
+using namespace kickgas;
+
+namespace {
+
+template <int D>
+class Recorder : public Observer<D> {
+ public:
+  std::string name() const override { return "recorder"; }
+  void on_collision(const CollisionRecord<D>& c) override { records.push_back(c); }
+  void on_kick(const KickRecord<D>& k) override { kick_energy += k.energy_change; }
+  void merge(const Observer<D>&) override {}
+  void report(Report&) const override {}
+  void save_state(ByteWriter&) const override {}
+  void load_state(ByteReader&) override {}
+  std::unique_ptr<Observer<D>> clone_empty() const override { return std::make_unique<Recorder>(); }
+  std::vector<CollisionRecord<D>> records;
+  double kick_energy = 0.0;
+};
+
+enum class Drive { Elastic, Synchronous, Poisson };
+
+struct Setup {
+  Drive drive = Drive::Elastic;
+  GuardKind guard = GuardKind::None;
+};
+
+// A replica's engine as run_replica builds it, renumbered every `sort_interval` collisions per
+// particle from N = 0 on (0: never).
+template <int D>
+struct Replica {
+  Replica(int n, const Setup& s, double sort_interval) {
+    m.dim = D;
+    m.N = n;
+    m.phi = 0.2;
+    m.alpha = s.drive == Drive::Elastic ? 1.0 : (s.guard == GuardKind::None ? 0.8 : 0.3);
+    m.kicks_per_collision = s.drive == Drive::Elastic ? 0.0 : 10.0;
+    m.kick_scheme = s.drive == Drive::Poisson ? KickScheme::Poisson : KickScheme::Synchronous;
+    RunControl control;
+    control.guard.kind = s.guard;
+    control.guard.tc_time = 0.01;
+    const StreamKey key{3, 0, 0};
+    guard = make_collapse_guard<D>(control.guard, m.alpha, n, key);
+    EngineConfig cfg = engine_config(m, control, key);
+    cfg.sort_interval = sort_interval;
+    cfg.sort_min_particles = 0;
+    cfg.max_window = std::min(cfg.max_window, 0.2);  // many windows, so many renumberings
+    RandomStream velocity_stream(key, StreamPurpose::InitialVelocities);
+    const DerivedUnits units = derive_units(m);
+    engine = std::make_unique<Engine<D>>(cfg, lattice_positions<D>(n, units.box_length, m.lattice),
+                                         maxwellian_velocities<D>(n, 1.0, velocity_stream), key, guard.get());
+    engine->add_observer(&recorder);
+  }
+  ModelParams m;
+  std::unique_ptr<CollapseGuard<D>> guard;
+  std::unique_ptr<Engine<D>> engine;
+  Recorder<D> recorder;
+};
+
+bool is_identity(std::span<const int> labels) {
+  for (std::size_t s = 0; s < labels.size(); ++s)
+    if (labels[s] != static_cast<int>(s)) return false;
+  return true;
+}
+
+template <int D>
+void expect_same_run(const Setup& setup, const char* what) {
+  const int n = D == 2 ? 2000 : 3000;
+  Replica<D> plain(n, setup, 0.0), sorted(n, setup, 0.25);
+  while (plain.engine->collisions() < 8000) {
+    plain.engine->advance_window();
+    sorted.engine->advance_window();
+  }
+  ASSERT_EQ(plain.engine->renumberings(), 0u) << what;
+  ASSERT_GE(sorted.engine->renumberings(), 5u) << what;
+  ASSERT_FALSE(is_identity(sorted.engine->slot_labels())) << what;
+  const auto& a = plain.recorder.records;
+  const auto& b = sorted.recorder.records;
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (std::size_t c = 0; c < a.size(); ++c) {
+    ASSERT_EQ(a[c].i, b[c].i) << what << " collision " << c;
+    ASSERT_EQ(a[c].j, b[c].j) << what << " collision " << c;
+    ASSERT_EQ(a[c].time, b[c].time) << what << " collision " << c;
+  }
+  // Positions and velocities by label. The engine makes every choice by label, so they are
+  // equal bit for bit (more than the round-off the relabelling would be allowed); only the
+  // kicks' energy sums are added in slot order.
+  const auto xa = plain.engine->positions(), xb = sorted.engine->positions();
+  const auto va = plain.engine->velocities(), vb = sorted.engine->velocities();
+  for (int p = 0; p < n; ++p) {
+    ASSERT_EQ(xa[p], xb[p]) << what << " particle " << p;
+    ASSERT_EQ(va[p], vb[p]) << what << " particle " << p;
+  }
+  if (setup.drive != Drive::Elastic) {
+    EXPECT_NEAR(plain.recorder.kick_energy, sorted.recorder.kick_energy, 1e-9 * n) << what;
+  }
+}
+
+TEST(Locality, SortedRunIsTheUnsortedRunRelabelled2D) {
+  expect_same_run<2>({Drive::Elastic, GuardKind::None}, "2D elastic");
+  expect_same_run<2>({Drive::Synchronous, GuardKind::None}, "2D K = 10");
+  expect_same_run<2>({Drive::Poisson, GuardKind::None}, "2D Poisson");
+  expect_same_run<2>({Drive::Synchronous, GuardKind::Rotation}, "2D rotation guard");
+  expect_same_run<2>({Drive::Synchronous, GuardKind::TC}, "2D tc guard");
+}
+
+TEST(Locality, SortedRunIsTheUnsortedRunRelabelled3D) {
+  expect_same_run<3>({Drive::Elastic, GuardKind::None}, "3D elastic");
+  expect_same_run<3>({Drive::Synchronous, GuardKind::None}, "3D K = 10");
+  expect_same_run<3>({Drive::Synchronous, GuardKind::TC}, "3D tc guard");
+}
+
+// Records and views name particles by label: in an elastic run without kicks, each particle's
+// velocity now is the one its last collision record gave it.
+TEST(Locality, RecordsAndViewsUseLabels) {
+  Replica<2> r(2000, {}, 0.25);
+  while (r.engine->collisions() < 6000) r.engine->advance_window();
+  ASSERT_GE(r.engine->renumberings(), 10u);
+  std::vector<Vec<2>> last(2000, Vec<2>::Constant(std::nan("")));
+  for (const auto& c : r.recorder.records) {
+    last[static_cast<std::size_t>(c.i)] = c.vi_after;
+    last[static_cast<std::size_t>(c.j)] = c.vj_after;
+  }
+  const auto v = r.engine->velocities();
+  int checked = 0;
+  for (int p = 0; p < 2000; ++p) {
+    if (std::isnan(last[p][0])) continue;
+    ASSERT_EQ(v[p], last[p]) << "particle " << p;
+    ++checked;
+  }
+  EXPECT_GT(checked, 1500);
+}
+
+// A snapshot taken after renumberings restores the memory order too: the continuation is bit
+// for bit that of the run that was not interrupted, kick energies included.
+template <int D>
+void expect_exact_restore(const Setup& setup, const char* what) {
+  const int n = 2000;
+  Replica<D> a(n, setup, 0.25), b(n, setup, 0.25);
+  while (a.engine->collisions() < 3000) a.engine->advance_window();
+  const auto snap = a.engine->snapshot();
+  ASSERT_FALSE(snap.slot_labels.empty()) << what;
+  ByteWriter guard_state;
+  if (a.guard) a.guard->save_state(guard_state);
+  b.engine->restore(snap);
+  if (b.guard) {
+    ByteReader r(guard_state.bytes.data(), guard_state.bytes.size());
+    b.guard->load_state(r);
+  }
+  a.recorder.kick_energy = b.recorder.kick_energy = 0.0;
+  while (a.engine->collisions() < 9000) {
+    a.engine->advance_window();
+    b.engine->advance_window();
+  }
+  ASSERT_EQ(a.engine->collisions(), b.engine->collisions()) << what;
+  EXPECT_EQ(a.recorder.kick_energy, b.recorder.kick_energy) << what;
+  const auto xa = a.engine->positions(), xb = b.engine->positions();
+  const auto va = a.engine->velocities(), vb = b.engine->velocities();
+  for (int p = 0; p < n; ++p) {
+    ASSERT_EQ(xa[p], xb[p]) << what << " particle " << p;
+    ASSERT_EQ(va[p], vb[p]) << what << " particle " << p;
+  }
+  const auto la = a.engine->slot_labels(), lb = b.engine->slot_labels();
+  EXPECT_TRUE(std::equal(la.begin(), la.end(), lb.begin())) << what;
+}
+
+TEST(Locality, RestoreAfterRenumberingContinuesBitForBit) {
+  expect_exact_restore<2>({Drive::Synchronous, GuardKind::None}, "2D K = 10");
+  expect_exact_restore<2>({Drive::Poisson, GuardKind::None}, "2D Poisson");
+  expect_exact_restore<3>({Drive::Synchronous, GuardKind::TC}, "3D tc guard");
+}
+
+}  // namespace
