@@ -36,6 +36,7 @@ enum class Drive { Elastic, Synchronous, Poisson };
 struct Setup {
   Drive drive = Drive::Elastic;
   GuardKind guard = GuardKind::None;
+  double K = 10.0;  // kicks per mean free time when driven (K = 100: the pair list)
 };
 
 // A replica's engine as run_replica builds it, renumbered every `sort_interval` collisions per
@@ -47,7 +48,7 @@ struct Replica {
     m.N = n;
     m.phi = 0.2;
     m.alpha = s.drive == Drive::Elastic ? 1.0 : (s.guard == GuardKind::None ? 0.8 : 0.3);
-    m.kicks_per_collision = s.drive == Drive::Elastic ? 0.0 : 10.0;
+    m.kicks_per_collision = s.drive == Drive::Elastic ? 0.0 : s.K;
     m.kick_scheme = s.drive == Drive::Poisson ? KickScheme::Poisson : KickScheme::Synchronous;
     RunControl control;
     control.guard.kind = s.guard;
@@ -87,6 +88,7 @@ void expect_same_run(const Setup& setup, const char* what) {
   ASSERT_EQ(plain.engine->renumberings(), 0u) << what;
   ASSERT_GE(sorted.engine->renumberings(), 5u) << what;
   ASSERT_FALSE(is_identity(sorted.engine->slot_labels())) << what;
+  ASSERT_EQ(sorted.engine->uses_pair_list(), setup.K >= 100.0 && setup.drive == Drive::Synchronous) << what;
   const auto& a = plain.recorder.records;
   const auto& b = sorted.recorder.records;
   ASSERT_EQ(a.size(), b.size()) << what;
@@ -115,6 +117,7 @@ TEST(Locality, SortedRunIsTheUnsortedRunRelabelled2D) {
   expect_same_run<2>({Drive::Poisson, GuardKind::None}, "2D Poisson");
   expect_same_run<2>({Drive::Synchronous, GuardKind::Rotation}, "2D rotation guard");
   expect_same_run<2>({Drive::Synchronous, GuardKind::TC}, "2D tc guard");
+  expect_same_run<2>({Drive::Synchronous, GuardKind::None, 100.0}, "2D K = 100 (pair list)");
 }
 
 TEST(Locality, SortedRunIsTheUnsortedRunRelabelled3D) {
@@ -180,6 +183,7 @@ void expect_exact_restore(const Setup& setup, const char* what) {
 TEST(Locality, RestoreAfterRenumberingContinuesBitForBit) {
   expect_exact_restore<2>({Drive::Synchronous, GuardKind::None}, "2D K = 10");
   expect_exact_restore<2>({Drive::Poisson, GuardKind::None}, "2D Poisson");
+  expect_exact_restore<2>({Drive::Synchronous, GuardKind::None, 100.0}, "2D K = 100 (pair list)");
   expect_exact_restore<3>({Drive::Synchronous, GuardKind::TC}, "3D tc guard");
 }
 
