@@ -34,6 +34,7 @@ kickgas_test(test_guards SOURCES test_guards.cpp LABEL unit)
 kickgas_test(test_pair_scene SOURCES test_pair_scene.cpp LABEL unit)
 kickgas_test(test_exact_sum SOURCES test_exact_sum.cpp LABEL unit)
 kickgas_test(test_reduction SOURCES test_reduction.cpp LABEL unit)
+kickgas_test(test_locality SOURCES test_locality.cpp LABEL unit)
 
 # Checkpoint/restart: bit-identical results after SIGTERM and SIGKILL.
 add_test(NAME checkpoint_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:kickgas>)
