@@ -3,8 +3,11 @@
 //   bench_engine [--N 5041] [--collisions-per-particle 200] [--cell-side 1.0] [--max-cells-per-particle 4]
 //                [--case NAME] [--sample-interval 1 (mean free times; 0: none)]
 //                [--pair-list-skin S (sigma; 0: off)] [--K K (overrides the driven cases' K)]
+//                [--engine explicit|noise-path] [--block-kicks M (noise-path: kicks per window)]
 // Cases (issue 2): elastic phi = 0.05, 0.2, 0.5; driven alpha = 0.9, phi = 0.2 at K = 10, 100;
-// frequent kicks (issue 15): alpha = 0.9, K = 1000 at phi = 0.05 and 0.2.
+// frequent kicks (issue 15): alpha = 0.9, K = 1000 and 10000 at phi = 0.05 and 0.2, and 3D
+// (spheres, phi = 0.2, N = 4000 unless --N is given) at K = 1000 and 10000. The noise-path
+// engine runs the driven cases only (synchronous kicks).
 #include <sys/resource.h>
 
 #include <chrono>
@@ -12,6 +15,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "kickgas/setup.hpp"
@@ -23,6 +27,7 @@ namespace {
 struct Case {
   const char* name;
   double alpha, phi, K;
+  int dim = 2;
 };
 
 double peak_rss_mib() {
@@ -31,8 +36,11 @@ double peak_rss_mib() {
   return static_cast<double>(u.ru_maxrss) / 1024.0;
 }
 
-void run_case(const Case& c, int N, double cpp, double cell_side, double max_cells, double sample, double skin, double K) {
+template <int D, class EngineT>
+void run_case(const Case& c, int N, double cpp, double cell_side, double max_cells, double sample, double skin, double K,
+              int block_kicks) {
   ModelParams m;
+  m.dim = D;
   m.N = N;
   m.phi = c.phi;
   m.alpha = c.alpha;
@@ -42,7 +50,17 @@ void run_case(const Case& c, int N, double cpp, double cell_side, double max_cel
   control.max_cells_per_particle = max_cells;
   control.sample_interval = sample;
   control.pair_list_skin = skin;
-  Engine<2> e = initial_engine<2>(m, control, StreamKey{1, 0, 0});
+  EngineT e = [&] {
+    if constexpr (std::is_same_v<EngineT, Engine<D>>) {
+      return initial_engine<D>(m, control, StreamKey{1, 0, 0});
+    } else {
+      const DerivedUnits units = derive_units(m);
+      const StreamKey key{1, 0, 0};
+      RandomStream velocity_stream(key, StreamPurpose::InitialVelocities);
+      return EngineT(engine_config(m, control, key), lattice_positions<D>(m.N, units.box_length, m.lattice),
+                     maxwellian_velocities<D>(m.N, 1.0, velocity_stream), key, nullptr, block_kicks);
+    }
+  }();
   while (e.collisions() < static_cast<std::uint64_t>(20.0 * N)) e.advance_window();  // equilibrate
   const auto c0 = e.collisions();
   const auto k0 = e.kicks();
@@ -52,7 +70,7 @@ void run_case(const Case& c, int N, double cpp, double cell_side, double max_cel
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double coll = static_cast<double>(e.collisions() - c0);
   const double kicks = static_cast<double>(e.kicks() - k0);
-  std::printf("%-24s N=%-7d coll/s=%7.3f M  ns/particle-kick=%6.1f  crossings/coll=%5.2f  "
+  std::printf("%-28s N=%-7d coll/s=%7.3f M  ns/particle-kick=%6.1f  crossings/coll=%5.2f  "
               "engine=%6.1f B/particle  peak RSS=%7.1f MiB\n",
               c.name, N, coll / s / 1e6, kicks > 0 ? 1e9 * s / (N * kicks) : 0.0,
               static_cast<double>(e.cell_crossings() - x0) / coll, static_cast<double>(e.memory_bytes()) / N,
@@ -63,9 +81,10 @@ void run_case(const Case& c, int N, double cpp, double cell_side, double max_cel
 }  // namespace
 
 int main(int argc, char** argv) {
-  int N = 5041;
+  int N = 0;  // 5041 (2D), 4000 (3D)
   double cpp = 200.0, cell_side = 1.0, max_cells = 4.0, sample = 1.0, skin = RunControl{}.pair_list_skin, K = 0.0;
-  std::string only;
+  int block_kicks = NoisePathEngine<2>::kDefaultBlockKicks;
+  std::string only, engine = "explicit";
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
     if (k == "--N") N = std::atoi(argv[a + 1]);
@@ -76,14 +95,32 @@ int main(int argc, char** argv) {
     else if (k == "--sample-interval") sample = std::atof(argv[a + 1]);
     else if (k == "--pair-list-skin") skin = std::atof(argv[a + 1]);
     else if (k == "--K") K = std::atof(argv[a + 1]);
+    else if (k == "--engine") engine = argv[a + 1];
+    else if (k == "--block-kicks") block_kicks = std::atoi(argv[a + 1]);
     else { std::fprintf(stderr, "bench_engine: unknown option %s\n", k.c_str()); return 2; }
   }
   const std::vector<Case> cases = {
       {"elastic_phi0.05", 1.0, 0.05, 0.0}, {"elastic_phi0.2", 1.0, 0.2, 0.0},
       {"elastic_phi0.5", 1.0, 0.5, 0.0},   {"driven_a0.9_phi0.2_K10", 0.9, 0.2, 10.0},
       {"driven_a0.9_phi0.2_K100", 0.9, 0.2, 100.0}, {"driven_a0.9_phi0.05_K1000", 0.9, 0.05, 1000.0},
-      {"driven_a0.9_phi0.2_K1000", 0.9, 0.2, 1000.0}};
-  for (const auto& c : cases)
-    if (only.empty() || only == c.name) run_case(c, N, cpp, cell_side, max_cells, sample, skin, K);
+      {"driven_a0.9_phi0.2_K1000", 0.9, 0.2, 1000.0}, {"driven_a0.9_phi0.05_K10000", 0.9, 0.05, 10000.0},
+      {"driven_a0.9_phi0.2_K10000", 0.9, 0.2, 10000.0}, {"driven3d_a0.9_phi0.2_K1000", 0.9, 0.2, 1000.0, 3},
+      {"driven3d_a0.9_phi0.2_K10000", 0.9, 0.2, 10000.0, 3}};
+  if (engine != "explicit" && engine != "noise-path") {
+    std::fprintf(stderr, "bench_engine: --engine %s: allowed explicit | noise-path\n", engine.c_str());
+    return 2;
+  }
+  const bool noise_path = engine == "noise-path";
+  for (const auto& c : cases) {
+    if (!(only.empty() || only == c.name) || (noise_path && c.alpha == 1.0)) continue;
+    const int n = N > 0 ? N : (c.dim == 3 ? 4000 : 5041);
+    if (c.dim == 3) {
+      if (noise_path) run_case<3, NoisePathEngine<3>>(c, n, cpp, cell_side, max_cells, sample, skin, K, block_kicks);
+      else run_case<3, Engine<3>>(c, n, cpp, cell_side, max_cells, sample, skin, K, block_kicks);
+    } else {
+      if (noise_path) run_case<2, NoisePathEngine<2>>(c, n, cpp, cell_side, max_cells, sample, skin, K, block_kicks);
+      else run_case<2, Engine<2>>(c, n, cpp, cell_side, max_cells, sample, skin, K, block_kicks);
+    }
+  }
   return 0;
 }

@@ -36,7 +36,8 @@ ModelParams RunConfig::point_model(int p) const {
 
 bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
   std::string alphas = "0.9", phis = "0.2", observables, drive = "auto", kick_scheme = "synchronous",
-              lattice = "hexagonal", config_file, guard = "none", snapshot_times, target_stderr;
+              lattice = "hexagonal", config_file, guard = "none", snapshot_times, target_stderr,
+              engine = "explicit";
   bool keep_mean_kick = false;
   po::options_description opts("kickgas run options (units: sigma = m = T_E = 1)");
   // clang-format off
@@ -64,6 +65,7 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
     ("cell-side", po::value(&cfg.control.min_cell_side)->default_value(1.0), "engine tuning: smallest cell side, sigma; 1 <= x <= 10")
     ("max-cells-per-particle", po::value(&cfg.control.max_cells_per_particle)->default_value(4.0), "engine tuning: cap on cells / N at low density; 0.1 <= x <= 100")
     ("pair-list-skin", po::value(&cfg.control.pair_list_skin)->default_value(0.5), "engine tuning: Verlet-list skin for frequent synchronous kicks, sigma (used when sqrt(2) dt <= skin / 20); 0 (off) <= x <= 2")
+    ("engine", po::value(&engine)->default_value(engine), "explicit (every kick applied in turn; any drive) | noise-path (synchronous kicks only: blocks of kicks per window, the same trajectories; faster at large K; docs/performance.md)")
     ("collapse-guard", po::value(&guard)->default_value(guard), "none | rotation | rotation-no-recollision | velocity-cutoff | tc | viscoelastic (docs/collapse-guards.md)")
     ("rotation-max-angle", po::value(&cfg.control.guard.rotation_max_angle_deg)->default_value(2.5), "rotation guards: largest rotation angle, degrees; 0 < x <= 90")
     ("guard-max-alpha", po::value(&cfg.control.guard.max_alpha)->default_value(0.5), "rotation guards act only when alpha <= this (the paper, Sec. IV: for alpha <= 0.5, none above); 0 <= x <= 1")
@@ -139,6 +141,19 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
     if (a < 1.0 && cfg.drive == DrivePolicy::Never)
       throw UsageError("--alpha " + std::to_string(a) + " with --drive never: an undriven inelastic "
                        "system cools forever and has no steady state; use --drive auto");
+  }
+  if (engine == "explicit") c.engine = EngineKind::Explicit;
+  else if (engine == "noise-path") c.engine = EngineKind::NoisePath;
+  else throw UsageError("--engine " + engine + ": allowed explicit | noise-path");
+  if (c.engine == EngineKind::NoisePath) {
+    if (m.kick_scheme != KickScheme::Synchronous)
+      throw UsageError("--engine noise-path with --kick-scheme " + kick_scheme +
+                       ": the noise-path engine needs synchronous kicks; allowed with noise-path: --kick-scheme synchronous "
+                       "(or use --engine explicit)");
+    for (double a : cfg.alphas)
+      if (a == 1.0)
+        throw UsageError("--engine noise-path with --alpha 1: the elastic fluid is not driven, and the noise-path "
+                         "engine needs synchronous kicks; allowed with noise-path: 0 <= alpha < 1 (or use --engine explicit)");
   }
   try {
     c.guard.kind = parse_guard_kind(guard);

@@ -54,6 +54,51 @@ typename Engine<D>::Snapshot get_snapshot(ByteReader& r) {
   return s;
 }
 
+template <int D>
+void put_noise_path_snapshot(ByteWriter& w, const typename NoisePathEngine<D>::Snapshot& s) {
+  w.put_vector(s.positions);
+  w.put_vector(s.velocities);
+  w.put(s.elapsed); w.put(s.clock_error); w.put(s.time_to_kick); w.put(s.time_to_sample);
+  w.put(s.burst_start_time);
+  w.put(s.collisions); w.put(s.kicks); w.put(s.windows); w.put(s.early_ends);
+  w.put(s.burst_count);
+  w.put_vector(s.burst_particles);
+  w.put(s.kick_stream);
+  w.put_vector(s.pair_list_origins);
+  w.put(s.pair_list_skin);
+}
+
+template <int D>
+typename NoisePathEngine<D>::Snapshot get_noise_path_snapshot(ByteReader& r) {
+  typename NoisePathEngine<D>::Snapshot s;
+  s.positions = r.get_vector<Vec<D>>();
+  s.velocities = r.get_vector<Vec<D>>();
+  s.elapsed = r.get<double>(); s.clock_error = r.get<double>(); s.time_to_kick = r.get<double>();
+  s.time_to_sample = r.get<double>(); s.burst_start_time = r.get<double>();
+  s.collisions = r.get<std::uint64_t>(); s.kicks = r.get<std::uint64_t>();
+  s.windows = r.get<std::uint64_t>(); s.early_ends = r.get<std::uint64_t>();
+  s.burst_count = r.get<int>();
+  s.burst_particles = r.get_vector<int>();
+  s.kick_stream = r.get<RandomStream::State>();
+  s.pair_list_origins = r.get_vector<Vec<D>>();
+  s.pair_list_skin = r.get<double>();
+  return s;
+}
+
+// Each engine's snapshot, written and read the same way in save and load.
+template <class EngineT>
+struct SnapshotIO;
+template <int D>
+struct SnapshotIO<Engine<D>> {
+  static void put(ByteWriter& w, const typename Engine<D>::Snapshot& s) { put_snapshot<D>(w, s); }
+  static typename Engine<D>::Snapshot get(ByteReader& r) { return get_snapshot<D>(r); }
+};
+template <int D>
+struct SnapshotIO<NoisePathEngine<D>> {
+  static void put(ByteWriter& w, const typename NoisePathEngine<D>::Snapshot& s) { put_noise_path_snapshot<D>(w, s); }
+  static typename NoisePathEngine<D>::Snapshot get(ByteReader& r) { return get_noise_path_snapshot<D>(r); }
+};
+
 }  // namespace
 
 // Longest prediction window, in Enskog mean free times (see engine_config).
@@ -97,13 +142,13 @@ struct Replica::Impl {
 
 namespace {
 
-template <int D>
+template <int D, class EngineT>
 class ReplicaImpl final : public Replica::Impl {
  public:
   ReplicaImpl(const ModelParams& model, const RunControl& control, const StreamKey& key)
       : model_(model), control_(control), units_(derive_units(model)),
         guard_(make_collapse_guard<D>(control.guard, model.alpha, model.N, key)),
-        engine_(initial_engine<D>(model, control, key, guard_.get())) {
+        engine_(initial_engine<D, EngineT>(model, control, key, guard_.get())) {
     ObserverContext ctx{model, units_, {}};
     for (double t : control.snapshot_times) ctx.snapshot_times.push_back(t / units_.omega_E);
     observers_ = make_observers<D>(control.observables, ctx);
@@ -138,7 +183,7 @@ class ReplicaImpl final : public Replica::Impl {
       return;
     }
     if (phase == Phase::Equilibration) {
-      put_snapshot<D>(w, engine_.snapshot());
+      SnapshotIO<EngineT>::put(w, engine_.snapshot());
       ByteWriter g;
       if (guard_) guard_->save_state(g);
       w.put_vector(g.bytes);
@@ -147,7 +192,7 @@ class ReplicaImpl final : public Replica::Impl {
     // Production: restart from the start of the current batch.
     w.put(batch_);
     w.put(c_start_); w.put(k_start_); w.put(t_start_);
-    put_snapshot<D>(w, batch_start_engine_);
+    SnapshotIO<EngineT>::put(w, batch_start_engine_);
     w.put_vector(batch_start_observers_);
     w.put_vector(batch_start_guard_);
   }
@@ -161,14 +206,14 @@ class ReplicaImpl final : public Replica::Impl {
       return;
     }
     if (phase == Phase::Equilibration) {
-      engine_.restore(get_snapshot<D>(r));
+      engine_.restore(SnapshotIO<EngineT>::get(r));
       load_guard(r.get_vector<char>());
       done = engine_.collisions();
       return;
     }
     batch_ = r.get<int>();
     c_start_ = r.get<std::uint64_t>(); k_start_ = r.get<std::uint64_t>(); t_start_ = r.get<double>();
-    batch_start_engine_ = get_snapshot<D>(r);
+    batch_start_engine_ = SnapshotIO<EngineT>::get(r);
     batch_start_observers_ = r.get_vector<char>();
     batch_start_guard_ = r.get_vector<char>();
     engine_.restore(batch_start_engine_);
@@ -265,14 +310,14 @@ class ReplicaImpl final : public Replica::Impl {
   RunControl control_;
   DerivedUnits units_;
   std::unique_ptr<CollapseGuard<D>> guard_;  // before engine_, which holds a pointer to it
-  Engine<D> engine_;
+  EngineT engine_;
   std::vector<std::unique_ptr<Observer<D>>> observers_;
   std::uint64_t eq_target_ = 0;
   double per_batch_ = 0.0;
   int batch_ = 0;
   std::uint64_t c_start_ = 0, k_start_ = 0;
   double t_start_ = 0.0;
-  typename Engine<D>::Snapshot batch_start_engine_{};
+  typename EngineT::Snapshot batch_start_engine_{};
   std::vector<char> batch_start_observers_, batch_start_guard_;
   Clock::time_point batch_wall0_{};
   double batch_t0_ = 0.0;
@@ -283,8 +328,14 @@ class ReplicaImpl final : public Replica::Impl {
 }  // namespace
 
 Replica::Replica(const ModelParams& model, const RunControl& control, const StreamKey& key) {
-  if (model.dim == 3) impl_ = std::make_unique<ReplicaImpl<3>>(model, control, key);
-  else impl_ = std::make_unique<ReplicaImpl<2>>(model, control, key);
+  const bool noise_path = control.engine == EngineKind::NoisePath;
+  if (model.dim == 3) {
+    if (noise_path) impl_ = std::make_unique<ReplicaImpl<3, NoisePathEngine<3>>>(model, control, key);
+    else impl_ = std::make_unique<ReplicaImpl<3, Engine<3>>>(model, control, key);
+  } else {
+    if (noise_path) impl_ = std::make_unique<ReplicaImpl<2, NoisePathEngine<2>>>(model, control, key);
+    else impl_ = std::make_unique<ReplicaImpl<2, Engine<2>>>(model, control, key);
+  }
 }
 Replica::~Replica() = default;
 Replica::Replica(Replica&&) noexcept = default;

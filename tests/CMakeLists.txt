@@ -84,3 +84,6 @@ endforeach()
 # Error bars: the batch-correlation verdict on synthetic series and the coverage of the energy
 # balance's error bar over independent short runs (BatchCheck.*, CoverageFast.* also in CI).
 kickgas_test(test_coverage SOURCES test_coverage.cpp LABEL physics FAST_FILTER "BatchCheck.*:CoverageFast.*")
+# The noise-path engine against the explicit one (FastNoisePath.* in CI, the statistical grid
+# NoisePathPhysics.* under physics).
+kickgas_test(test_noise_path SOURCES test_noise_path.cpp LABEL physics FAST_FILTER "FastNoisePath.*")

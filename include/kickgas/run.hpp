@@ -15,6 +15,10 @@
 
 namespace kickgas {
 
+// Which engine runs a replica: explicit kicks (engine.hpp, every drive), or the noise-path
+// engine (noise_path_engine.hpp, synchronous kicks only: whole blocks of kicks per window).
+enum class EngineKind { Explicit, NoisePath };
+
 struct RunControl {
   double equilibration = 50.0;   // collisions per particle (pair collisions / N) before measuring
   double production = 200.0;     // collisions per particle measured
@@ -27,6 +31,7 @@ struct RunControl {
   GuardParams guard;                     // collapse guard (none by default)
   std::vector<double> snapshot_times;    // snapshot observer: Enskog mean free times after production start
   int collapse_burst_limit = 20000;      // watchdog (see EngineConfig)
+  EngineKind engine = EngineKind::Explicit;
 };
 
 // Pair collisions a replica runs: equilibration * N, then the production's batches, each ending

@@ -4,6 +4,7 @@
 // One place for the replica runner, the tests and the benchmarks.
 #include "kickgas/engine.hpp"
 #include "kickgas/lattice.hpp"
+#include "kickgas/noise_path_engine.hpp"
 #include "kickgas/params.hpp"
 #include "kickgas/run.hpp"
 
@@ -11,14 +12,15 @@ namespace kickgas {
 
 EngineConfig engine_config(const ModelParams& model, const RunControl& control, const StreamKey& key);
 
-template <int D>
-Engine<D> initial_engine(const ModelParams& model, const RunControl& control, const StreamKey& key,
-                         CollisionPolicy<D>* policy = nullptr) {
+// EngineT: Engine<D> (explicit kicks) or NoisePathEngine<D> (synchronous kicks only).
+template <int D, class EngineT = Engine<D>>
+EngineT initial_engine(const ModelParams& model, const RunControl& control, const StreamKey& key,
+                       CollisionPolicy<D>* policy = nullptr) {
   const DerivedUnits units = derive_units(model);
   RandomStream velocity_stream(key, StreamPurpose::InitialVelocities);
-  return Engine<D>(engine_config(model, control, key),
-                   lattice_positions<D>(model.N, units.box_length, model.lattice),
-                   maxwellian_velocities<D>(model.N, 1.0, velocity_stream), key, policy);
+  return EngineT(engine_config(model, control, key),
+                 lattice_positions<D>(model.N, units.box_length, model.lattice),
+                 maxwellian_velocities<D>(model.N, 1.0, velocity_stream), key, policy);
 }
 
 }  // namespace kickgas

@@ -1,0 +1,683 @@
+#pragma once
+// The noise-path engine: synchronous kicks, handled a block of M kick intervals at a time.
+//
+// With synchronous kicks every dt, particle i moves as x_i(t) = a_i + u_i t + S_i(t), where
+// W_i(t) is the sum of i's kicks up to t and S_i(t) its integral, piecewise linear between kicks.
+// S_i is fixed by the random stream alone; collisions change only a_i and u_i. A window of this
+// engine spans M = 2^m kicks (the explicit engine, engine.hpp, runs one window per kick): at its
+// start the M kicks are drawn (the same deviates, in the same order, as the explicit engine
+// draws them) and each particle's S_i is stored at the kick times, together with D_i(B), a
+// bound on the distance of S_i from its chord over every dyadic block B of kick intervals.
+// Two particles cannot touch in a block if their chords, with contact distance
+// 1 + D_i(B) + D_j(B), do not touch; a pair that fails the test is refined in the two halves,
+// down to single intervals, where the path is linear and the contact time is exact. A
+// collision changes a_i and u_i (the path stays continuous); the kicks' energy records
+// are summed at the window start and corrected for every collision before them.
+//
+// The candidate pairs come from a Verlet list (pair_list.hpp) whose skin covers the window's
+// excursions: every particle stays within skin / 2 of its position at the build. The list is
+// rebuilt at a window start when a particle would leave that range in the window, and a
+// collision that sends a particle out of it ends the window there. Kick records, static samples
+// and batch ends (stop_at) interleave with the collisions in time order, as in the explicit
+// engine; a window that ends early (a batch end or the skin) rewinds the kick stream to the
+// first kick it has not applied, so every window starts from the state a snapshot holds.
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cassert>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "kickgas/calendar_queue.hpp"
+#include "kickgas/collision.hpp"
+#include "kickgas/collision_policy.hpp"
+#include "kickgas/engine.hpp"  // EngineConfig, DriveMode, InelasticCollapse
+#include "kickgas/kinematics.hpp"
+#include "kickgas/observer.hpp"
+#include "kickgas/pair_list.hpp"
+#include "kickgas/rng.hpp"
+#include "kickgas/vec.hpp"
+
+namespace kickgas {
+
+template <int D>
+class NoisePathEngine {
+ public:
+  // Kicks per window (a power of 2). Measured best at K = 1000 and 10000 (docs/performance.md).
+  static constexpr int kDefaultBlockKicks = 32;
+
+  NoisePathEngine(const EngineConfig& config, std::vector<Vec<D>> positions, std::vector<Vec<D>> velocities,
+                  const StreamKey& key, CollisionPolicy<D>* policy = nullptr, int block_kicks = kDefaultBlockKicks)
+      : cfg_(config),
+        policy_(policy),
+        n_(static_cast<int>(positions.size())),
+        box_(config.box_length),
+        inv_box_(1.0 / config.box_length),
+        block_kicks_(block_kicks),
+        x_(std::move(positions)),
+        v_(std::move(velocities)),
+        kick_stream_(key, StreamPurpose::SynchronousKicks) {
+    if (cfg_.drive != DriveMode::Synchronous || !(cfg_.kick_interval > 0.0))
+      throw std::invalid_argument("the noise-path engine needs synchronous kicks (a kick interval > 0)");
+    if (n_ < 2) throw std::invalid_argument("engine needs at least 2 particles");
+    if (block_kicks_ < 1 || block_kicks_ > 1024 || (block_kicks_ & (block_kicks_ - 1)) != 0)
+      throw std::invalid_argument("noise-path engine: kicks per window must be a power of 2 in [1, 1024], got " +
+                                  std::to_string(block_kicks_));
+    // A pair's nearest image must stay the same over a window: relative excursions below L/4.
+    max_skin_ = 0.25 * box_ - 1.0 - 1e-9;
+    base_skin_ = std::min(cfg_.pair_list_skin > 0.0 ? cfg_.pair_list_skin : 0.5, max_skin_);
+    if (!(base_skin_ > 0.05))
+      throw std::invalid_argument("box side L = " + std::to_string(box_) +
+                                  " sigma is too small for the noise-path engine (need L > 4.2 sigma): raise N or lower phi");
+    dt_ = cfg_.kick_interval;
+    amplitude_ = std::sqrt(cfg_.noise_strength_sq * cfg_.kick_interval);
+    time_to_kick_ = dt_;
+    // As in the explicit engine: samples midway between kicks (see Engine's constructor).
+    time_to_sample_ = cfg_.sample_interval > 0.0 ? cfg_.sample_interval + 0.5 * dt_ : kNever;
+    counts_.assign(n_, 0);
+    body_.resize(n_);
+    u_.resize(n_);
+    clock_.resize(n_);
+    kick_buffer_.resize(n_);
+    queue_.reset(n_);
+  }
+
+  void add_observer(Observer<D>* obs) { observers_.push_back(obs); }
+  void clear_observers() { observers_.clear(); }
+
+  // Runs one window (up to M kicks). It ends early, at a collision, once the engine has counted
+  // `stop_at` collisions, or when a collision sends a particle beyond the pair list's reach.
+  void advance_window(std::uint64_t stop_at = std::numeric_limits<std::uint64_t>::max()) {
+    begin_window();
+    const double tolerance = 1e-9 * dt_;  // a sample this close after a kick is taken before it
+    double end = end_time_;
+    seg_ = 0;
+    while (true) {
+      const double kick_time = vt_[seg_ + 1];
+      const double t = queue_.top_key();  // (infinite when empty)
+      if (time_to_sample_ <= kick_time + tolerance && time_to_sample_ <= t) {
+        sample_inside(std::min(time_to_sample_, kick_time));
+        time_to_sample_ = (time_to_sample_ > kick_time ? kick_time : time_to_sample_) + cfg_.sample_interval;
+        continue;
+      }
+      if (kick_time <= t) {
+        emit_kick(seg_);
+        if (++seg_ == kicks_in_window_) break;
+        continue;
+      }
+      const int i = queue_.top();
+      Body& b = body_[i];
+      if (counts_[b.partner] != b.partner_count) {
+        predict(i, -1, 0.0);  // the partner has collided since: this prediction is stale
+        continue;
+      }
+      collide(i, b.partner, t);
+      if (collisions_ >= stop_at || left_reach_) {
+        end = t;
+        break;
+      }
+    }
+    end_window(end);
+  }
+
+  int size() const { return n_; }
+  double time() const { return elapsed_; }
+  std::uint64_t collisions() const { return collisions_; }
+  std::uint64_t kicks() const { return kicks_; }
+  std::uint64_t windows() const { return windows_; }
+  std::uint64_t cell_crossings() const { return 0; }  // (no cells)
+  std::uint64_t pair_list_builds() const { return pair_list_.builds(); }
+  std::uint64_t early_ends() const { return early_ends_; }
+  double pair_list_skin() const { return pair_list_.skin(); }
+  double box_length() const { return box_; }
+  int block_kicks() const { return block_kicks_; }
+  // Between windows: the positions (in [0, L)) and velocities.
+  StateView<D> state() const { return {elapsed_, box_, x_, v_}; }
+  std::span<const Vec<D>> positions() const { return x_; }
+  std::span<const Vec<D>> velocities() const { return v_; }
+  std::size_t memory_bytes() const {
+    return (x_.capacity() + v_.capacity() + u_.capacity() + kick_buffer_.capacity() + w_.capacity() + s_.capacity() +
+            pos_view_.capacity() + vel_view_.capacity()) * sizeof(Vec<D>) +
+           body_.capacity() * sizeof(Body) + dev_.capacity() * sizeof(double) +
+           (counts_.capacity() + neighbour_.capacity() + first_.capacity()) * sizeof(int) +
+           clock_.capacity() * sizeof(double) + queue_.memory_bytes() +
+           pair_list_.memory_bytes();
+  }
+
+  // Everything needed to continue the run exactly, taken between windows.
+  struct Snapshot {
+    std::vector<Vec<D>> positions, velocities;
+    double elapsed, clock_error, time_to_kick, time_to_sample, burst_start_time;
+    std::uint64_t collisions, kicks, windows, early_ends;
+    int burst_count;
+    std::vector<int> burst_particles;
+    RandomStream::State kick_stream;
+    std::vector<Vec<D>> pair_list_origins;  // empty: no pair list built
+    double pair_list_skin;
+  };
+  Snapshot snapshot() const {
+    return {x_, v_, elapsed_, clock_error_, time_to_kick_, time_to_sample_, burst_start_time_, collisions_, kicks_,
+            windows_, early_ends_, burst_count_, burst_particles_, kick_stream_.state(), pair_list_.origins(),
+            pair_list_.skin()};
+  }
+  void restore(const Snapshot& s) {
+    x_ = s.positions;
+    v_ = s.velocities;
+    elapsed_ = s.elapsed;
+    clock_error_ = s.clock_error;
+    time_to_kick_ = s.time_to_kick;
+    time_to_sample_ = s.time_to_sample;
+    burst_start_time_ = s.burst_start_time;
+    collisions_ = s.collisions;
+    kicks_ = s.kicks;
+    windows_ = s.windows;
+    early_ends_ = s.early_ends;
+    burst_count_ = s.burst_count;
+    burst_particles_ = s.burst_particles;
+    kick_stream_.restore(s.kick_stream);
+    if (s.pair_list_origins.empty()) {
+      pair_list_.clear();
+    } else {
+      pair_list_.set_skin(s.pair_list_skin);
+      pair_list_.build(s.pair_list_origins, box_);
+      build_neighbours();
+    }
+  }
+
+ private:
+  // Per particle, what the pair tests read: the path's offset a (x = a + u t + S(t)), the chord
+  // velocity over the window, (x(T) - x(0)) / T, and the bound on the distance from the chord
+  // over the whole window; and its next collision (partner and the partner's counter then).
+  struct alignas(D == 2 ? 64 : 8) Body {
+    Vec<D> a;
+    Vec<D> chord_velocity;
+    double root_dev = 0.0;
+    double coll_time = kNever;
+    int partner = -1;
+    std::uint32_t partner_count = 0;
+  };
+  // Contact distances get this margin in the block tests, so that round-off in the chords
+  // (positions of order L, compared to 1e-16 L) can never hide a contact that the exact leaf
+  // test would find.
+  static constexpr double kMargin = 1e-9;
+
+  // Kick k of the window comes at vt_[k + 1]; segment k is [vt_[k], vt_[k + 1]], where particle
+  // i's velocity is u_i + W_k(i). Rows of N: w_[k N + i] = W_k(i) (k = 0..M), s_[k N + i] =
+  // S_i(vt_[k]), dev_ holds the bounds D_i(B) level by level (level l: M / 2^l blocks of 2^l
+  // intervals, l = 1..m; level 0 is linear, D = 0).
+  void begin_window() {
+    int kicks = block_kicks_;
+    while (true) {
+      if (draw_window(kicks)) break;
+      if (kicks == 1)
+        throw std::runtime_error("noise-path engine (" + cfg_.label + "): one kick interval moves a particle more than L/8 = " +
+                                 std::to_string(box_ / 8) + " sigma; use the explicit engine (--engine explicit)");
+      kick_stream_.restore(stream_state_[0]);
+      kicks /= 2;
+    }
+    build_deviation_bounds();
+    for (int i = 0; i < n_; ++i) {
+      Body& b = body_[i];
+      b.chord_velocity = u_[i] + s_[row(kicks_in_window_, i)] / end_time_;
+      b.root_dev = levels_ > 0 ? dev_[dev_row(levels_, 0) + i] : 0.0;
+      b.coll_time = kNever;
+      b.partner = -1;
+      clock_[i] = 0.0;
+    }
+    sweep();
+    queue_.rebuild(n_, [&](int i) { return body_[i].coll_time; }, end_time_);
+    left_reach_ = false;
+    ++windows_;
+  }
+
+  // Draws the window's kicks into w_ and s_, their energy and momentum records, and checks the
+  // excursions against the pair list (rebuilding it if needed). False if the excursions are
+  // too long for any list this box allows (the caller halves the window).
+  bool draw_window(int kicks) {
+    kicks_in_window_ = kicks;
+    levels_ = std::countr_zero(static_cast<unsigned>(kicks));
+    const std::size_t n = static_cast<std::size_t>(n_);
+    vt_.resize(kicks + 2);
+    vt_[0] = 0.0;
+    for (int k = 0; k < kicks; ++k) vt_[k + 1] = time_to_kick_ + k * dt_;
+    vt_[kicks + 1] = kNever;  // (no kick after the last: the loop reads it as "none")
+    end_time_ = vt_[kicks];
+    w_.resize((kicks + 1) * n);
+    s_.resize((kicks + 1) * n);
+    kick_energy_.assign(kicks, 0.0);
+    kick_momentum_.assign(kicks, Vec<D>::Zero());
+    stream_state_.resize(kicks + 1);
+    reach_.assign(n, 0.0);
+    own_reach_.assign(n, 0.0);
+    const bool listed = pair_list_.built();
+    from_origin_.resize(n);
+    for (int i = 0; i < n_; ++i) {
+      body_[i].a = x_[i];
+      u_[i] = v_[i];
+      w_[i] = Vec<D>::Zero();
+      s_[i] = Vec<D>::Zero();
+      from_origin_[i] = listed ? minimum_image<D>(x_[i] - pair_list_.origins()[i], box_, inv_box_) : Vec<D>::Zero();
+      reach_[i] = from_origin_[i].squaredNorm();
+    }
+    static_assert(sizeof(Vec<D>) == D * sizeof(double), "kick_buffer_ is read as N * D doubles");
+    for (int k = 0; k < kicks; ++k) {
+      stream_state_[k] = kick_stream_.state();
+      kick_stream_.fill_normal(kick_buffer_.data()->data(), n * D, amplitude_);
+      Vec<D> mean = Vec<D>::Zero();
+      if (cfg_.subtract_mean_kick) {
+        for (const auto& dv : kick_buffer_) mean += dv;
+        mean /= n_;
+      }
+      const double length = vt_[k + 1] - vt_[k], t1 = vt_[k + 1];
+      const Vec<D>* const wk = w_.data() + k * n;
+      const Vec<D>* const sk = s_.data() + k * n;
+      Vec<D>* const wnext = w_.data() + (k + 1) * n;
+      Vec<D>* const snext = s_.data() + (k + 1) * n;
+      double energy = 0.0;
+      Vec<D> momentum = Vec<D>::Zero();
+      for (int i = 0; i < n_; ++i) {
+        const Vec<D> dv = kick_buffer_[i] - mean;
+        energy += (u_[i] + wk[i]).dot(dv) + 0.5 * dv.squaredNorm();
+        momentum += dv;
+        wnext[i] = wk[i] + dv;
+        snext[i] = sk[i] + wk[i] * length;
+        const Vec<D> own = u_[i] * t1 + snext[i];
+        own_reach_[i] = std::max(own_reach_[i], own.squaredNorm());
+        reach_[i] = std::max(reach_[i], (from_origin_[i] + own).squaredNorm());
+      }
+      kick_energy_[k] = energy;
+      kick_momentum_[k] = momentum;
+    }
+    stream_state_[kicks] = kick_stream_.state();
+    double reach = 0.0, own = 0.0;
+    for (int i = 0; i < n_; ++i) reach = std::max(reach, reach_[i]), own = std::max(own, own_reach_[i]);
+    reach = std::sqrt(reach), own = std::sqrt(own);
+    if (listed && reach <= 0.5 * pair_list_.skin()) return true;
+    // A new list from the positions now, with a skin of three times the longest excursion, so
+    // that a collision rarely sends a particle beyond it.
+    const double skin = std::max(base_skin_, 3.0 * own);
+    if (2.0 * own > max_skin_) return false;
+    pair_list_.set_skin(std::min(skin, max_skin_));
+    pair_list_.build(x_, box_);
+    build_neighbours();
+    return true;
+  }
+
+  // D_i(B) for every dyadic block, bottom up: the distance from the parent's chord is at most
+  // the distance from a child's chord plus the distance between the two chords, whose largest
+  // value is at the middle vertex.
+  void build_deviation_bounds() {
+    const std::size_t n = static_cast<std::size_t>(n_);
+    dev_.resize(kicks_in_window_ > 1 ? (kicks_in_window_ - 1) * n : 0);
+    for (int l = 1; l <= levels_; ++l) {
+      const int blocks = kicks_in_window_ >> l, span = 1 << l;
+      for (int b = 0; b < blocks; ++b) {
+        const int va = b * span, vb = va + span, vc = va + span / 2;
+        const double f = (vt_[vc] - vt_[va]) / (vt_[vb] - vt_[va]);
+        const Vec<D>* const sa = s_.data() + va * n;
+        const Vec<D>* const sb = s_.data() + vb * n;
+        const Vec<D>* const sc = s_.data() + vc * n;
+        double* const out = dev_.data() + dev_row(l, b);
+        const double* const left = l > 1 ? dev_.data() + dev_row(l - 1, 2 * b) : nullptr;
+        const double* const right = l > 1 ? dev_.data() + dev_row(l - 1, 2 * b + 1) : nullptr;
+        for (int i = 0; i < n_; ++i) {
+          const double mid = (sc[i] - sa[i] - f * (sb[i] - sa[i])).norm();
+          const double below = l > 1 ? std::max(left[i], right[i]) : 0.0;
+          out[i] = below + mid;
+        }
+      }
+    }
+  }
+  std::size_t row(int k, int i) const { return static_cast<std::size_t>(k) * n_ + i; }
+  // The first element of block b's row at level l >= 1.
+  std::size_t dev_row(int l, int b) const {
+    std::size_t offset = 0;
+    for (int k = 1; k < l; ++k) offset += kicks_in_window_ >> k;
+    return (offset + b) * static_cast<std::size_t>(n_);
+  }
+
+  // Per-particle neighbour lists (compressed rows) from the pair list.
+  void build_neighbours() {
+    first_.assign(n_ + 1, 0);
+    for (const auto& [i, j] : pair_list_.pairs()) ++first_[i + 1], ++first_[j + 1];
+    for (int i = 0; i < n_; ++i) first_[i + 1] += first_[i];
+    neighbour_.resize(first_[n_]);
+    fill_.assign(first_.begin(), first_.end() - 1);
+    for (const auto& [i, j] : pair_list_.pairs()) neighbour_[fill_[i]++] = j, neighbour_[fill_[j]++] = i;
+  }
+
+  // Every listed pair from the window start: the whole-window chord test, refined where it fails.
+  void sweep() {
+    for (const auto& [first, second] : pair_list_.pairs()) {
+      const int i = std::min(first, second), j = std::max(first, second);  // (see earliest_contact)
+      const Body& p = body_[i];
+      const Body& q = body_[j];
+      const Vec<D> d = p.a - q.a;
+      const Vec<D> r0 = minimum_image<D>(d, box_, inv_box_);
+      const double reach = 1.0 + p.root_dev + q.root_dev + kMargin;
+      if (!chord_may_touch(r0, p.chord_velocity - q.chord_velocity, end_time_, reach)) continue;
+      const double t = search(Pair{i, j, r0, u_[i] - u_[j], 0.0}, levels_, 0);
+      if (t < end_time_) {
+        offer_collision(i, j, t);
+        offer_collision(j, i, t);
+      }
+    }
+  }
+
+  // Whether |r + w s| < reach for some s in [0, span] (a chord and its contact distance).
+  static bool chord_may_touch(const Vec<D>& r, const Vec<D>& w, double span, double reach) {
+    const double gap = r.squaredNorm() - reach * reach, b = r.dot(w);
+    // |r + w s|^2 >= |r|^2 + 2 b s: most pairs fail this cheap test (one branch, as in Engine).
+    if (!(static_cast<int>(gap <= 0.0) | (static_cast<int>(b < 0.0) & static_cast<int>(gap <= -2.0 * b * span))))
+      return false;
+    if (gap <= 0.0) return true;
+    const double s = std::min(-b / w.squaredNorm(), span);
+    return (r + w * s).squaredNorm() < reach * reach;
+  }
+
+  // A pair's relative path from time lo on: r(t) = da + du t + S_i(t) - S_j(t) (da with the
+  // pair's nearest image at lo).
+  struct Pair {
+    int i, j;
+    Vec<D> da, du;
+    double lo;
+  };
+  Vec<D> relative_at_vertex(const Pair& p, int k) const {
+    return p.da + p.du * vt_[k] + (s_[row(k, p.i)] - s_[row(k, p.j)]);
+  }
+  // The earliest contact in block b of level l (whose chord test has passed), or kNever.
+  double search(const Pair& p, int l, int b) const {
+    if (l == 0) {
+      const int k = b;
+      const double start = std::max(vt_[k], p.lo);
+      const Vec<D> wi = w_[row(k, p.i)], wj = w_[row(k, p.j)];
+      const Vec<D> dr = p.da + p.du * start + (s_[row(k, p.i)] - s_[row(k, p.j)]) + (wi - wj) * (start - vt_[k]);
+      const Vec<D> dv = p.du + (wi - wj);
+      const double horizon = vt_[k + 1] - start;
+      const double t = approaching_contact(dr, dv, horizon);
+      return t < horizon ? start + t : kNever;
+    }
+    for (int c = 2 * b; c <= 2 * b + 1; ++c) {
+      const int span = 1 << (l - 1), va = c * span, vb = va + span;
+      if (vt_[vb] <= p.lo) continue;
+      const Vec<D> ra = relative_at_vertex(p, va), rb = relative_at_vertex(p, vb);
+      const Vec<D> w = (rb - ra) / (vt_[vb] - vt_[va]);
+      const double start = std::max(vt_[va], p.lo);
+      double reach = 1.0 + kMargin;
+      if (l > 1) reach += dev_[dev_row(l - 1, c) + p.i] + dev_[dev_row(l - 1, c) + p.j];
+      if (!chord_may_touch(ra + w * (start - vt_[va]), w, vt_[vb] - start, reach)) continue;
+      const double t = search(p, l - 1, c);
+      if (t < kNever) return t;
+    }
+    return kNever;
+  }
+
+  // Contact time for a separation dr, or kNever if not before `horizon` (as Engine's).
+  static double approaching_contact(const Vec<D>& dr, const Vec<D>& dv, double horizon) {
+    const double b = dr.dot(dv);
+    const double gap = dr.squaredNorm() - 1.0;
+    if (!(static_cast<int>(b < 0.0) & static_cast<int>(gap <= -2.0 * b * horizon))) return kNever;
+    return contact_time<D>(dr, dv, 1.0);
+  }
+
+  // Particle i's path at time t of segment k (the current one).
+  Vec<D> s_at(int i, int k, double t) const { return s_[row(k, i)] + w_[row(k, i)] * (t - vt_[k]); }
+  Vec<D> position_at(int i, int k, double t) const { return body_[i].a + u_[i] * t + s_at(i, k, t); }
+
+  // The earliest contact of i and j after lo, or kNever. Always computed from the lower index,
+  // so that both particles of a pair get the same time to the last bit (ties between them then
+  // go to the lower index, as in the explicit engine).
+  double earliest_contact(int first, int second, double lo) const {
+    const int i = std::min(first, second), j = std::max(first, second);
+    const Body& p = body_[i];
+    const Body& q = body_[j];
+    const Vec<D> du = u_[i] - u_[j];
+    // The image: the nearest one at lo (the pair stays within L/4 of it over the window).
+    const int k = segment_of(lo);
+    const Vec<D> now = (p.a - q.a) + du * lo + (s_at(i, k, lo) - s_at(j, k, lo));
+    const Vec<D> da = (p.a - q.a) - image_shift<D>(now, box_, inv_box_);
+    const double reach = 1.0 + p.root_dev + q.root_dev + kMargin;
+    const Vec<D> w = p.chord_velocity - q.chord_velocity;
+    if (!chord_may_touch(da + w * lo, w, end_time_ - lo, reach)) return kNever;
+    return search(Pair{i, j, da, du, lo}, levels_, 0);
+  }
+  // The segment that holds time t: the current one, or (for a skipped partner) a later start.
+  int segment_of(double t) const {
+    int k = seg_;
+    while (k + 1 < kicks_in_window_ && vt_[k + 1] <= t) ++k;
+    return k;
+  }
+
+  void offer_collision(int i, int j, double t) {
+    // Ties go to the lower partner index, so the choice never depends on the scan order.
+    Body& b = body_[i];
+    if (t < b.coll_time || (t == b.coll_time && j < b.partner)) {
+      b.coll_time = t;
+      b.partner = j;
+      b.partner_count = counts_[j];
+    }
+  }
+
+  // Re-predicts i's next collision with every neighbour j, from the later of the current
+  // segment's start and the two particles' last collisions: a function of the pair's state and
+  // the segment alone, never of when or why the prediction is made (as in the explicit engine,
+  // which predicts from every window start), so both particles of a pair get the same time to
+  // the last bit. `skip` (the partner i has just left) only from `skip_from` on, the next kick.
+  // A contact after the next kick is
+  // offered to the partner too, as the explicit engine's sweep at that kick offers it to both:
+  // then the pair's order in the record (and a collapse guard's draw) is the same in both
+  // engines, which the trajectory comparison relies on.
+  void predict(int i, int skip, double skip_from) {
+    Body& b = body_[i];
+    b.coll_time = kNever;
+    b.partner = -1;
+    const double next_kick = vt_[seg_ + 1];
+    const double from = std::max(vt_[seg_], clock_[i]);
+    for (int e = first_[i]; e < first_[i + 1]; ++e) {
+      const int j = neighbour_[e];
+      const double t = earliest_contact(i, j, j == skip ? skip_from : std::max(from, clock_[j]));
+      if (!(t < end_time_)) continue;
+      offer_collision(i, j, t);
+      if (t >= next_kick && (t < body_[j].coll_time || (t == body_[j].coll_time && i < body_[j].partner))) {
+        offer_collision(j, i, t);
+        queue_.update(j, body_[j].coll_time, end_time_);
+      }
+    }
+    queue_.update(i, b.coll_time, end_time_);
+  }
+
+  void collide(int i, int j, double t) {
+    const int k = seg_;
+    const Vec<D> xi = position_at(i, k, t), xj = position_at(j, k, t);
+    const Vec<D> dr = minimum_image<D>(xi - xj, box_, inv_box_);
+    const double distance = dr.norm();
+    assert(distance > 1.0 - 1e-10 && "overlap beyond 1e-10 sigma at a collision");
+    const Vec<D> normal = dr / distance;
+    Vec<D> vi = u_[i] + w_[row(k, i)];
+    Vec<D> vj = u_[j] + w_[row(k, j)];
+    CollisionRecord<D> rec;
+    rec.index = collisions_;
+    rec.time = elapsed_ + t;
+    rec.i = i;
+    rec.j = j;
+    rec.distance = distance;
+    rec.normal = normal;
+    rec.vi_before = vi;
+    rec.vj_before = vj;
+    rec.restitution = policy_ ? policy_->restitution(rec) : cfg_.alpha;
+    rec.impulse = apply_restitution<D>(vi, vj, normal, rec.restitution);
+    if (policy_) {
+      policy_->after_collision(rec, vi, vj);
+      rec.impulse = normal.dot(vi - rec.vi_before);
+    }
+    rec.vi_after = vi;
+    rec.vj_after = vj;
+    change_velocity(i, vi - rec.vi_before, t, k);
+    change_velocity(j, vj - rec.vj_before, t, k);
+    ++counts_[i];
+    ++counts_[j];
+    ++collisions_;
+    watchdog(i, j, t);
+    for (auto* o : observers_) o->on_collision(rec);
+    // As in Engine: a separating (or sliding) pair is not tested again until the next kick.
+    const Vec<D> g = vi - vj;
+    const bool separating = g.dot(normal) >= -1e-10 * g.norm();
+    const double next_kick = vt_[k + 1];
+    clock_[i] = clock_[j] = t;
+    predict(i, separating ? j : -1, next_kick);
+    predict(j, separating ? i : -1, next_kick);
+  }
+
+  // A collision at t (segment k) changes i's velocity by du: the path keeps x(t) (a -= du t),
+  // the chord velocity follows, the later kicks' energy records gain du . dv_k, and the window
+  // ends here if i would now leave the pair list's reach.
+  void change_velocity(int i, const Vec<D>& du, double t, int k) {
+    Body& b = body_[i];
+    u_[i] += du;
+    b.a -= du * t;
+    b.chord_velocity += du;
+    for (int q = k; q < kicks_in_window_; ++q) kick_energy_[q] += du.dot(w_[row(q + 1, i)] - w_[row(q, i)]);
+    const Vec<D>& origin = pair_list_.origins()[i];
+    const double half_skin2 = 0.25 * pair_list_.skin() * pair_list_.skin();
+    for (int q = k + 1; q <= kicks_in_window_; ++q) {
+      const Vec<D> x = b.a + u_[i] * vt_[q] + s_[row(q, i)];
+      if (minimum_image<D>(x - origin, box_, inv_box_).squaredNorm() > half_skin2) {
+        left_reach_ = true;
+        return;
+      }
+    }
+  }
+
+  void emit_kick(int k) {
+    const KickRecord<D> rec{elapsed_ + vt_[k + 1], kick_energy_[k], kick_momentum_[k]};
+    ++kicks_;
+    for (auto* o : observers_) o->on_kick(rec);
+  }
+
+  // The window ends at `end`, after seg_ kicks: every particle moves there and is wrapped into
+  // the box; a window that ends before its last kick rewinds the kick stream to the first kick
+  // not applied.
+  void end_window(double end) {
+    const int k = seg_;
+    for (int i = 0; i < n_; ++i) {
+      Vec<D> x = k == kicks_in_window_ ? Vec<D>(body_[i].a + u_[i] * end + s_[row(k, i)]) : position_at(i, k, end);
+      for (int d = 0; d < D; ++d) {
+        if (x[d] >= 0.0 && x[d] < box_) [[likely]] continue;
+        x[d] -= std::floor(x[d] * inv_box_) * box_;
+        if (x[d] >= box_) x[d] -= box_;  // round-off can leave x == L
+      }
+      x_[i] = x;
+      v_[i] = u_[i] + w_[row(k, i)];
+    }
+    if (k < kicks_in_window_) {
+      kick_stream_.restore(stream_state_[k]);
+      time_to_kick_ = vt_[k + 1] - end;
+      ++early_ends_;
+    } else {
+      time_to_kick_ = dt_;
+    }
+    time_to_sample_ -= end;
+    advance_clock(end);
+  }
+
+  // A static sample at time t of the current segment, from the paths.
+  [[gnu::noinline]] void sample_inside(double t) {
+    const auto n = static_cast<std::size_t>(n_);
+    pos_view_.resize(n);
+    vel_view_.resize(n);
+    const int k = seg_;
+    for (int i = 0; i < n_; ++i) {
+      Vec<D> x = position_at(i, k, t);
+      for (int d = 0; d < D; ++d) {
+        if (x[d] >= 0.0 && x[d] < box_) [[likely]] continue;
+        x[d] -= std::floor(x[d] * inv_box_) * box_;
+        if (x[d] >= box_) x[d] -= box_;
+      }
+      pos_view_[i] = x;
+      vel_view_[i] = u_[i] + w_[row(k, i)];
+    }
+    const StateView<D> view{elapsed_ + t, box_, pos_view_, vel_view_};
+    for (auto* o : observers_) o->on_sample(view);
+  }
+
+  // Kahan summation keeps the global clock exact to round-off over 1e9 windows.
+  void advance_clock(double dt) {
+    const double y = dt - clock_error_;
+    const double t = elapsed_ + y;
+    clock_error_ = (t - elapsed_) - y;
+    elapsed_ = t;
+  }
+
+  // Turns an endless burst of collisions in a vanishing time (inelastic collapse) into an error
+  // (the same rule and message as Engine's).
+  void watchdog(int i, int j, double t) {
+    const double now = elapsed_ + t;
+    if (now - burst_start_time_ > cfg_.collapse_time_span) {
+      burst_start_time_ = now;
+      burst_count_ = 0;
+      burst_particles_.clear();
+      return;
+    }
+    ++burst_count_;
+    if (burst_particles_.size() < 64) {
+      for (int p : {i, j})
+        if (std::find(burst_particles_.begin(), burst_particles_.end(), p) == burst_particles_.end())
+          burst_particles_.push_back(p);
+    }
+    if (burst_count_ >= cfg_.collapse_burst_limit) {
+      std::ostringstream msg;
+      std::sort(burst_particles_.begin(), burst_particles_.end());
+      msg << "inelastic collapse (" << cfg_.label << "): " << burst_count_ << " collisions within "
+          << cfg_.collapse_time_span << " time units at t = " << now << ", among particles";
+      for (int p : burst_particles_) msg << ' ' << p;
+      msg << ". Use a collapse guard (--collapse-guard) or a larger alpha.";
+      throw InelasticCollapse(msg.str());
+    }
+  }
+
+  EngineConfig cfg_;
+  CollisionPolicy<D>* policy_;
+  int n_;
+  double box_, inv_box_;
+  int block_kicks_;
+  double dt_ = 0.0, amplitude_ = 0.0;
+  double base_skin_ = 0.5, max_skin_ = 0.0;
+  // Between windows: the state.
+  std::vector<Vec<D>> x_, v_;
+  // In a window: the paths, the kicks' rows and records.
+  std::vector<Body> body_;
+  std::vector<Vec<D>> u_;
+  std::vector<double> clock_;  // time of the particle's last collision in the window (0: none)
+  std::vector<Vec<D>> w_, s_;
+  std::vector<double> dev_;
+  std::vector<double> vt_;
+  std::vector<double> kick_energy_;
+  std::vector<Vec<D>> kick_momentum_;
+  std::vector<RandomStream::State> stream_state_;  // before kick k of the window
+  std::vector<Vec<D>> kick_buffer_, from_origin_;
+  std::vector<double> reach_, own_reach_;  // squared: from the list's origin, from the window start
+  int kicks_in_window_ = 0, levels_ = 0, seg_ = 0;
+  double end_time_ = 0.0;
+  bool left_reach_ = false;
+  std::vector<std::uint32_t> counts_;  // collisions per particle, for lazy invalidation
+  CalendarQueue queue_;
+  PairList<D> pair_list_;
+  std::vector<int> first_, neighbour_, fill_;
+  mutable std::vector<Vec<D>> pos_view_, vel_view_;
+  std::vector<Observer<D>*> observers_;
+  double time_to_kick_ = kNever, time_to_sample_ = kNever;
+  double elapsed_ = 0.0, clock_error_ = 0.0;
+  std::uint64_t collisions_ = 0, kicks_ = 0, windows_ = 0, early_ends_ = 0;
+  double burst_start_time_ = -1.0;
+  int burst_count_ = 0;
+  std::vector<int> burst_particles_;
+  RandomStream kick_stream_;
+};
+
+}  // namespace kickgas

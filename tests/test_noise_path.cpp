@@ -1,0 +1,292 @@
+// The noise-path engine (noise_path_engine.hpp) against the explicit engine (engine.hpp): the
+// same collisions from the same seed until round-off separates them, the same kick and sample
+// records, exact snapshot continuation, and the same statistics (NoisePathPhysics.*, physics
+// label; FastNoisePath.* in CI).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <vector>
+
+#include "kickgas/collapse_guards.hpp"
+#include "kickgas/params.hpp"
+#include "kickgas/setup.hpp"
+#include "physics_support.hpp"
+
+using namespace kickgas;
+
+namespace {
+
+template <int D>
+class Recorder : public Observer<D> {
+ public:
+  std::string name() const override { return "recorder"; }
+  void on_collision(const CollisionRecord<D>& c) override { records.push_back(c); }
+  void on_kick(const KickRecord<D>& k) override { kicks.push_back(k); }
+  void on_sample(const StateView<D>& s) override {
+    sample_times.push_back(s.time);
+    double e = 0.0;
+    for (const auto& v : s.velocities) e += 0.5 * v.squaredNorm();
+    sample_energy.push_back(e);
+  }
+  void merge(const Observer<D>&) override {}
+  void report(Report&) const override {}
+  void save_state(ByteWriter&) const override {}
+  void load_state(ByteReader&) override {}
+  std::unique_ptr<Observer<D>> clone_empty() const override { return std::make_unique<Recorder>(); }
+  std::vector<CollisionRecord<D>> records;
+  std::vector<KickRecord<D>> kicks;
+  std::vector<double> sample_times, sample_energy;
+};
+
+ModelParams model(int dim, int N, double phi, double alpha, double K) {
+  ModelParams m;
+  m.dim = dim;
+  m.N = N;
+  m.phi = phi;
+  m.alpha = alpha;
+  m.kicks_per_collision = K;
+  return m;
+}
+
+// Runs engine e until it has `collisions` collisions (windows end exactly there).
+template <class E>
+void run_to(E& e, std::uint64_t collisions) {
+  while (e.collisions() < collisions) e.advance_window(collisions);
+}
+
+struct Trajectories {
+  int agreeing = 0;  // leading collisions with the same pair at the same time (1e-9)
+};
+
+// Both engines from the same initial state and seed; the leading collisions that agree.
+template <int D>
+int agreeing_collisions(const ModelParams& m, int collisions, const GuardParams& guard = {}) {
+  RunControl control;
+  const StreamKey key{7, 0, 0};
+  auto guard_a = make_collapse_guard<D>(guard, m.alpha, m.N, key);
+  auto guard_b = make_collapse_guard<D>(guard, m.alpha, m.N, key);
+  Engine<D> ex = initial_engine<D>(m, control, key, guard_a.get());
+  NoisePathEngine<D> np = initial_engine<D, NoisePathEngine<D>>(m, control, key, guard_b.get());
+  Recorder<D> ra, rb;
+  ex.add_observer(&ra);
+  np.add_observer(&rb);
+  run_to(ex, collisions);
+  run_to(np, collisions);
+  int k = 0;
+  for (; k < collisions; ++k) {
+    const auto& a = ra.records[k];
+    const auto& b = rb.records[k];
+    const bool same_pair = std::min(a.i, a.j) == std::min(b.i, b.j) && std::max(a.i, a.j) == std::max(b.i, b.j);
+    if (!same_pair || std::abs(a.time - b.time) > 1e-9 * std::max(1.0, a.time)) break;
+    // The records' velocities are the full ones (u + W): the same to round-off.
+    const double vi = (a.i == b.i ? (a.vi_after - b.vi_after) : (a.vi_after - b.vj_after)).norm();
+    if (vi > 1e-7) break;
+  }
+  std::printf("  d=%d alpha=%.2f phi=%.2f K=%g: %d of %d leading collisions agree (last at t = %.6f)\n", D, m.alpha,
+              m.phi, m.kicks_per_collision, k, collisions, k > 0 ? ra.records[k - 1].time : 0.0);
+  if (k < collisions) {
+    double worst = 0.0;
+    for (int q = 0; q < k; ++q) worst = std::max(worst, std::abs(ra.records[q].time - rb.records[q].time));
+    std::printf("    largest time difference before: %.3g; then explicit (%d,%d) t=%.12f gn=%.3g, noise-path (%d,%d) t=%.12f gn=%.3g\n",
+                worst, ra.records[k].i, ra.records[k].j, ra.records[k].time, ra.records[k].normal_relative_velocity(),
+                rb.records[k].i, rb.records[k].j, rb.records[k].time, rb.records[k].normal_relative_velocity());
+  }
+  return k;
+}
+
+}  // namespace
+
+// The same collisions (pairs, times to 1e-9, velocities to 1e-7) as the explicit engine, for
+// as long as round-off lets chaotic trajectories agree: at least the first 300 here.
+TEST(NoisePathLong, Divergence) {
+  agreeing_collisions<2>(model(2, 400, 0.2, 0.5, 100.0), 20000);
+  agreeing_collisions<2>(model(2, 400, 0.2, 0.9, 1000.0), 20000);
+  agreeing_collisions<3>(model(3, 500, 0.2, 0.0, 1000.0), 400, GuardParams{.kind = GuardKind::Rotation});
+}
+TEST(FastNoisePath, SameCollisionsAsExplicit2D) {
+  EXPECT_GE(agreeing_collisions<2>(model(2, 400, 0.2, 0.9, 1000.0), 400), 300);
+  EXPECT_GE(agreeing_collisions<2>(model(2, 400, 0.05, 0.9, 100.0), 400), 300);
+  EXPECT_GE(agreeing_collisions<2>(model(2, 400, 0.2, 0.9, 10.0), 400), 300);
+}
+TEST(FastNoisePath, SameCollisionsAsExplicit3D) {
+  EXPECT_GE(agreeing_collisions<3>(model(3, 500, 0.2, 0.9, 1000.0), 400), 300);
+  EXPECT_GE(agreeing_collisions<3>(model(3, 500, 0.1, 0.9, 100.0), 400), 300);
+}
+TEST(FastNoisePath, SameCollisionsAsExplicitAtAlphaZeroWithGuard) {
+  GuardParams guard;
+  guard.kind = GuardKind::Rotation;
+  EXPECT_GE(agreeing_collisions<2>(model(2, 400, 0.2, 0.0, 1000.0), 400, guard), 300);
+  EXPECT_GE(agreeing_collisions<3>(model(3, 500, 0.2, 0.0, 1000.0), 400, guard), 300);
+}
+
+// A snapshot taken between windows (here after a batch end that cut a window short) continues
+// bit-identically in a fresh engine: the same collision records, kick records and samples.
+template <int D>
+void check_snapshot_continuation(const ModelParams& m) {
+  RunControl control;
+  const StreamKey key{3, 0, 0};
+  NoisePathEngine<D> a = initial_engine<D, NoisePathEngine<D>>(m, control, key);
+  run_to(a, 1237);  // (an odd count: the window ends at a collision, before its last kick)
+  const auto snap = a.snapshot();
+  Recorder<D> ra, rb;
+  a.add_observer(&ra);
+  run_to(a, 3001);
+  run_to(a, 5000);
+  NoisePathEngine<D> b = initial_engine<D, NoisePathEngine<D>>(m, control, key);  // (restore keeps the key)
+  b.restore(snap);
+  b.add_observer(&rb);
+  run_to(b, 3001);
+  run_to(b, 5000);
+  ASSERT_EQ(ra.records.size(), rb.records.size());
+  for (std::size_t k = 0; k < ra.records.size(); ++k) {
+    ASSERT_EQ(ra.records[k].time, rb.records[k].time) << k;
+    ASSERT_EQ(ra.records[k].i, rb.records[k].i) << k;
+    ASSERT_EQ(ra.records[k].j, rb.records[k].j) << k;
+    ASSERT_EQ(ra.records[k].vi_after, rb.records[k].vi_after) << k;
+  }
+  ASSERT_EQ(ra.kicks.size(), rb.kicks.size());
+  for (std::size_t k = 0; k < ra.kicks.size(); ++k) {
+    ASSERT_EQ(ra.kicks[k].time, rb.kicks[k].time) << k;
+    ASSERT_EQ(ra.kicks[k].energy_change, rb.kicks[k].energy_change) << k;
+  }
+  EXPECT_EQ(ra.sample_times, rb.sample_times);
+  EXPECT_EQ(ra.sample_energy, rb.sample_energy);
+  for (int i = 0; i < m.N; ++i) {
+    ASSERT_EQ(a.positions()[i], b.positions()[i]) << i;
+    ASSERT_EQ(a.velocities()[i], b.velocities()[i]) << i;
+  }
+  EXPECT_EQ(a.kicks(), b.kicks());
+  EXPECT_EQ(a.time(), b.time());
+}
+TEST(FastNoisePath, SnapshotContinuesBitIdentically) {
+  check_snapshot_continuation<2>(model(2, 400, 0.2, 0.9, 1000.0));
+  check_snapshot_continuation<2>(model(2, 400, 0.05, 0.5, 100.0));
+  check_snapshot_continuation<3>(model(3, 500, 0.2, 0.9, 1000.0));
+}
+
+// The records an observer sees: kicks every dt in time order with the collisions, kick energy
+// changes summing to the change of the kinetic energy plus the collisional loss, samples midway
+// between kicks at the explicit engine's times, every contact at distance 1.
+TEST(FastNoisePath, RecordsInTimeOrderAndEnergyBalance) {
+  const ModelParams m = model(2, 400, 0.2, 0.5, 200.0);
+  RunControl control;
+  const StreamKey key{5, 0, 0};
+  NoisePathEngine<2> np = initial_engine<2, NoisePathEngine<2>>(m, control, key);
+  Engine<2> ex = initial_engine<2>(m, control, key);
+  // Events in the order observers get them: collision times, kick times and sample times.
+  struct Order : Recorder<2> {
+    std::vector<double> times;
+    void on_collision(const CollisionRecord<2>& c) override { Recorder<2>::on_collision(c), times.push_back(c.time); }
+    void on_kick(const KickRecord<2>& k) override { Recorder<2>::on_kick(k), times.push_back(k.time); }
+    void on_sample(const StateView<2>& s) override { Recorder<2>::on_sample(s), times.push_back(s.time); }
+  } r, rx;
+  np.add_observer(&r);
+  ex.add_observer(&rx);
+  auto kinetic = [](std::span<const Vec<2>> v) {
+    double e = 0.0;
+    for (const auto& x : v) e += 0.5 * x.squaredNorm();
+    return e;
+  };
+  const double e0 = kinetic(np.velocities());
+  run_to(np, 4000);
+  run_to(ex, 4000);
+  EXPECT_TRUE(std::is_sorted(r.times.begin(), r.times.end()));
+  const double dt = derive_units(m).kick_interval;
+  for (std::size_t k = 0; k < r.kicks.size(); ++k) {
+    const double expected = static_cast<double>(k + 1) * dt;
+    ASSERT_NEAR(r.kicks[k].time, expected, 1e-9 * expected) << k;
+  }
+  double injected = 0.0, lost = 0.0;
+  for (const auto& k : r.kicks) injected += k.energy_change;
+  for (const auto& c : r.records) {
+    lost += c.energy_loss();
+    ASSERT_NEAR(c.distance, 1.0, 1e-10);
+    ASSERT_LT(c.normal_relative_velocity(), 0.0);
+  }
+  EXPECT_NEAR(kinetic(np.velocities()) - e0, injected - lost, 1e-9 * (injected + lost));
+  // The samples fall where the explicit engine's do (the same times, to round-off).
+  const std::size_t samples = std::min(r.sample_times.size(), rx.sample_times.size());
+  ASSERT_GT(samples, 2u);
+  for (std::size_t k = 0; k < samples; ++k) EXPECT_NEAR(r.sample_times[k], rx.sample_times[k], 1e-9) << k;
+}
+
+// The noise-path engine refuses what it cannot run.
+TEST(FastNoisePath, NeedsSynchronousKicks) {
+  ModelParams m = model(2, 400, 0.2, 0.9, 100.0);
+  m.kick_scheme = KickScheme::Poisson;
+  EXPECT_THROW((initial_engine<2, NoisePathEngine<2>>(m, RunControl{}, StreamKey{})), std::invalid_argument);
+  EXPECT_THROW((initial_engine<2, NoisePathEngine<2>>(model(2, 400, 0.2, 1.0, 100.0), RunControl{}, StreamKey{})),
+               std::invalid_argument);
+}
+
+// ---- Statistics: the same observables as the explicit engine -------------------------------
+
+namespace {
+
+using physics_test::Measured;
+
+Measured measure_with(EngineKind engine, const ModelParams& m, double production, std::uint64_t seed) {
+  RunControl c;
+  c.equilibration = 30.0;
+  c.production = production;
+  c.batches = 20;
+  c.engine = engine;
+  c.observables = {"recollisions", "moments"};
+  if (m.alpha < 0.1) c.guard.kind = GuardKind::Rotation;  // (alpha = 0 collapses without one)
+  PointResult p;
+  p.model = m;
+  p.units = derive_units(m);
+  p.replicas.push_back({0, 0, run_replica(m, c, StreamKey{seed, 0, 0})});
+  EXPECT_FALSE(p.replicas[0].outcome.failed) << p.replicas[0].outcome.error;
+  merge_replicas(p);
+  return {p.merged, point_estimates(p)};
+}
+
+// Every batch series of both engines (apart from the wall-clock ones) agrees within n_se
+// combined standard errors (independent runs: different seeds).
+void expect_same_statistics(const ModelParams& m, double production, double n_se) {
+  const Measured ex = measure_with(EngineKind::Explicit, m, production, 11);
+  const Measured np = measure_with(EngineKind::NoisePath, m, production, 12);
+  std::printf("  alpha=%.2f phi=%.2f K=%g d=%d N=%d\n", m.alpha, m.phi, m.kicks_per_collision, m.dim, m.N);
+  int compared = 0;
+  for (const auto& [name, e] : ex.est) {
+    if (name == "collisions_per_second" || name == "ns_per_particle_kick") continue;
+    const auto it = np.est.find(name);
+    ASSERT_TRUE(it != np.est.end()) << name;
+    const Estimate& n = it->second;
+    if (!std::isfinite(e.stderr_of_mean) || !std::isfinite(n.stderr_of_mean)) continue;
+    const double se = std::hypot(e.stderr_of_mean, n.stderr_of_mean);
+    if (se == 0.0) {
+      EXPECT_EQ(e.mean, n.mean) << name;
+      continue;
+    }
+    std::printf("    %-26s explicit %11.6f  noise-path %11.6f  (%+.1f SE)\n", name.c_str(), e.mean, n.mean,
+                (n.mean - e.mean) / se);
+    EXPECT_LE(std::abs(n.mean - e.mean), n_se * se) << name;
+    // The error bar must be small enough for the comparison to mean something.
+    EXPECT_LT(se, 0.05 * std::max(1.0, std::abs(e.mean))) << name;
+    ++compared;
+  }
+  EXPECT_GT(compared, 5);
+}
+
+}  // namespace
+
+// CI: one point, 3 combined SE.
+TEST(FastNoisePath, SameStatisticsAsExplicit) {
+  expect_same_statistics(model(2, 400, 0.2, 0.5, 100.0), 150.0, 3.0);
+}
+
+// The grid alpha in {0, 0.5, 0.9}, phi in {0.05, 0.2}, K in {100, 1000}: 3 combined SE
+// (alpha = 0 with the rotation guard at its defaults, which it needs against collapse).
+class NoisePathPhysics : public ::testing::TestWithParam<std::tuple<double, double, double>> {};
+TEST_P(NoisePathPhysics, SameStatisticsAsExplicit) {
+  const auto [alpha, phi, K] = GetParam();
+  expect_same_statistics(model(2, 1000, phi, alpha, K), 200.0, 3.0);
+}
+INSTANTIATE_TEST_SUITE_P(Grid, NoisePathPhysics,
+                         ::testing::Combine(::testing::Values(0.0, 0.5, 0.9), ::testing::Values(0.05, 0.2),
+                                            ::testing::Values(100.0, 1000.0)));
