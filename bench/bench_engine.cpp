@@ -1,5 +1,7 @@
 // Engine benchmark: collisions per second, ns per particle-kick and peak memory, one core.
 //
+// Times are wall clock and this thread's CPU time (on a loaded machine, compare the latter).
+//
 //   bench_engine [--N 5041] [--collisions-per-particle 200] [--cell-side 1.0] [--max-cells-per-particle 4]
 //                [--case NAME] [--sample-interval 1 (mean free times; 0: none)]
 //                [--pair-list-skin S (sigma; 0: off)] [--K K (overrides the driven cases' K)]
@@ -11,6 +13,7 @@
 #include <sys/resource.h>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -29,6 +32,13 @@ struct Case {
   double alpha, phi, K;
   int dim = 2;
 };
+
+// CPU time of this thread: on a loaded machine the wall time also counts the time others run.
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 double peak_rss_mib() {
   rusage u{};
@@ -65,16 +75,26 @@ void run_case(const Case& c, int N, double cpp, double cell_side, double max_cel
   const auto c0 = e.collisions();
   const auto k0 = e.kicks();
   const auto x0 = e.cell_crossings();
+  const auto w0 = e.windows();
+  [[maybe_unused]] std::uint64_t early0 = 0, b0 = 0;
+  if constexpr (!std::is_same_v<EngineT, Engine<D>>) early0 = e.early_ends(), b0 = e.pair_list_builds();
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = thread_cpu_seconds();
   while (e.collisions() < c0 + static_cast<std::uint64_t>(cpp * N)) e.advance_window();
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double cpu = thread_cpu_seconds() - cpu0;
   const double coll = static_cast<double>(e.collisions() - c0);
   const double kicks = static_cast<double>(e.kicks() - k0);
-  std::printf("%-28s N=%-7d coll/s=%7.3f M  ns/particle-kick=%6.1f  crossings/coll=%5.2f  "
-              "engine=%6.1f B/particle  peak RSS=%7.1f MiB\n",
-              c.name, N, coll / s / 1e6, kicks > 0 ? 1e9 * s / (N * kicks) : 0.0,
-              static_cast<double>(e.cell_crossings() - x0) / coll, static_cast<double>(e.memory_bytes()) / N,
-              peak_rss_mib());
+  std::printf("%-28s N=%-7d coll/s=%7.3f M  ns/particle-kick=%6.1f  (CPU time: coll/s=%7.3f M  ns/particle-kick=%6.1f)  "
+              "crossings/coll=%5.2f  engine=%6.1f B/particle  peak RSS=%7.1f MiB\n",
+              c.name, N, coll / s / 1e6, kicks > 0 ? 1e9 * s / (N * kicks) : 0.0, coll / cpu / 1e6,
+              kicks > 0 ? 1e9 * cpu / (N * kicks) : 0.0, static_cast<double>(e.cell_crossings() - x0) / coll,
+              static_cast<double>(e.memory_bytes()) / N, peak_rss_mib());
+  if constexpr (!std::is_same_v<EngineT, Engine<D>>)
+    std::printf("%-28s   kicks/window=%.1f  windows ended early=%.3f  list builds/window=%.3f  skin=%.2f\n", "",
+                kicks / static_cast<double>(e.windows() - w0),
+                static_cast<double>(e.early_ends() - early0) / static_cast<double>(e.windows() - w0),
+                static_cast<double>(e.pair_list_builds() - b0) / static_cast<double>(e.windows() - w0), e.pair_list_skin());
   std::fflush(stdout);
 }
 

@@ -214,18 +214,17 @@ class NoisePathEngine {
   void begin_window() {
     int kicks = block_kicks_;
     while (true) {
-      if (draw_window(kicks)) break;
+      draw_kicks(kicks);
+      build_deviation_bounds();
+      if (fit_pair_list()) break;
       if (kicks == 1)
         throw std::runtime_error("noise-path engine (" + cfg_.label + "): one kick interval moves a particle more than L/8 = " +
                                  std::to_string(box_ / 8) + " sigma; use the explicit engine (--engine explicit)");
       kick_stream_.restore(stream_state_[0]);
       kicks /= 2;
     }
-    build_deviation_bounds();
     for (int i = 0; i < n_; ++i) {
       Body& b = body_[i];
-      b.chord_velocity = u_[i] + s_[row(kicks_in_window_, i)] / end_time_;
-      b.root_dev = levels_ > 0 ? dev_[dev_row(levels_, 0) + i] : 0.0;
       b.coll_time = kNever;
       b.partner = -1;
       clock_[i] = 0.0;
@@ -236,10 +235,8 @@ class NoisePathEngine {
     ++windows_;
   }
 
-  // Draws the window's kicks into w_ and s_, their energy and momentum records, and checks the
-  // excursions against the pair list (rebuilding it if needed). False if the excursions are
-  // too long for any list this box allows (the caller halves the window).
-  bool draw_window(int kicks) {
+  // Draws the window's kicks into the rows of w_ and s_, with their energy and momentum records.
+  void draw_kicks(int kicks) {
     kicks_in_window_ = kicks;
     levels_ = std::countr_zero(static_cast<unsigned>(kicks));
     const std::size_t n = static_cast<std::size_t>(n_);
@@ -253,57 +250,81 @@ class NoisePathEngine {
     kick_energy_.assign(kicks, 0.0);
     kick_momentum_.assign(kicks, Vec<D>::Zero());
     stream_state_.resize(kicks + 1);
-    reach_.assign(n, 0.0);
-    own_reach_.assign(n, 0.0);
-    const bool listed = pair_list_.built();
-    from_origin_.resize(n);
     for (int i = 0; i < n_; ++i) {
       body_[i].a = x_[i];
       u_[i] = v_[i];
       w_[i] = Vec<D>::Zero();
       s_[i] = Vec<D>::Zero();
-      from_origin_[i] = listed ? minimum_image<D>(x_[i] - pair_list_.origins()[i], box_, inv_box_) : Vec<D>::Zero();
-      reach_[i] = from_origin_[i].squaredNorm();
     }
-    static_assert(sizeof(Vec<D>) == D * sizeof(double), "kick_buffer_ is read as N * D doubles");
+    static_assert(sizeof(Vec<D>) == D * sizeof(double), "the rows are read as N * D doubles");
+    const double* const u = u_.data()->data();
+    const double* const kick = kick_buffer_.data()->data();
     for (int k = 0; k < kicks; ++k) {
       stream_state_[k] = kick_stream_.state();
       kick_stream_.fill_normal(kick_buffer_.data()->data(), n * D, amplitude_);
-      Vec<D> mean = Vec<D>::Zero();
-      if (cfg_.subtract_mean_kick) {
-        for (const auto& dv : kick_buffer_) mean += dv;
-        mean /= n_;
-      }
-      const double length = vt_[k + 1] - vt_[k], t1 = vt_[k + 1];
-      const Vec<D>* const wk = w_.data() + k * n;
-      const Vec<D>* const sk = s_.data() + k * n;
-      Vec<D>* const wnext = w_.data() + (k + 1) * n;
-      Vec<D>* const snext = s_.data() + (k + 1) * n;
-      double energy = 0.0;
-      Vec<D> momentum = Vec<D>::Zero();
-      for (int i = 0; i < n_; ++i) {
-        const Vec<D> dv = kick_buffer_[i] - mean;
-        energy += (u_[i] + wk[i]).dot(dv) + 0.5 * dv.squaredNorm();
-        momentum += dv;
-        wnext[i] = wk[i] + dv;
-        snext[i] = sk[i] + wk[i] * length;
-        const Vec<D> own = u_[i] * t1 + snext[i];
-        own_reach_[i] = std::max(own_reach_[i], own.squaredNorm());
-        reach_[i] = std::max(reach_[i], (from_origin_[i] + own).squaredNorm());
-      }
-      kick_energy_[k] = energy;
-      kick_momentum_[k] = momentum;
+      // Sums in two independent parts (even and odd particles), kept in registers: one chain of
+      // additions would set the loop's pace.
+      std::array<double, D> sum0{}, sum1{};
+      std::size_t i = 0;
+      for (; i + 1 < n; i += 2)
+        for (int d = 0; d < D; ++d) sum0[d] += kick[i * D + d], sum1[d] += kick[(i + 1) * D + d];
+      if (i < n)
+        for (int d = 0; d < D; ++d) sum0[d] += kick[i * D + d];
+      std::array<double, D> mean{};
+      if (cfg_.subtract_mean_kick)
+        for (int d = 0; d < D; ++d) mean[d] = (sum0[d] + sum1[d]) / n_;
+      const double length = vt_[k + 1] - vt_[k];
+      const double* const wk = w_.data()[k * n].data();
+      const double* const sk = s_.data()[k * n].data();
+      double* const wnext = w_.data()[(k + 1) * n].data();
+      double* const snext = s_.data()[(k + 1) * n].data();
+      std::array<double, D> energy0{}, energy1{}, momentum0{}, momentum1{};
+      const auto step = [&](std::size_t p, std::array<double, D>& energy, std::array<double, D>& momentum) {
+        for (int d = 0; d < D; ++d) {
+          const std::size_t q = p * D + d;
+          const double dv = kick[q] - mean[d];
+          energy[d] += (u[q] + wk[q]) * dv + 0.5 * dv * dv;
+          momentum[d] += dv;
+          wnext[q] = wk[q] + dv;
+          snext[q] = sk[q] + wk[q] * length;
+        }
+      };
+      for (i = 0; i + 1 < n; i += 2) step(i, energy0, momentum0), step(i + 1, energy1, momentum1);
+      if (i < n) step(i, energy0, momentum0);
+      double e = 0.0;
+      for (int d = 0; d < D; ++d) e += energy0[d] + energy1[d];
+      kick_energy_[k] = e;
+      for (int d = 0; d < D; ++d) kick_momentum_[k][d] = momentum0[d] + momentum1[d];
     }
     stream_state_[kicks] = kick_stream_.state();
+  }
+
+  // Sets each particle's chord over the window and checks the excursions against the pair
+  // list, rebuilding it if needed. A path stays within D_i(window) of its chord, and a chord's
+  // distance from a point is largest at an end, so the reach from the list's origin o is at
+  // most max(|x(0) - o|, |x(T) - o|) + D_i. False if the excursions are too long for any list
+  // this box allows (the caller halves the window).
+  bool fit_pair_list() {
+    const bool listed = pair_list_.built();
     double reach = 0.0, own = 0.0;
-    for (int i = 0; i < n_; ++i) reach = std::max(reach, reach_[i]), own = std::max(own, own_reach_[i]);
-    reach = std::sqrt(reach), own = std::sqrt(own);
+    const Vec<D>* const end_row = s_.data() + row(kicks_in_window_, 0);
+    const double* const root = levels_ > 0 ? dev_.data() + dev_row(levels_, 0) : nullptr;
+    for (int i = 0; i < n_; ++i) {
+      Body& b = body_[i];
+      const Vec<D> displacement = u_[i] * end_time_ + end_row[i];
+      b.chord_velocity = displacement / end_time_;
+      b.root_dev = root ? root[i] : 0.0;
+      own = std::max(own, displacement.norm() + b.root_dev);
+      if (listed) {
+        const Vec<D> from = minimum_image<D>(x_[i] - pair_list_.origins()[i], box_, inv_box_);
+        reach = std::max(reach, std::max(from.norm(), (from + displacement).norm()) + b.root_dev);
+      }
+    }
     if (listed && reach <= 0.5 * pair_list_.skin()) return true;
     // A new list from the positions now, with a skin of three times the longest excursion, so
     // that a collision rarely sends a particle beyond it.
-    const double skin = std::max(base_skin_, 3.0 * own);
     if (2.0 * own > max_skin_) return false;
-    pair_list_.set_skin(std::min(skin, max_skin_));
+    pair_list_.set_skin(std::min(std::max(base_skin_, 3.0 * own), max_skin_));
     pair_list_.build(x_, box_);
     build_neighbours();
     return true;
@@ -320,16 +341,20 @@ class NoisePathEngine {
       for (int b = 0; b < blocks; ++b) {
         const int va = b * span, vb = va + span, vc = va + span / 2;
         const double f = (vt_[vc] - vt_[va]) / (vt_[vb] - vt_[va]);
-        const Vec<D>* const sa = s_.data() + va * n;
-        const Vec<D>* const sb = s_.data() + vb * n;
-        const Vec<D>* const sc = s_.data() + vc * n;
+        const double* const sa = s_.data()[va * n].data();
+        const double* const sb = s_.data()[vb * n].data();
+        const double* const sc = s_.data()[vc * n].data();
         double* const out = dev_.data() + dev_row(l, b);
         const double* const left = l > 1 ? dev_.data() + dev_row(l - 1, 2 * b) : nullptr;
         const double* const right = l > 1 ? dev_.data() + dev_row(l - 1, 2 * b + 1) : nullptr;
-        for (int i = 0; i < n_; ++i) {
-          const double mid = (sc[i] - sa[i] - f * (sb[i] - sa[i])).norm();
-          const double below = l > 1 ? std::max(left[i], right[i]) : 0.0;
-          out[i] = below + mid;
+        for (std::size_t i = 0; i < n; ++i) {
+          double mid2 = 0.0;
+          for (int d = 0; d < D; ++d) {
+            const std::size_t q = i * D + d;
+            const double e = sc[q] - sa[q] - f * (sb[q] - sa[q]);
+            mid2 += e * e;
+          }
+          out[i] = (l > 1 ? std::max(left[i], right[i]) : 0.0) + std::sqrt(mid2);
         }
       }
     }
@@ -660,8 +685,7 @@ class NoisePathEngine {
   std::vector<double> kick_energy_;
   std::vector<Vec<D>> kick_momentum_;
   std::vector<RandomStream::State> stream_state_;  // before kick k of the window
-  std::vector<Vec<D>> kick_buffer_, from_origin_;
-  std::vector<double> reach_, own_reach_;  // squared: from the list's origin, from the window start
+  std::vector<Vec<D>> kick_buffer_;
   int kicks_in_window_ = 0, levels_ = 0, seg_ = 0;
   double end_time_ = 0.0;
   bool left_reach_ = false;
