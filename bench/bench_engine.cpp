@@ -6,6 +6,7 @@
 //                [--case NAME] [--sample-interval 1 (mean free times; 0: none)]
 //                [--pair-list-skin S (sigma; 0: off)] [--K K (overrides the driven cases' K)]
 //                [--engine explicit|noise-path] [--block-kicks M (noise-path: kicks per window)]
+//                [--equilibration C (collisions per particle before timing; 20)]
 // Cases (issue 2): elastic phi = 0.05, 0.2, 0.5; driven alpha = 0.9, phi = 0.2 at K = 10, 100;
 // frequent kicks (issue 15): alpha = 0.9, K = 1000 and 10000 at phi = 0.05 and 0.2, and 3D
 // (spheres, phi = 0.2, N = 4000 unless --N is given) at K = 1000 and 10000. The noise-path
@@ -48,7 +49,7 @@ double peak_rss_mib() {
 
 template <int D, class EngineT>
 void run_case(const Case& c, int N, double cpp, double cell_side, double max_cells, double sample, double skin, double K,
-              int block_kicks) {
+              int block_kicks, double equilibration) {
   ModelParams m;
   m.dim = D;
   m.N = N;
@@ -71,7 +72,7 @@ void run_case(const Case& c, int N, double cpp, double cell_side, double max_cel
                      maxwellian_velocities<D>(m.N, 1.0, velocity_stream), key, nullptr, block_kicks);
     }
   }();
-  while (e.collisions() < static_cast<std::uint64_t>(20.0 * N)) e.advance_window();  // equilibrate
+  while (e.collisions() < static_cast<std::uint64_t>(equilibration * N)) e.advance_window();
   const auto c0 = e.collisions();
   const auto k0 = e.kicks();
   const auto x0 = e.cell_crossings();
@@ -104,6 +105,7 @@ int main(int argc, char** argv) {
   int N = 0;  // 5041 (2D), 4000 (3D)
   double cpp = 200.0, cell_side = 1.0, max_cells = 4.0, sample = 1.0, skin = RunControl{}.pair_list_skin, K = 0.0;
   int block_kicks = NoisePathEngine<2>::kDefaultBlockKicks;
+  double equilibration = 20.0;
   std::string only, engine = "explicit";
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
@@ -117,6 +119,7 @@ int main(int argc, char** argv) {
     else if (k == "--K") K = std::atof(argv[a + 1]);
     else if (k == "--engine") engine = argv[a + 1];
     else if (k == "--block-kicks") block_kicks = std::atoi(argv[a + 1]);
+    else if (k == "--equilibration") equilibration = std::atof(argv[a + 1]);
     else { std::fprintf(stderr, "bench_engine: unknown option %s\n", k.c_str()); return 2; }
   }
   const std::vector<Case> cases = {
@@ -135,11 +138,11 @@ int main(int argc, char** argv) {
     if (!(only.empty() || only == c.name) || (noise_path && c.alpha == 1.0)) continue;
     const int n = N > 0 ? N : (c.dim == 3 ? 4000 : 5041);
     if (c.dim == 3) {
-      if (noise_path) run_case<3, NoisePathEngine<3>>(c, n, cpp, cell_side, max_cells, sample, skin, K, block_kicks);
-      else run_case<3, Engine<3>>(c, n, cpp, cell_side, max_cells, sample, skin, K, block_kicks);
+      if (noise_path) run_case<3, NoisePathEngine<3>>(c, n, cpp, cell_side, max_cells, sample, skin, K, block_kicks, equilibration);
+      else run_case<3, Engine<3>>(c, n, cpp, cell_side, max_cells, sample, skin, K, block_kicks, equilibration);
     } else {
-      if (noise_path) run_case<2, NoisePathEngine<2>>(c, n, cpp, cell_side, max_cells, sample, skin, K, block_kicks);
-      else run_case<2, Engine<2>>(c, n, cpp, cell_side, max_cells, sample, skin, K, block_kicks);
+      if (noise_path) run_case<2, NoisePathEngine<2>>(c, n, cpp, cell_side, max_cells, sample, skin, K, block_kicks, equilibration);
+      else run_case<2, Engine<2>>(c, n, cpp, cell_side, max_cells, sample, skin, K, block_kicks, equilibration);
     }
   }
   return 0;

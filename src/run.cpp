@@ -61,7 +61,7 @@ void put_noise_path_snapshot(ByteWriter& w, const typename NoisePathEngine<D>::S
   w.put(s.elapsed); w.put(s.clock_error); w.put(s.time_to_kick); w.put(s.time_to_sample);
   w.put(s.burst_start_time);
   w.put(s.collisions); w.put(s.kicks); w.put(s.windows); w.put(s.early_ends);
-  w.put(s.burst_count);
+  w.put(s.burst_count); w.put(s.window_kicks);
   w.put_vector(s.burst_particles);
   w.put(s.kick_stream);
   w.put_vector(s.pair_list_origins);
@@ -77,7 +77,7 @@ typename NoisePathEngine<D>::Snapshot get_noise_path_snapshot(ByteReader& r) {
   s.time_to_sample = r.get<double>(); s.burst_start_time = r.get<double>();
   s.collisions = r.get<std::uint64_t>(); s.kicks = r.get<std::uint64_t>();
   s.windows = r.get<std::uint64_t>(); s.early_ends = r.get<std::uint64_t>();
-  s.burst_count = r.get<int>();
+  s.burst_count = r.get<int>(); s.window_kicks = r.get<int>();
   s.burst_particles = r.get_vector<int>();
   s.kick_stream = r.get<RandomStream::State>();
   s.pair_list_origins = r.get_vector<Vec<D>>();

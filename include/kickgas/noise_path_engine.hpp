@@ -75,6 +75,7 @@ class NoisePathEngine {
     if (!(base_skin_ > 0.05))
       throw std::invalid_argument("box side L = " + std::to_string(box_) +
                                   " sigma is too small for the noise-path engine (need L > 4.2 sigma): raise N or lower phi");
+    window_kicks_ = block_kicks_;
     dt_ = cfg_.kick_interval;
     amplitude_ = std::sqrt(cfg_.noise_strength_sq * cfg_.kick_interval);
     time_to_kick_ = dt_;
@@ -155,7 +156,7 @@ class NoisePathEngine {
     std::vector<Vec<D>> positions, velocities;
     double elapsed, clock_error, time_to_kick, time_to_sample, burst_start_time;
     std::uint64_t collisions, kicks, windows, early_ends;
-    int burst_count;
+    int burst_count, window_kicks;
     std::vector<int> burst_particles;
     RandomStream::State kick_stream;
     std::vector<Vec<D>> pair_list_origins;  // empty: no pair list built
@@ -163,7 +164,7 @@ class NoisePathEngine {
   };
   Snapshot snapshot() const {
     return {x_, v_, elapsed_, clock_error_, time_to_kick_, time_to_sample_, burst_start_time_, collisions_, kicks_,
-            windows_, early_ends_, burst_count_, burst_particles_, kick_stream_.state(), pair_list_.origins(),
+            windows_, early_ends_, burst_count_, window_kicks_, burst_particles_, kick_stream_.state(), pair_list_.origins(),
             pair_list_.skin()};
   }
   void restore(const Snapshot& s) {
@@ -179,6 +180,7 @@ class NoisePathEngine {
     windows_ = s.windows;
     early_ends_ = s.early_ends;
     burst_count_ = s.burst_count;
+    window_kicks_ = std::min(s.window_kicks, block_kicks_);
     burst_particles_ = s.burst_particles;
     kick_stream_.restore(s.kick_stream);
     if (s.pair_list_origins.empty()) {
@@ -212,7 +214,9 @@ class NoisePathEngine {
   // S_i(vt_[k]), dev_ holds the bounds D_i(B) level by level (level l: M / 2^l blocks of 2^l
   // intervals, l = 1..m; level 0 is linear, D = 0).
   void begin_window() {
-    int kicks = block_kicks_;
+    // The window starts at the last window's length (doubled when its excursions left room):
+    // at low K, drawing a long window only to halve it would multiply the cost of the kicks.
+    int kicks = window_kicks_;
     while (true) {
       draw_kicks(kicks);
       build_deviation_bounds();
@@ -223,6 +227,7 @@ class NoisePathEngine {
       kick_stream_.restore(stream_state_[0]);
       kicks /= 2;
     }
+    window_kicks_ = kicks < block_kicks_ && longest_excursion_ < 0.2 * std::max(base_skin_, 1.0) ? 2 * kicks : kicks;
     for (int i = 0; i < n_; ++i) {
       Body& b = body_[i];
       b.coll_time = kNever;
@@ -302,10 +307,13 @@ class NoisePathEngine {
   // Sets each particle's chord over the window and checks the excursions against the pair
   // list, rebuilding it if needed. A path stays within D_i(window) of its chord, and a chord's
   // distance from a point is largest at an end, so the reach from the list's origin o is at
-  // most max(|x(0) - o|, |x(T) - o|) + D_i. False if the excursions are too long for any list
-  // this box allows (the caller halves the window).
+  // most max(|x(0) - o|, |x(T) - o|) + D_i. False if the excursions are too long (the caller
+  // halves the window).
   bool fit_pair_list() {
     const bool listed = pair_list_.built();
+    // Windows whose excursions reach beyond half the larger of the skin and 1 sigma are halved
+    // (at low K): the list's pairs grow as (1 + skin)^d, its sweep comes once per window.
+    const double own_limit = 0.5 * std::max(base_skin_, 1.0);
     double reach = 0.0, own = 0.0;
     const Vec<D>* const end_row = s_.data() + row(kicks_in_window_, 0);
     const double* const root = levels_ > 0 ? dev_.data() + dev_row(levels_, 0) : nullptr;
@@ -320,6 +328,8 @@ class NoisePathEngine {
         reach = std::max(reach, std::max(from.norm(), (from + displacement).norm()) + b.root_dev);
       }
     }
+    longest_excursion_ = own;
+    if (own > own_limit && kicks_in_window_ > 1) return false;
     if (listed && reach <= 0.5 * pair_list_.skin()) return true;
     // A new list from the positions now, with a skin of three times the longest excursion, so
     // that a collision rarely sends a particle beyond it.
@@ -687,6 +697,8 @@ class NoisePathEngine {
   std::vector<RandomStream::State> stream_state_;  // before kick k of the window
   std::vector<Vec<D>> kick_buffer_;
   int kicks_in_window_ = 0, levels_ = 0, seg_ = 0;
+  int window_kicks_ = 0;            // the next window's first try (a snapshot keeps it)
+  double longest_excursion_ = 0.0;  // this window's, over all particles
   double end_time_ = 0.0;
   bool left_reach_ = false;
   std::vector<std::uint32_t> counts_;  // collisions per particle, for lazy invalidation
