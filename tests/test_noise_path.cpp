@@ -246,7 +246,8 @@ Measured measure_with(EngineKind engine, const ModelParams& m, double production
 }
 
 // Every batch series of both engines (apart from the wall-clock ones) agrees within n_se
-// combined standard errors (independent runs: different seeds).
+// combined standard errors (independent runs: different seeds); the main ones with a cap on
+// the error bar.
 void expect_same_statistics(const ModelParams& m, double production, double n_se) {
   const Measured ex = measure_with(EngineKind::Explicit, m, production, 11);
   const Measured np = measure_with(EngineKind::NoisePath, m, production, 12);
@@ -266,11 +267,15 @@ void expect_same_statistics(const ModelParams& m, double production, double n_se
     std::printf("    %-26s explicit %11.6f  noise-path %11.6f  (%+.1f SE)\n", name.c_str(), e.mean, n.mean,
                 (n.mean - e.mean) / se);
     EXPECT_LE(std::abs(n.mean - e.mean), n_se * se) << name;
-    // The error bar must be small enough for the comparison to mean something.
-    EXPECT_LT(se, 0.05 * std::max(1.0, std::abs(e.mean))) << name;
     ++compared;
   }
   EXPECT_GT(compared, 5);
+  // The error bars of the main observables must be small enough for the comparison to mean
+  // something (the higher moments are heavy-tailed at small alpha: no cap for them).
+  for (const char* name : {"T", "omega", "Z", "energy_balance", "R1"}) {
+    const double se = std::hypot(ex.est.at(name).stderr_of_mean, np.est.at(name).stderr_of_mean);
+    EXPECT_LT(se, 0.05 * std::max(1.0, std::abs(ex.est.at(name).mean))) << name;
+  }
 }
 
 }  // namespace

@@ -331,10 +331,10 @@ class NoisePathEngine {
     longest_excursion_ = own;
     if (own > own_limit && kicks_in_window_ > 1) return false;
     if (listed && reach <= 0.5 * pair_list_.skin()) return true;
-    // A new list from the positions now, with a skin of three times the longest excursion, so
-    // that a collision rarely sends a particle beyond it.
+    // A new list from the positions now, with a skin of six times the longest excursion: it
+    // lasts about two windows, and a collision rarely sends a particle beyond it.
     if (2.0 * own > max_skin_) return false;
-    pair_list_.set_skin(std::min(std::max(base_skin_, 3.0 * own), max_skin_));
+    pair_list_.set_skin(std::min(std::max(base_skin_, 6.0 * own), max_skin_));
     pair_list_.build(x_, box_);
     build_neighbours();
     return true;
