@@ -58,7 +58,8 @@ status=0
 grep -q "different configuration" "$work/err"
 # 4. The noise-path engine (--engine noise-path): SIGTERM in the middle, then --resume, gives the
 #    uninterrupted run's file (its snapshots go through the same checkpoint path).
-noise=("${common[@]}" --seed 19 --engine noise-path --kicks-per-collision 200)
+noise=(run --alpha 0.6 --phi 0.2 --N 400 --replicas 2 --equilibration 20 --production 600 --batches 8
+       --quiet --progress-interval 0.05 --seed 19 --engine noise-path --kicks-per-collision 200)
 "$kickgas" "${noise[@]}" --output "$work/noise_ref.h5" > /dev/null
 "$kickgas" "${noise[@]}" --output "$work/noise.h5" --checkpoint-interval 0.1 > /dev/null &
 pid=$!
