@@ -280,10 +280,11 @@ void expect_same_statistics(const ModelParams& m, double production, double n_se
 
 }  // namespace
 
-// CI: one point at the noise-path engine's K, 3 combined SE. (At alpha = 0.5, K = 100, N = 400
-// the noise-path engine measured more collisions with g_n < 0.1 than the explicit one with each
-// of four seeds, +0.0031 +- 0.0009 on 0.030, and omega 1.8 % higher; an open question, see
-// docs/performance.md.)
+// CI: one point at the noise-path engine's K, 3 combined SE. (At alpha = 0.5, K = 100, N = 400,
+// seeds 11-14 for both engines, frac_gn_below_0p1 came out higher with the noise-path engine
+// every time, +0.0031 +- 0.0009 on 0.030, and omega 1.8 % higher; a paired count over 16 other
+// seeds found no difference in the fraction, nor in the collision rate over 24 seeds. Open:
+// docs/performance.md, "Noise-path engine".)
 TEST(FastNoisePath, SameStatisticsAsExplicit) {
   expect_same_statistics(model(2, 400, 0.2, 0.9, 1000.0), 60.0, 3.0);
 }
