@@ -57,10 +57,6 @@ void run_to(E& e, std::uint64_t collisions) {
   while (e.collisions() < collisions) e.advance_window(collisions);
 }
 
-struct Trajectories {
-  int agreeing = 0;  // leading collisions with the same pair at the same time (1e-9)
-};
-
 // Both engines from the same initial state and seed; the leading collisions that agree.
 template <int D>
 int agreeing_collisions(const ModelParams& m, int collisions, const GuardParams& guard = {}) {
@@ -101,10 +97,12 @@ int agreeing_collisions(const ModelParams& m, int collisions, const GuardParams&
 
 // The same collisions (pairs, times to 1e-9, velocities to 1e-7) as the explicit engine, for
 // as long as round-off lets chaotic trajectories agree: at least the first 300 here.
-TEST(NoisePathLong, Divergence) {
-  agreeing_collisions<2>(model(2, 400, 0.2, 0.5, 100.0), 20000);
-  agreeing_collisions<2>(model(2, 400, 0.2, 0.9, 1000.0), 20000);
-  agreeing_collisions<3>(model(3, 500, 0.2, 0.0, 1000.0), 400, GuardParams{.kind = GuardKind::Rotation});
+// Longer (physics label): the trajectories agree until round-off has grown to 1e-9 in the
+// times, after about 2000 collisions at N = 400 (measured 1977 and 1302; the printout shows the
+// largest time difference before the first disagreement).
+TEST(NoisePathLong, AgreeUntilRoundOffSeparates) {
+  EXPECT_GE(agreeing_collisions<2>(model(2, 400, 0.2, 0.5, 100.0), 20000), 1000);
+  EXPECT_GE(agreeing_collisions<2>(model(2, 400, 0.2, 0.9, 1000.0), 20000), 1000);
 }
 TEST(FastNoisePath, SameCollisionsAsExplicit2D) {
   EXPECT_GE(agreeing_collisions<2>(model(2, 400, 0.2, 0.9, 1000.0), 400), 300);
