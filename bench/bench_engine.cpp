@@ -1,22 +1,30 @@
 // Engine benchmark: collisions per second, ns per particle-kick and peak memory, one core.
 //
+// Times are wall clock and this thread's CPU time (on a loaded machine, compare the latter).
+//
 //   bench_engine [--N 5041] [--collisions-per-particle 200] [--cell-side 1.0] [--max-cells-per-particle 4]
 //                [--case NAME] [--sample-interval 1 (mean free times; 0: none)]
 //                [--pair-list-skin S (sigma; 0: off)] [--K K (overrides the driven cases' K)]
-//                [--dim 2|3] [--equilibrate 20 (collisions per particle)] [--sort-interval S (0: off)]
+//                [--engine explicit|noise-path] [--block-kicks M (noise-path: kicks per window)]
+//                [--equilibration C (collisions per particle before timing; 20)]
+//                [--dim 2|3 (the named cases' dimension; 3D cases carry their own)]
+//                [--sort-interval S (collisions per particle between renumberings; 0: off)]
 // Cases (issue 2): elastic phi = 0.05, 0.2, 0.5; driven alpha = 0.9, phi = 0.2 at K = 10, 100;
-// frequent kicks (issue 15): alpha = 0.9, K = 1000 at phi = 0.05 and 0.2.
+// frequent kicks (issue 15): alpha = 0.9, K = 1000 and 10000 at phi = 0.05 and 0.2, and 3D
+// (spheres, phi = 0.2, N = 4000 unless --N is given) at K = 1000 and 10000. The noise-path
+// engine runs the driven cases only (synchronous kicks).
 // Large systems (issue 19, memory locality; --case large runs them all, each under a minute):
 // large_{elastic,K10}_{2d,3d}_N{65536,262144,1048576}, elastic or alpha = 0.9 at K = 10,
 // phi = 0.2, 4 collisions per particle of equilibration and 2 timed (their own N and dim).
 #include <sys/resource.h>
-#include <time.h>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "kickgas/setup.hpp"
@@ -28,10 +36,11 @@ namespace {
 struct Case {
   const char* name;
   double alpha, phi, K;
+  int dim = 2;
 };
 
-// The thread's CPU time: on a loaded machine wall time also counts the time spent descheduled.
-double cpu_seconds() {
+// CPU time of this thread: on a loaded machine the wall time also counts the time others run.
+double thread_cpu_seconds() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
@@ -44,10 +53,12 @@ double peak_rss_mib() {
 }
 
 struct Settings {
-  double cpp, equilibrate, cell_side, max_cells, sample, skin, K, sort_interval;
+  double cpp = 200.0, equilibration = 20.0, cell_side = 1.0, max_cells = 4.0, sample = 1.0,
+         skin = RunControl{}.pair_list_skin, K = 0.0, sort_interval = -1.0;  // (< 0: the default)
+  int block_kicks = NoisePathEngine<2>::kDefaultBlockKicks;
 };
 
-template <int D>
+template <int D, class EngineT>
 void run_case(const Case& c, int N, const Settings& set) {
   const double cpp = set.cpp, K = set.K;
   ModelParams m;
@@ -62,76 +73,109 @@ void run_case(const Case& c, int N, const Settings& set) {
   control.sample_interval = set.sample;
   control.pair_list_skin = set.skin;
   if (set.sort_interval >= 0.0) control.sort_interval = set.sort_interval;
-  Engine<D> e = initial_engine<D>(m, control, StreamKey{1, 0, 0});
-  while (e.collisions() < static_cast<std::uint64_t>(set.equilibrate * N)) e.advance_window();
+  EngineT e = [&] {
+    if constexpr (std::is_same_v<EngineT, Engine<D>>) {
+      return initial_engine<D>(m, control, StreamKey{1, 0, 0});
+    } else {
+      const DerivedUnits units = derive_units(m);
+      const StreamKey key{1, 0, 0};
+      RandomStream velocity_stream(key, StreamPurpose::InitialVelocities);
+      return EngineT(engine_config(m, control, key), lattice_positions<D>(m.N, units.box_length, m.lattice),
+                     maxwellian_velocities<D>(m.N, 1.0, velocity_stream), key, nullptr, set.block_kicks);
+    }
+  }();
+  while (e.collisions() < static_cast<std::uint64_t>(set.equilibration * N)) e.advance_window();
   const auto c0 = e.collisions();
   const auto k0 = e.kicks();
   const auto x0 = e.cell_crossings();
+  const auto w0 = e.windows();
+  [[maybe_unused]] std::uint64_t early0 = 0, b0 = 0;
+  if constexpr (!std::is_same_v<EngineT, Engine<D>>) early0 = e.early_ends(), b0 = e.pair_list_builds();
   const auto t0 = std::chrono::steady_clock::now();
-  const double cpu0 = cpu_seconds();
+  const double cpu0 = thread_cpu_seconds();
   while (e.collisions() < c0 + static_cast<std::uint64_t>(cpp * N)) e.advance_window();
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const double cpu = cpu_seconds() - cpu0;
+  const double cpu = thread_cpu_seconds() - cpu0;
   const double coll = static_cast<double>(e.collisions() - c0);
   const double kicks = static_cast<double>(e.kicks() - k0);
-  std::printf("%-28s N=%-7d coll/s=%7.3f M  per CPU s=%7.3f M  ns/particle-kick=%6.1f  crossings/coll=%5.2f  "
-              "engine=%6.1f B/particle  peak RSS=%7.1f MiB\n",
-              c.name, N, coll / s / 1e6, coll / cpu / 1e6, kicks > 0 ? 1e9 * s / (N * kicks) : 0.0,
-              static_cast<double>(e.cell_crossings() - x0) / coll, static_cast<double>(e.memory_bytes()) / N,
-              peak_rss_mib());
+  std::printf("%-28s N=%-7d coll/s=%7.3f M  ns/particle-kick=%6.1f  (CPU time: coll/s=%7.3f M  ns/particle-kick=%6.1f)  "
+              "crossings/coll=%5.2f  engine=%6.1f B/particle  peak RSS=%7.1f MiB\n",
+              c.name, N, coll / s / 1e6, kicks > 0 ? 1e9 * s / (N * kicks) : 0.0, coll / cpu / 1e6,
+              kicks > 0 ? 1e9 * cpu / (N * kicks) : 0.0, static_cast<double>(e.cell_crossings() - x0) / coll,
+              static_cast<double>(e.memory_bytes()) / N, peak_rss_mib());
+  if constexpr (!std::is_same_v<EngineT, Engine<D>>)
+    std::printf("%-28s   kicks/window=%.1f  windows ended early=%.3f  list builds/window=%.3f  skin=%.2f\n", "",
+                kicks / static_cast<double>(e.windows() - w0),
+                static_cast<double>(e.early_ends() - early0) / static_cast<double>(e.windows() - w0),
+                static_cast<double>(e.pair_list_builds() - b0) / static_cast<double>(e.windows() - w0), e.pair_list_skin());
   std::fflush(stdout);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  int N = 5041, dim = 2;
-  Settings set{200.0, 20.0, 1.0, 4.0, 1.0, RunControl{}.pair_list_skin, 0.0, -1.0};
-  std::string only;
+  int N = 0, dim = 2;  // N: 5041 (2D), 4000 (3D)
+  Settings set;
+  std::string only, engine = "explicit";
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
     if (k == "--N") N = std::atoi(argv[a + 1]);
     else if (k == "--collisions-per-particle") set.cpp = std::atof(argv[a + 1]);
-    else if (k == "--equilibrate") set.equilibrate = std::atof(argv[a + 1]);
     else if (k == "--cell-side") set.cell_side = std::atof(argv[a + 1]);
     else if (k == "--max-cells-per-particle") set.max_cells = std::atof(argv[a + 1]);
     else if (k == "--case") only = argv[a + 1];
     else if (k == "--sample-interval") set.sample = std::atof(argv[a + 1]);
     else if (k == "--pair-list-skin") set.skin = std::atof(argv[a + 1]);
     else if (k == "--K") set.K = std::atof(argv[a + 1]);
+    else if (k == "--engine") engine = argv[a + 1];
+    else if (k == "--block-kicks") set.block_kicks = std::atoi(argv[a + 1]);
+    else if (k == "--equilibration") set.equilibration = std::atof(argv[a + 1]);
     else if (k == "--dim") dim = std::atoi(argv[a + 1]);
     else if (k == "--sort-interval") set.sort_interval = std::atof(argv[a + 1]);
     else { std::fprintf(stderr, "bench_engine: unknown option %s\n", k.c_str()); return 2; }
   }
+  if (engine != "explicit" && engine != "noise-path") {
+    std::fprintf(stderr, "bench_engine: --engine %s: allowed explicit | noise-path\n", engine.c_str());
+    return 2;
+  }
+  if (dim != 2 && dim != 3) {
+    std::fprintf(stderr, "bench_engine: --dim %d: allowed 2 | 3\n", dim);
+    return 2;
+  }
+  const bool noise_path = engine == "noise-path";
+  const auto run = [&](const Case& c, int n, const Settings& s) {
+    if (noise_path && c.alpha == 1.0) return;  // (synchronous kicks only)
+    if (c.dim == 3) {
+      if (noise_path) run_case<3, NoisePathEngine<3>>(c, n, s);
+      else run_case<3, Engine<3>>(c, n, s);
+    } else {
+      if (noise_path) run_case<2, NoisePathEngine<2>>(c, n, s);
+      else run_case<2, Engine<2>>(c, n, s);
+    }
+  };
   const std::vector<Case> cases = {
       {"elastic_phi0.05", 1.0, 0.05, 0.0}, {"elastic_phi0.2", 1.0, 0.2, 0.0},
       {"elastic_phi0.5", 1.0, 0.5, 0.0},   {"driven_a0.9_phi0.2_K10", 0.9, 0.2, 10.0},
       {"driven_a0.9_phi0.2_K100", 0.9, 0.2, 100.0}, {"driven_a0.9_phi0.05_K1000", 0.9, 0.05, 1000.0},
-      {"driven_a0.9_phi0.2_K1000", 0.9, 0.2, 1000.0}};
-  const auto run = [&](const Case& c, int n, int d, const Settings& s) {
-    if (d == 3) run_case<3>(c, n, s);
-    else run_case<2>(c, n, s);
-  };
-  for (const auto& c : cases)
-    if (only.empty() || only == c.name) run(c, N, dim, set);
-  // The large systems: few collisions per particle after a short equilibration.
-  static const std::vector<std::string> large_names = [] {
-    std::vector<std::string> out;
-    for (const char* drive : {"elastic", "K10"})
-      for (int d : {2, 3})
-        for (int n : {65536, 262144, 1048576})
-          out.push_back(std::string("large_") + drive + "_" + std::to_string(d) + "d_N" + std::to_string(n));
-    return out;
-  }();
-  for (const auto& name : large_names) {
-    if (only != "large" && only != name) continue;
-    const bool elastic = name.find("elastic") != std::string::npos;
-    const int d = name.find("_3d_") != std::string::npos ? 3 : 2;
-    const int n = std::atoi(name.c_str() + name.rfind('N') + 1);
-    Settings s = set;
-    s.equilibrate = 4.0;
-    s.cpp = 2.0;
-    run({name.c_str(), elastic ? 1.0 : 0.9, 0.2, elastic ? 0.0 : 10.0}, n, d, s);
+      {"driven_a0.9_phi0.2_K1000", 0.9, 0.2, 1000.0}, {"driven_a0.9_phi0.05_K10000", 0.9, 0.05, 10000.0},
+      {"driven_a0.9_phi0.2_K10000", 0.9, 0.2, 10000.0}, {"driven3d_a0.9_phi0.2_K1000", 0.9, 0.2, 1000.0, 3},
+      {"driven3d_a0.9_phi0.2_K10000", 0.9, 0.2, 10000.0, 3}};
+  for (Case c : cases) {
+    if (!(only.empty() || only == c.name)) continue;
+    if (std::strncmp(c.name, "driven3d", 8) != 0) c.dim = dim;
+    run(c, N > 0 ? N : (c.dim == 3 ? 4000 : 5041), set);
   }
+  // The large systems: few collisions per particle after a short equilibration.
+  for (const char* drive : {"elastic", "K10"})
+    for (int d : {2, 3})
+      for (int n : {65536, 262144, 1048576}) {
+        const std::string name = std::string("large_") + drive + "_" + std::to_string(d) + "d_N" + std::to_string(n);
+        if (only != "large" && only != name) continue;
+        const bool elastic = std::strcmp(drive, "elastic") == 0;
+        Settings s = set;
+        s.equilibration = 4.0;
+        s.cpp = 2.0;
+        run({name.c_str(), elastic ? 1.0 : 0.9, 0.2, elastic ? 0.0 : 10.0, d}, n, s);
+      }
   return 0;
 }

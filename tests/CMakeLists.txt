@@ -95,3 +95,6 @@ foreach(part mdanalysis layout movie badinput)
   add_test(NAME particles_${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/particles_test.sh $<TARGET_FILE:kickgas> ${part})
   set_tests_properties(particles_${part} PROPERTIES LABELS "fast" TIMEOUT 120)
 endforeach()
+# The noise-path engine against the explicit one (FastNoisePath.* in CI, the statistical grid
+# NoisePathPhysics.* under physics).
+kickgas_test(test_noise_path SOURCES test_noise_path.cpp LABEL physics FAST_FILTER "FastNoisePath.*")
