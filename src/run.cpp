@@ -21,89 +21,6 @@ double seconds_since(Clock::time_point t0) {
 
 enum class Phase : std::uint8_t { Equilibration, Production, Finished };
 
-template <int D>
-void put_snapshot(ByteWriter& w, const typename Engine<D>::Snapshot& s) {
-  w.put_vector(s.positions);
-  w.put_vector(s.velocities);
-  w.put_vector(s.next_kick);
-  w.put(s.elapsed); w.put(s.clock_error); w.put(s.time_to_kick); w.put(s.time_to_sample);
-  w.put(s.burst_start_time);
-  w.put(s.collisions); w.put(s.kicks); w.put(s.poisson_kicks); w.put(s.windows); w.put(s.crossings);
-  w.put(s.burst_count);
-  w.put_vector(s.burst_particles);
-  w.put(s.kick_stream); w.put(s.poisson_time_stream); w.put(s.poisson_value_stream);
-  w.put_vector(s.pair_list_origins);
-  w.put_vector(s.slot_labels);
-  w.put(s.sorted_at);
-}
-
-template <int D>
-typename Engine<D>::Snapshot get_snapshot(ByteReader& r) {
-  typename Engine<D>::Snapshot s;
-  s.positions = r.get_vector<Vec<D>>();
-  s.velocities = r.get_vector<Vec<D>>();
-  s.next_kick = r.get_vector<double>();
-  s.elapsed = r.get<double>(); s.clock_error = r.get<double>(); s.time_to_kick = r.get<double>();
-  s.time_to_sample = r.get<double>(); s.burst_start_time = r.get<double>();
-  s.collisions = r.get<std::uint64_t>(); s.kicks = r.get<std::uint64_t>();
-  s.poisson_kicks = r.get<std::uint64_t>(); s.windows = r.get<std::uint64_t>();
-  s.crossings = r.get<std::uint64_t>();
-  s.burst_count = r.get<int>();
-  s.burst_particles = r.get_vector<int>();
-  s.kick_stream = r.get<RandomStream::State>();
-  s.poisson_time_stream = r.get<RandomStream::State>();
-  s.poisson_value_stream = r.get<RandomStream::State>();
-  s.pair_list_origins = r.get_vector<Vec<D>>();
-  s.slot_labels = r.get_vector<int>();
-  s.sorted_at = r.get<std::uint64_t>();
-  return s;
-}
-
-template <int D>
-void put_noise_path_snapshot(ByteWriter& w, const typename NoisePathEngine<D>::Snapshot& s) {
-  w.put_vector(s.positions);
-  w.put_vector(s.velocities);
-  w.put(s.elapsed); w.put(s.clock_error); w.put(s.time_to_kick); w.put(s.time_to_sample);
-  w.put(s.burst_start_time);
-  w.put(s.collisions); w.put(s.kicks); w.put(s.windows); w.put(s.early_ends);
-  w.put(s.burst_count); w.put(s.window_kicks);
-  w.put_vector(s.burst_particles);
-  w.put(s.kick_stream);
-  w.put_vector(s.pair_list_origins);
-  w.put(s.pair_list_skin);
-}
-
-template <int D>
-typename NoisePathEngine<D>::Snapshot get_noise_path_snapshot(ByteReader& r) {
-  typename NoisePathEngine<D>::Snapshot s;
-  s.positions = r.get_vector<Vec<D>>();
-  s.velocities = r.get_vector<Vec<D>>();
-  s.elapsed = r.get<double>(); s.clock_error = r.get<double>(); s.time_to_kick = r.get<double>();
-  s.time_to_sample = r.get<double>(); s.burst_start_time = r.get<double>();
-  s.collisions = r.get<std::uint64_t>(); s.kicks = r.get<std::uint64_t>();
-  s.windows = r.get<std::uint64_t>(); s.early_ends = r.get<std::uint64_t>();
-  s.burst_count = r.get<int>(); s.window_kicks = r.get<int>();
-  s.burst_particles = r.get_vector<int>();
-  s.kick_stream = r.get<RandomStream::State>();
-  s.pair_list_origins = r.get_vector<Vec<D>>();
-  s.pair_list_skin = r.get<double>();
-  return s;
-}
-
-// Each engine's snapshot, written and read the same way in save and load.
-template <class EngineT>
-struct SnapshotIO;
-template <int D>
-struct SnapshotIO<Engine<D>> {
-  static void put(ByteWriter& w, const typename Engine<D>::Snapshot& s) { put_snapshot<D>(w, s); }
-  static typename Engine<D>::Snapshot get(ByteReader& r) { return get_snapshot<D>(r); }
-};
-template <int D>
-struct SnapshotIO<NoisePathEngine<D>> {
-  static void put(ByteWriter& w, const typename NoisePathEngine<D>::Snapshot& s) { put_noise_path_snapshot<D>(w, s); }
-  static typename NoisePathEngine<D>::Snapshot get(ByteReader& r) { return get_noise_path_snapshot<D>(r); }
-};
-
 }  // namespace
 
 // Longest prediction window, in Enskog mean free times (see engine_config).
@@ -189,7 +106,7 @@ class ReplicaImpl final : public Replica::Impl {
       return;
     }
     if (phase == Phase::Equilibration) {
-      SnapshotIO<EngineT>::put(w, engine_.snapshot());
+      write_snapshot(w, engine_.snapshot());
       ByteWriter g;
       if (guard_) guard_->save_state(g);
       w.put_vector(g.bytes);
@@ -199,7 +116,7 @@ class ReplicaImpl final : public Replica::Impl {
     w.put(batch_);
     w.put(c_start_); w.put(k_start_); w.put(t_start_);
     w.put(production_wall_);  // of the batches before this one
-    SnapshotIO<EngineT>::put(w, batch_start_engine_);
+    write_snapshot(w, batch_start_engine_);
     w.put_vector(batch_start_observers_);
     w.put_vector(batch_start_guard_);
   }
@@ -213,7 +130,7 @@ class ReplicaImpl final : public Replica::Impl {
       return;
     }
     if (phase == Phase::Equilibration) {
-      engine_.restore(SnapshotIO<EngineT>::get(r));
+      engine_.restore(read_snapshot<typename EngineT::Snapshot>(r));
       load_guard(r.get_vector<char>());
       done = engine_.collisions();
       return;
@@ -221,7 +138,7 @@ class ReplicaImpl final : public Replica::Impl {
     batch_ = r.get<int>();
     c_start_ = r.get<std::uint64_t>(); k_start_ = r.get<std::uint64_t>(); t_start_ = r.get<double>();
     production_wall_ = r.get<double>();
-    batch_start_engine_ = SnapshotIO<EngineT>::get(r);
+    batch_start_engine_ = read_snapshot<typename EngineT::Snapshot>(r);
     batch_start_observers_ = r.get_vector<char>();
     batch_start_guard_ = r.get_vector<char>();
     engine_.restore(batch_start_engine_);

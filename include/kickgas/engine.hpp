@@ -216,6 +216,16 @@ class Engine {
     std::vector<Vec<D>> pair_list_origins;  // empty: no pair list built
     std::vector<int> slot_labels;           // label_ (empty: identity)
     std::uint64_t sorted_at = 0;            // collisions at the last renumbering
+    // Every field once, in the order checkpoints store them (write_snapshot in serialize.hpp).
+    template <class Self, class Visit>
+    static void fields(Self& s, Visit&& f) {
+      f(s.positions), f(s.velocities), f(s.next_kick);
+      f(s.elapsed), f(s.clock_error), f(s.time_to_kick), f(s.time_to_sample), f(s.burst_start_time);
+      f(s.collisions), f(s.kicks), f(s.poisson_kicks), f(s.windows), f(s.crossings);
+      f(s.burst_count), f(s.burst_particles);
+      f(s.kick_stream), f(s.poisson_time_stream), f(s.poisson_value_stream);
+      f(s.pair_list_origins), f(s.slot_labels), f(s.sorted_at);
+    }
   };
   Snapshot snapshot() const {
     refresh_views();

@@ -161,6 +161,15 @@ class NoisePathEngine {
     RandomStream::State kick_stream;
     std::vector<Vec<D>> pair_list_origins;  // empty: no pair list built
     double pair_list_skin;
+    // Every field once, in the order checkpoints store them (write_snapshot in serialize.hpp).
+    template <class Self, class Visit>
+    static void fields(Self& s, Visit&& f) {
+      f(s.positions), f(s.velocities);
+      f(s.elapsed), f(s.clock_error), f(s.time_to_kick), f(s.time_to_sample), f(s.burst_start_time);
+      f(s.collisions), f(s.kicks), f(s.windows), f(s.early_ends);
+      f(s.burst_count), f(s.window_kicks), f(s.burst_particles);
+      f(s.kick_stream), f(s.pair_list_origins), f(s.pair_list_skin);
+    }
   };
   Snapshot snapshot() const {
     return {x_, v_, elapsed_, clock_error_, time_to_kick_, time_to_sample_, burst_start_time_, collisions_, kicks_,

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "kickgas/bytes.hpp"
@@ -74,6 +75,32 @@ inline ReplicaOutcome read_outcome(ByteReader& rd) {
   o.failed = rd.get<std::uint8_t>() != 0;
   o.error = rd.get_string();
   return o;
+}
+
+// An engine's snapshot (Engine::Snapshot, NoisePathEngine::Snapshot), field by field in the
+// order of its fields() list: the one place a snapshot's layout in a checkpoint is defined.
+template <class T>
+struct is_std_vector : std::false_type {};
+template <class T, class A>
+struct is_std_vector<std::vector<T, A>> : std::true_type {};
+
+template <class Snapshot>
+void write_snapshot(ByteWriter& w, const Snapshot& s) {
+  Snapshot::fields(s, [&](const auto& field) {
+    if constexpr (is_std_vector<std::decay_t<decltype(field)>>::value) w.put_vector(field);
+    else w.put(field);
+  });
+}
+
+template <class Snapshot>
+Snapshot read_snapshot(ByteReader& r) {
+  Snapshot s{};
+  Snapshot::fields(s, [&](auto& field) {
+    using T = std::decay_t<decltype(field)>;
+    if constexpr (is_std_vector<T>::value) field = r.get_vector<typename T::value_type>();
+    else field = r.get<T>();
+  });
+  return s;
 }
 
 }  // namespace kickgas
