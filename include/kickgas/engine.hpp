@@ -80,6 +80,47 @@ class InelasticCollapse : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// t += dt with Kahan's compensation in `error`: the global clock stays exact to round-off over
+// 1e9 windows.
+inline void advance_compensated(double& t, double& error, double dt) {
+  const double y = dt - error;
+  const double sum = t + y;
+  error = (sum - t) - y;
+  t = sum;
+}
+
+// The collapse watchdog of both engines: counts collisions that follow each other within
+// collapse_time_span of simulated time, and turns a burst of collapse_burst_limit of them (an
+// inelastic collapse, which would never end) into an error naming the particles.
+struct BurstWatch {
+  double start_time = -1.0;
+  int count = 0;
+  std::vector<int> particles;  // the burst's first 64 particles (labels)
+
+  void note(int i, int j, double now, const EngineConfig& cfg) {
+    if (now - start_time > cfg.collapse_time_span) {
+      start_time = now;
+      count = 0;
+      particles.clear();
+      return;
+    }
+    ++count;
+    if (particles.size() < 64) {
+      for (int p : {i, j})
+        if (std::find(particles.begin(), particles.end(), p) == particles.end()) particles.push_back(p);
+    }
+    if (count >= cfg.collapse_burst_limit) {
+      std::ostringstream msg;
+      std::sort(particles.begin(), particles.end());
+      msg << "inelastic collapse (" << cfg.label << "): " << count << " collisions within " << cfg.collapse_time_span
+          << " time units at t = " << now << ", among particles";
+      for (int p : particles) msg << ' ' << p;
+      msg << ". Use a collapse guard (--collapse-guard) or a larger alpha.";
+      throw InelasticCollapse(msg.str());
+    }
+  }
+};
+
 template <int D>
 class Engine {
  public:
@@ -232,8 +273,8 @@ class Engine {
     bool identity = true;
     for (int i = 0; i < size(); ++i) identity = identity && label_[i] == i;
     return {pos_view_, vel_view_, to_labels(next_kick_), elapsed_, clock_error_, time_to_kick_, time_to_sample_,
-            burst_start_time_, collisions_, kicks_, poisson_kicks_, windows_, crossings_,
-            burst_count_, burst_particles_, kick_stream_.state(), poisson_time_stream_.state(),
+            burst_.start_time, collisions_, kicks_, poisson_kicks_, windows_, crossings_,
+            burst_.count, burst_.particles, kick_stream_.state(), poisson_time_stream_.state(),
             poisson_value_stream_.state(), to_labels(pair_list_.origins()),
             identity ? std::vector<int>{} : std::vector<int>(label_.begin(), label_.end() - 1), sorted_at_};
   }
@@ -252,14 +293,14 @@ class Engine {
     clock_error_ = s.clock_error;
     time_to_kick_ = s.time_to_kick;
     time_to_sample_ = s.time_to_sample;
-    burst_start_time_ = s.burst_start_time;
+    burst_.start_time = s.burst_start_time;
     collisions_ = s.collisions;
     kicks_ = s.kicks;
     poisson_kicks_ = s.poisson_kicks;
     windows_ = s.windows;
     crossings_ = s.crossings;
-    burst_count_ = s.burst_count;
-    burst_particles_ = s.burst_particles;
+    burst_.count = s.burst_count;
+    burst_.particles = s.burst_particles;
     kick_stream_.restore(s.kick_stream);
     poisson_time_stream_.restore(s.poisson_time_stream);
     poisson_value_stream_.restore(s.poisson_value_stream);
@@ -300,7 +341,7 @@ class Engine {
   void sweep_cells(double window) {
     // One loop per contact test, so the test is not chosen again for every pair.
     if (small_box_) sweep_cells_with([&](const Vec<D>& dr, const Vec<D>& dv) { return contact_over_images(dr, dv, window); });
-    else sweep_cells_with([&](const Vec<D>& dr, const Vec<D>& dv) { return approaching_contact(dr, dv, window); });
+    else sweep_cells_with([&](const Vec<D>& dr, const Vec<D>& dv) { return approaching_contact<D>(dr, dv, window); });
   }
   template <class Contact>
   void sweep_cells_with(Contact&& contact) {
@@ -350,7 +391,7 @@ class Engine {
     }
     auto test = [&](int i, int j) {
       const Vec<D> dr = minimum_image<D>(particles_[i].x - particles_[j].x, box_, inv_box_);
-      const double t = approaching_contact(dr, particles_[i].v - particles_[j].v, window);
+      const double t = approaching_contact<D>(dr, particles_[i].v - particles_[j].v, window);
       if (t < window) {
         offer_collision(i, j, t);
         offer_collision(j, i, t);
@@ -384,23 +425,13 @@ class Engine {
     while (true) {
       Vec<D> d = dr;
       for (int k = 0; k < D; ++k) d[k] += shift[k] * box_;
-      best = std::min(best, approaching_contact(d, dv, horizon));
+      best = std::min(best, approaching_contact<D>(d, dv, horizon));
       int k = 0;
       while (k < D && shift[k] == 1) shift[k++] = -1;
       if (k == D) break;
       ++shift[k];
     }
     return best;
-  }
-
-  // Contact time for a minimum-image separation dr, or kNever if not before `horizon`.
-  static double approaching_contact(const Vec<D>& dr, const Vec<D>& dv, double horizon) {
-    const double b = dr.dot(dv);
-    // |dr + dv t|^2 >= |dr|^2 + 2 b t, so contact needs b < 0 and t >= (|dr|^2 - 1) / (-2 b).
-    // Both tests in one branch, which is almost always taken: cheap to predict.
-    const double gap = dr.squaredNorm() - 1.0;
-    if (!(static_cast<int>(b < 0.0) & static_cast<int>(gap <= -2.0 * b * horizon))) return kNever;
-    return contact_time<D>(dr, dv, 1.0);
   }
 
   // The contact time of i and j, computed from the later of their two clocks: a function of
@@ -433,7 +464,7 @@ class Engine {
   // window ends.
   double contact_after(double tref, const Vec<D>& dr, const Vec<D>& dv) const {
     const double horizon = window_ - tref;
-    return tref + (small_box_ ? contact_over_images(dr, dv, horizon) : approaching_contact(dr, dv, horizon));
+    return tref + (small_box_ ? contact_over_images(dr, dv, horizon) : approaching_contact<D>(dr, dv, horizon));
   }
 
   // Re-predicts i's next collision with every neighbour but `skip` (see collide) and, if its
@@ -579,7 +610,7 @@ class Engine {
     views_stale_ = true;
     if (cfg_.drive == DriveMode::Poisson)
       for (auto& t : next_kick_) t -= end;
-    advance_clock(end);
+    advance_compensated(elapsed_, clock_error_, end);
     if (sample) {
       time_to_sample_ = cfg_.sample_interval;
       const StateView<D> view = state();
@@ -606,26 +637,13 @@ class Engine {
     vel_view_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
       const Particle& p = particles_[i];
-      Vec<D> x = p.x + p.v * (t - p.clock);
-      for (int k = 0; k < D; ++k) {
-        if (x[k] >= 0.0 && x[k] < box_) [[likely]] continue;  // (floor is a library call)
-        x[k] -= std::floor(x[k] * inv_box_) * box_;
-        if (x[k] >= box_) x[k] -= box_;  // round-off can leave x == L
-      }
+      const Vec<D> x = wrapped_into_box<D>(p.x + p.v * (t - p.clock), box_, inv_box_);
       pos_view_[label_[i]] = x;
       vel_view_[label_[i]] = p.v;
     }
     views_stale_ = true;  // they hold the sample, not the particles
     const StateView<D> view{elapsed_ + t, box_, pos_view_, vel_view_};
     for (auto* o : observers_) o->on_sample(view);
-  }
-
-  // Kahan summation keeps the global clock exact to round-off over 1e9 windows.
-  void advance_clock(double dt) {
-    const double y = dt - clock_error_;
-    const double t = elapsed_ + y;
-    clock_error_ = (t - elapsed_) - y;
-    elapsed_ = t;
   }
 
   void drift(int i, double t) {
@@ -640,32 +658,13 @@ class Engine {
     Vec<D>& vi = particles_[i].v;
     Vec<D>& vj = particles_[j].v;
     const Vec<D> dr = minimum_image<D>(particles_[i].x - particles_[j].x, box_, inv_box_);
-    const double distance = dr.norm();
-    // Costly invariant checks live in debug builds (and in the tests, which check every record).
-    assert(distance > 1.0 - 1e-10 && "overlap beyond 1e-10 sigma at a collision");
-    const Vec<D> normal = dr / distance;
-    CollisionRecord<D> rec;
-    rec.index = collisions_;
-    rec.time = elapsed_ + t;
-    rec.i = label_[i];
-    rec.j = label_[j];
-    rec.distance = distance;
-    rec.normal = normal;
-    rec.vi_before = vi;
-    rec.vj_before = vj;
-    rec.restitution = policy_ ? policy_->restitution(rec) : cfg_.alpha;
-    rec.impulse = apply_restitution<D>(vi, vj, normal, rec.restitution);
-    if (policy_) {
-      policy_->after_collision(rec, vi, vj);
-      // A guard's rotation moves momentum along n too: the virial needs what was applied.
-      rec.impulse = normal.dot(vi - rec.vi_before);
-    }
-    rec.vi_after = vi;
-    rec.vj_after = vj;
+    const CollisionRecord<D> rec =
+        collide_pair<D>(collisions_, elapsed_ + t, label_[i], label_[j], dr, vi, vj, cfg_.alpha, policy_);
+    const Vec<D>& normal = rec.normal;
     ++counts_[i];
     ++counts_[j];
     ++collisions_;
-    watchdog(label_[i], label_[j], t);
+    burst_.note(label_[i], label_[j], elapsed_ + t, cfg_);
     for (auto* o : observers_) o->on_collision(rec);
     // A pair that separates (or slides, g.n = 0 at alpha = 0) cannot touch again before one of
     // them changes velocity: skipping it avoids a spurious zero-time re-collision from round-off.
@@ -715,33 +714,6 @@ class Engine {
     next_kick_[i] = t + poisson_time_stream_.exponential() / cfg_.poisson_rate;
     for (auto* o : observers_) o->on_kick(rec);
     predict<true>(i, t, -1);
-  }
-
-  // Turns an endless burst of collisions in a vanishing time (inelastic collapse) into an error.
-  void watchdog(int i, int j, double t) {
-    const double now = elapsed_ + t;
-    if (now - burst_start_time_ > cfg_.collapse_time_span) {
-      burst_start_time_ = now;
-      burst_count_ = 0;
-      burst_particles_.clear();
-      return;
-    }
-    ++burst_count_;
-    if (burst_particles_.size() < 64) {
-      for (int p : {i, j})
-        if (std::find(burst_particles_.begin(), burst_particles_.end(), p) == burst_particles_.end())
-          burst_particles_.push_back(p);
-    }
-    if (burst_count_ >= cfg_.collapse_burst_limit) {
-      std::ostringstream msg;
-      std::sort(burst_particles_.begin(), burst_particles_.end());
-      msg << "inelastic collapse (" << cfg_.label << "): " << burst_count_
-          << " collisions within " << cfg_.collapse_time_span << " time units at t = " << now
-          << ", among particles";
-      for (int p : burst_particles_) msg << ' ' << p;
-      msg << ". Use a collapse guard (--collapse-guard) or a larger alpha.";
-      throw InelasticCollapse(msg.str());
-    }
   }
 
   EngineConfig cfg_;
@@ -867,12 +839,10 @@ class Engine {
   double time_to_kick_ = kNever, time_to_sample_ = kNever;
   double elapsed_ = 0.0, clock_error_ = 0.0;
   std::uint64_t collisions_ = 0, kicks_ = 0, poisson_kicks_ = 0, windows_ = 0, crossings_ = 0;
-  double burst_start_time_ = -1.0;
+  BurstWatch burst_;
   std::uint64_t sort_every_ = 0;    // collisions between renumberings (0: never)
   std::uint64_t sorted_at_ = 0;     // collisions at the last renumbering
   std::uint64_t renumberings_ = 0;
-  int burst_count_ = 0;
-  std::vector<int> burst_particles_;
   RandomStream kick_stream_, poisson_time_stream_, poisson_value_stream_;
 };
 

@@ -43,4 +43,28 @@ inline Vec<D> minimum_image(const Vec<D>& d, double box, double inv_box) {
   return d - image_shift<D>(d, box, inv_box);
 }
 
+// Contact time for a minimum-image separation dr and relative velocity dv (sigma = 1), or kNever
+// if the pair cannot touch before `horizon`.
+template <int D>
+inline double approaching_contact(const Vec<D>& dr, const Vec<D>& dv, double horizon) {
+  const double b = dr.dot(dv);
+  // |dr + dv t|^2 >= |dr|^2 + 2 b t, so contact needs b < 0 and t >= (|dr|^2 - 1) / (-2 b).
+  // Both tests in one branch, which is almost always taken: cheap to predict.
+  const double gap = dr.squaredNorm() - 1.0;
+  if (!(static_cast<int>(b < 0.0) & static_cast<int>(gap <= -2.0 * b * horizon))) return kNever;
+  return contact_time<D>(dr, dv, 1.0);
+}
+
+// x wrapped into the box [0, L)^D. Most coordinates are inside already, so floor (a library
+// call) runs only for the others; round-off can leave x == L, which is wrapped to 0.
+template <int D>
+inline Vec<D> wrapped_into_box(Vec<D> x, double box, double inv_box) {
+  for (int k = 0; k < D; ++k) {
+    if (x[k] >= 0.0 && x[k] < box) [[likely]] continue;
+    x[k] -= std::floor(x[k] * inv_box) * box;
+    if (x[k] >= box) x[k] -= box;
+  }
+  return x;
+}
+
 }  // namespace kickgas

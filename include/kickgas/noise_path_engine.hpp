@@ -172,8 +172,8 @@ class NoisePathEngine {
     }
   };
   Snapshot snapshot() const {
-    return {x_, v_, elapsed_, clock_error_, time_to_kick_, time_to_sample_, burst_start_time_, collisions_, kicks_,
-            windows_, early_ends_, burst_count_, window_kicks_, burst_particles_, kick_stream_.state(), pair_list_.origins(),
+    return {x_, v_, elapsed_, clock_error_, time_to_kick_, time_to_sample_, burst_.start_time, collisions_, kicks_,
+            windows_, early_ends_, burst_.count, window_kicks_, burst_.particles, kick_stream_.state(), pair_list_.origins(),
             pair_list_.skin()};
   }
   void restore(const Snapshot& s) {
@@ -183,14 +183,14 @@ class NoisePathEngine {
     clock_error_ = s.clock_error;
     time_to_kick_ = s.time_to_kick;
     time_to_sample_ = s.time_to_sample;
-    burst_start_time_ = s.burst_start_time;
+    burst_.start_time = s.burst_start_time;
     collisions_ = s.collisions;
     kicks_ = s.kicks;
     windows_ = s.windows;
     early_ends_ = s.early_ends;
-    burst_count_ = s.burst_count;
+    burst_.count = s.burst_count;
     window_kicks_ = std::min(s.window_kicks, block_kicks_);
-    burst_particles_ = s.burst_particles;
+    burst_.particles = s.burst_particles;
     kick_stream_.restore(s.kick_stream);
     if (s.pair_list_origins.empty()) {
       pair_list_.clear();
@@ -444,7 +444,7 @@ class NoisePathEngine {
       const Vec<D> dr = p.da + p.du * start + (s_[row(k, p.i)] - s_[row(k, p.j)]) + (wi - wj) * (start - vt_[k]);
       const Vec<D> dv = p.du + (wi - wj);
       const double horizon = vt_[k + 1] - start;
-      const double t = approaching_contact(dr, dv, horizon);
+      const double t = approaching_contact<D>(dr, dv, horizon);
       return t < horizon ? start + t : kNever;
     }
     for (int c = 2 * b; c <= 2 * b + 1; ++c) {
@@ -460,14 +460,6 @@ class NoisePathEngine {
       if (t < kNever) return t;
     }
     return kNever;
-  }
-
-  // Contact time for a separation dr, or kNever if not before `horizon` (as Engine's).
-  static double approaching_contact(const Vec<D>& dr, const Vec<D>& dv, double horizon) {
-    const double b = dr.dot(dv);
-    const double gap = dr.squaredNorm() - 1.0;
-    if (!(static_cast<int>(b < 0.0) & static_cast<int>(gap <= -2.0 * b * horizon))) return kNever;
-    return contact_time<D>(dr, dv, 1.0);
   }
 
   // Particle i's path at time t of segment k (the current one).
@@ -540,34 +532,16 @@ class NoisePathEngine {
     const int k = seg_;
     const Vec<D> xi = position_at(i, k, t), xj = position_at(j, k, t);
     const Vec<D> dr = minimum_image<D>(xi - xj, box_, inv_box_);
-    const double distance = dr.norm();
-    assert(distance > 1.0 - 1e-10 && "overlap beyond 1e-10 sigma at a collision");
-    const Vec<D> normal = dr / distance;
     Vec<D> vi = u_[i] + w_[row(k, i)];
     Vec<D> vj = u_[j] + w_[row(k, j)];
-    CollisionRecord<D> rec;
-    rec.index = collisions_;
-    rec.time = elapsed_ + t;
-    rec.i = i;
-    rec.j = j;
-    rec.distance = distance;
-    rec.normal = normal;
-    rec.vi_before = vi;
-    rec.vj_before = vj;
-    rec.restitution = policy_ ? policy_->restitution(rec) : cfg_.alpha;
-    rec.impulse = apply_restitution<D>(vi, vj, normal, rec.restitution);
-    if (policy_) {
-      policy_->after_collision(rec, vi, vj);
-      rec.impulse = normal.dot(vi - rec.vi_before);
-    }
-    rec.vi_after = vi;
-    rec.vj_after = vj;
+    const CollisionRecord<D> rec = collide_pair<D>(collisions_, elapsed_ + t, i, j, dr, vi, vj, cfg_.alpha, policy_);
+    const Vec<D>& normal = rec.normal;
     change_velocity(i, vi - rec.vi_before, t, k);
     change_velocity(j, vj - rec.vj_before, t, k);
     ++counts_[i];
     ++counts_[j];
     ++collisions_;
-    watchdog(i, j, t);
+    burst_.note(i, j, elapsed_ + t, cfg_);
     for (auto* o : observers_) o->on_collision(rec);
     // As in Engine: a separating (or sliding) pair is not tested again until the next kick.
     const Vec<D> g = vi - vj;
@@ -610,12 +584,9 @@ class NoisePathEngine {
   void end_window(double end) {
     const int k = seg_;
     for (int i = 0; i < n_; ++i) {
-      Vec<D> x = k == kicks_in_window_ ? Vec<D>(body_[i].a + u_[i] * end + s_[row(k, i)]) : position_at(i, k, end);
-      for (int d = 0; d < D; ++d) {
-        if (x[d] >= 0.0 && x[d] < box_) [[likely]] continue;
-        x[d] -= std::floor(x[d] * inv_box_) * box_;
-        if (x[d] >= box_) x[d] -= box_;  // round-off can leave x == L
-      }
+      const Vec<D> x = wrapped_into_box<D>(
+          k == kicks_in_window_ ? Vec<D>(body_[i].a + u_[i] * end + s_[row(k, i)]) : position_at(i, k, end), box_,
+          inv_box_);
       x_[i] = x;
       v_[i] = u_[i] + w_[row(k, i)];
     }
@@ -627,7 +598,7 @@ class NoisePathEngine {
       time_to_kick_ = dt_;
     }
     time_to_sample_ -= end;
-    advance_clock(end);
+    advance_compensated(elapsed_, clock_error_, end);
   }
 
   // A static sample at time t of the current segment, from the paths.
@@ -637,52 +608,12 @@ class NoisePathEngine {
     vel_view_.resize(n);
     const int k = seg_;
     for (int i = 0; i < n_; ++i) {
-      Vec<D> x = position_at(i, k, t);
-      for (int d = 0; d < D; ++d) {
-        if (x[d] >= 0.0 && x[d] < box_) [[likely]] continue;
-        x[d] -= std::floor(x[d] * inv_box_) * box_;
-        if (x[d] >= box_) x[d] -= box_;
-      }
+      const Vec<D> x = wrapped_into_box<D>(position_at(i, k, t), box_, inv_box_);
       pos_view_[i] = x;
       vel_view_[i] = u_[i] + w_[row(k, i)];
     }
     const StateView<D> view{elapsed_ + t, box_, pos_view_, vel_view_};
     for (auto* o : observers_) o->on_sample(view);
-  }
-
-  // Kahan summation keeps the global clock exact to round-off over 1e9 windows.
-  void advance_clock(double dt) {
-    const double y = dt - clock_error_;
-    const double t = elapsed_ + y;
-    clock_error_ = (t - elapsed_) - y;
-    elapsed_ = t;
-  }
-
-  // Turns an endless burst of collisions in a vanishing time (inelastic collapse) into an error
-  // (the same rule and message as Engine's).
-  void watchdog(int i, int j, double t) {
-    const double now = elapsed_ + t;
-    if (now - burst_start_time_ > cfg_.collapse_time_span) {
-      burst_start_time_ = now;
-      burst_count_ = 0;
-      burst_particles_.clear();
-      return;
-    }
-    ++burst_count_;
-    if (burst_particles_.size() < 64) {
-      for (int p : {i, j})
-        if (std::find(burst_particles_.begin(), burst_particles_.end(), p) == burst_particles_.end())
-          burst_particles_.push_back(p);
-    }
-    if (burst_count_ >= cfg_.collapse_burst_limit) {
-      std::ostringstream msg;
-      std::sort(burst_particles_.begin(), burst_particles_.end());
-      msg << "inelastic collapse (" << cfg_.label << "): " << burst_count_ << " collisions within "
-          << cfg_.collapse_time_span << " time units at t = " << now << ", among particles";
-      for (int p : burst_particles_) msg << ' ' << p;
-      msg << ". Use a collapse guard (--collapse-guard) or a larger alpha.";
-      throw InelasticCollapse(msg.str());
-    }
   }
 
   EngineConfig cfg_;
@@ -719,9 +650,7 @@ class NoisePathEngine {
   double time_to_kick_ = kNever, time_to_sample_ = kNever;
   double elapsed_ = 0.0, clock_error_ = 0.0;
   std::uint64_t collisions_ = 0, kicks_ = 0, windows_ = 0, early_ends_ = 0;
-  double burst_start_time_ = -1.0;
-  int burst_count_ = 0;
-  std::vector<int> burst_particles_;
+  BurstWatch burst_;
   RandomStream kick_stream_;
 };
 
