@@ -6,36 +6,14 @@
 
 #include "kickgas/collapse_guards.hpp"
 #include "kickgas/setup.hpp"
+#include "recorder.hpp"
 #include "kickgas/params.hpp"
 
 using namespace kickgas;
 
 namespace {
 
-// Keeps every collision record, and the order and times of static samples and kicks.
-template <int D>
-class Recorder : public Observer<D> {
- public:
-  struct Event {
-    bool sample;  // else a kick
-    double time;
-  };
-  std::string name() const override { return "recorder"; }
-  void on_collision(const CollisionRecord<D>& c) override { records.push_back(c); }
-  void on_kick(const KickRecord<D>& k) override {
-    kick_energy += k.energy_change;
-    events.push_back({false, k.time});
-  }
-  void on_sample(const StateView<D>& s) override { events.push_back({true, s.time}); }
-  void merge(const Observer<D>&) override {}
-  void report(Report&) const override {}
-  void save_state(ByteWriter&) const override {}
-  void load_state(ByteReader&) override {}
-  std::unique_ptr<Observer<D>> clone_empty() const override { return std::make_unique<Recorder>(); }
-  std::vector<CollisionRecord<D>> records;
-  double kick_energy = 0.0;
-  std::vector<Event> events;
-};
+using test_support::Recorder;
 
 EngineConfig undriven(double box, double alpha) {
   EngineConfig c;

@@ -11,25 +11,13 @@
 
 #include "kickgas/collapse_guards.hpp"
 #include "kickgas/setup.hpp"
+#include "recorder.hpp"
 
 using namespace kickgas;
 
 namespace {
 
-template <int D>
-class Recorder : public Observer<D> {
- public:
-  std::string name() const override { return "recorder"; }
-  void on_collision(const CollisionRecord<D>& c) override { records.push_back(c); }
-  void on_kick(const KickRecord<D>& k) override { kick_energy += k.energy_change; }
-  void merge(const Observer<D>&) override {}
-  void report(Report&) const override {}
-  void save_state(ByteWriter&) const override {}
-  void load_state(ByteReader&) override {}
-  std::unique_ptr<Observer<D>> clone_empty() const override { return std::make_unique<Recorder>(); }
-  std::vector<CollisionRecord<D>> records;
-  double kick_energy = 0.0;
-};
+using test_support::Recorder;
 
 enum class Drive { Elastic, Synchronous, Poisson };
 

@@ -13,33 +13,14 @@
 #include "kickgas/collapse_guards.hpp"
 #include "kickgas/params.hpp"
 #include "kickgas/setup.hpp"
+#include "recorder.hpp"
 #include "physics_support.hpp"
 
 using namespace kickgas;
 
 namespace {
 
-template <int D>
-class Recorder : public Observer<D> {
- public:
-  std::string name() const override { return "recorder"; }
-  void on_collision(const CollisionRecord<D>& c) override { records.push_back(c); }
-  void on_kick(const KickRecord<D>& k) override { kicks.push_back(k); }
-  void on_sample(const StateView<D>& s) override {
-    sample_times.push_back(s.time);
-    double e = 0.0;
-    for (const auto& v : s.velocities) e += 0.5 * v.squaredNorm();
-    sample_energy.push_back(e);
-  }
-  void merge(const Observer<D>&) override {}
-  void report(Report&) const override {}
-  void save_state(ByteWriter&) const override {}
-  void load_state(ByteReader&) override {}
-  std::unique_ptr<Observer<D>> clone_empty() const override { return std::make_unique<Recorder>(); }
-  std::vector<CollisionRecord<D>> records;
-  std::vector<KickRecord<D>> kicks;
-  std::vector<double> sample_times, sample_energy;
-};
+using test_support::Recorder;
 
 ModelParams model(int dim, int N, double phi, double alpha, double K) {
   ModelParams m;
