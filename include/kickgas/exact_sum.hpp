@@ -69,13 +69,8 @@ class ExactSum {
     if (nan_ || (pos_inf_ && neg_inf_)) return std::numeric_limits<double>::quiet_NaN();
     if (pos_inf_) return std::numeric_limits<double>::infinity();
     if (neg_inf_) return -std::numeric_limits<double>::infinity();
-    ExactSum m = *this;
-    m.normalize();
-    const bool negative = m.digits_[kDigits - 1] < 0;
-    if (negative) {
-      for (auto& d : m.digits_) d = -d;
-      m.normalize();
-    }
+    bool negative = false;
+    const ExactSum m = magnitude(negative);
     int top = kDigits - 1;
     while (top >= 0 && m.digits_[static_cast<std::size_t>(top)] == 0) --top;
     if (top < 0) return 0.0;
@@ -109,13 +104,8 @@ class ExactSum {
   // A short record: the flags and sign, then the magnitude's non-zero digits (a sum of doubles
   // of similar size has a few), so the reduction's messages stay small.
   void save(ByteWriter& out) const {
-    ExactSum m = *this;
-    m.normalize();
-    const bool negative = m.digits_[kDigits - 1] < 0;
-    if (negative) {
-      for (auto& d : m.digits_) d = -d;
-      m.normalize();
-    }
+    bool negative = false;
+    const ExactSum m = magnitude(negative);
     int lo = 0, hi = kDigits - 1;
     while (hi >= 0 && m.digits_[static_cast<std::size_t>(hi)] == 0) --hi;
     while (lo < hi && m.digits_[static_cast<std::size_t>(lo)] == 0) ++lo;
@@ -147,6 +137,17 @@ class ExactSum {
     return high ? std::countl_zero(high) : 64 + std::countl_zero(static_cast<std::uint64_t>(v));
   }
 
+  // |sum| in normal form (every digit in [0, 2^32)), and whether the sum is negative.
+  ExactSum magnitude(bool& negative) const {
+    ExactSum m = *this;
+    m.normalize();
+    negative = m.digits_[kDigits - 1] < 0;
+    if (negative) {
+      for (auto& d : m.digits_) d = -d;
+      m.normalize();
+    }
+    return m;
+  }
   // Every digit but the top one into [0, 2^32); the top one keeps the sign.
   void normalize() {
     for (int k = 0; k + 1 < kDigits; ++k) {
