@@ -5,14 +5,14 @@
 //   bench_engine [--N 5041] [--collisions-per-particle 200] [--cell-side 1.0] [--max-cells-per-particle 4]
 //                [--case NAME] [--sample-interval 1 (mean free times; 0: none)]
 //                [--pair-list-skin S (sigma; 0: off)] [--K K (overrides the driven cases' K)]
-//                [--engine explicit|noise-path] [--block-kicks M (noise-path: kicks per window)]
+//                [--engine explicit|noise-path|bridge] [--block-kicks M (noise-path: kicks per window)]
 //                [--equilibration C (collisions per particle before timing; 20)]
 //                [--dim 2|3 (the named cases' dimension; 3D cases carry their own)]
 //                [--sort-interval S (collisions per particle between renumberings; 0: off)]
 // Cases (issue 2): elastic phi = 0.05, 0.2, 0.5; driven alpha = 0.9, phi = 0.2 at K = 10, 100;
 // frequent kicks (issue 15): alpha = 0.9, K = 1000 and 10000 at phi = 0.05 and 0.2, and 3D
-// (spheres, phi = 0.2, N = 4000 unless --N is given) at K = 1000 and 10000. The noise-path
-// engine runs the driven cases only (synchronous kicks).
+// (spheres, phi = 0.2, N = 4000 unless --N is given) at K = 1000 and 10000. The noise-path and
+// bridge engines run the driven cases only (synchronous kicks).
 // Large systems (issue 19, memory locality; --case large runs them all, each under a minute):
 // large_{elastic,K10}_{2d,3d}_N{65536,262144,1048576}, elastic or alpha = 0.9 at K = 10,
 // phi = 0.2, 4 collisions per particle of equilibration and 2 timed (their own N and dim).
@@ -74,8 +74,8 @@ void run_case(const Case& c, int N, const Settings& set) {
   control.pair_list_skin = set.skin;
   if (set.sort_interval >= 0.0) control.sort_interval = set.sort_interval;
   EngineT e = [&] {
-    if constexpr (std::is_same_v<EngineT, Engine<D>>) {
-      return initial_engine<D>(m, control, StreamKey{1, 0, 0});
+    if constexpr (!std::is_same_v<EngineT, NoisePathEngine<D>>) {
+      return initial_engine<D, EngineT>(m, control, StreamKey{1, 0, 0});
     } else {
       const DerivedUnits units = derive_units(m);
       const StreamKey key{1, 0, 0};
@@ -108,6 +108,9 @@ void run_case(const Case& c, int N, const Settings& set) {
                 kicks / static_cast<double>(e.windows() - w0),
                 static_cast<double>(e.early_ends() - early0) / static_cast<double>(e.windows() - w0),
                 static_cast<double>(e.pair_list_builds() - b0) / static_cast<double>(e.windows() - w0), e.pair_list_skin());
+  if constexpr (std::is_same_v<EngineT, BridgeEngine<D>>)
+    std::printf("%-28s   refinements/collision=%.1f  missed-contact bound=%.2g\n", "",
+                static_cast<double>(e.refinements()) / static_cast<double>(e.collisions()), e.missed_contact_bound());
   std::fflush(stdout);
 }
 
@@ -134,22 +137,23 @@ int main(int argc, char** argv) {
     else if (k == "--sort-interval") set.sort_interval = std::atof(argv[a + 1]);
     else { std::fprintf(stderr, "bench_engine: unknown option %s\n", k.c_str()); return 2; }
   }
-  if (engine != "explicit" && engine != "noise-path") {
-    std::fprintf(stderr, "bench_engine: --engine %s: allowed explicit | noise-path\n", engine.c_str());
+  if (engine != "explicit" && engine != "noise-path" && engine != "bridge") {
+    std::fprintf(stderr, "bench_engine: --engine %s: allowed explicit | noise-path | bridge\n", engine.c_str());
     return 2;
   }
   if (dim != 2 && dim != 3) {
     std::fprintf(stderr, "bench_engine: --dim %d: allowed 2 | 3\n", dim);
     return 2;
   }
-  const bool noise_path = engine == "noise-path";
   const auto run = [&](const Case& c, int n, const Settings& s) {
-    if (noise_path && c.alpha == 1.0) return;  // (synchronous kicks only)
+    if (engine != "explicit" && c.alpha == 1.0) return;  // (synchronous kicks only)
     if (c.dim == 3) {
-      if (noise_path) run_case<3, NoisePathEngine<3>>(c, n, s);
+      if (engine == "noise-path") run_case<3, NoisePathEngine<3>>(c, n, s);
+      else if (engine == "bridge") run_case<3, BridgeEngine<3>>(c, n, s);
       else run_case<3, Engine<3>>(c, n, s);
     } else {
-      if (noise_path) run_case<2, NoisePathEngine<2>>(c, n, s);
+      if (engine == "noise-path") run_case<2, NoisePathEngine<2>>(c, n, s);
+      else if (engine == "bridge") run_case<2, BridgeEngine<2>>(c, n, s);
       else run_case<2, Engine<2>>(c, n, s);
     }
   };

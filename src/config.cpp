@@ -95,7 +95,8 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
     ("max-cells-per-particle", po::value(&cfg.control.max_cells_per_particle)->default_value(4.0), "engine tuning: cap on cells / N at low density; 0.1 <= x <= 100")
     ("pair-list-skin", po::value(&cfg.control.pair_list_skin)->default_value(0.5), "engine tuning: Verlet-list skin for frequent synchronous kicks, sigma (used when sqrt(2) dt <= skin / 20); 0 (off) <= x <= 2")
     ("sort-interval", po::value(&cfg.control.sort_interval)->default_value(2.0), "engine tuning: renumber the particles in memory along a space-filling curve every this many collisions per particle, from N = 16384 on; 0 (off) <= x <= 1000")
-    ("engine", po::value(&engine)->default_value(engine), "explicit (every kick applied in turn; any drive) | noise-path (synchronous kicks only: blocks of kicks per window, the same trajectories; faster at large K; docs/performance.md)")
+    ("engine", po::value(&engine)->default_value(engine), "explicit (every kick applied in turn; any drive) | noise-path (synchronous kicks only: blocks of kicks per window, the same trajectories; faster at large K) | bridge (synchronous kicks only: kick paths drawn by block summaries, refined where a pair test needs it; cost independent of K; docs/performance.md)")
+    ("bridge-epsilon", po::value(&cfg.control.bridge_epsilon)->default_value(1e-12), "bridge engine: largest probability that a pair test's \"no contact\" is wrong; 1e-300 <= x <= 1e-3")
     ("collapse-guard", po::value(&guard)->default_value(guard), "none | rotation | rotation-no-recollision | velocity-cutoff | tc | viscoelastic (docs/collapse-guards.md)")
     ("rotation-max-angle", po::value(&cfg.control.guard.rotation_max_angle_deg)->default_value(2.5), "rotation guards: largest rotation angle, degrees; 0 < x <= 90")
     ("guard-max-alpha", po::value(&cfg.control.guard.max_alpha)->default_value(0.5), "rotation guards act only when alpha <= this (the paper, Sec. IV: for alpha <= 0.5, none above); 0 <= x <= 1")
@@ -175,16 +176,18 @@ bool parse_run_options(int argc, const char* const* argv, RunConfig& cfg) {
   }
   if (engine == "explicit") c.engine = EngineKind::Explicit;
   else if (engine == "noise-path") c.engine = EngineKind::NoisePath;
-  else throw UsageError("--engine " + engine + ": allowed explicit | noise-path");
-  if (c.engine == EngineKind::NoisePath) {
+  else if (engine == "bridge") c.engine = EngineKind::Bridge;
+  else throw UsageError("--engine " + engine + ": allowed explicit | noise-path | bridge");
+  require("bridge-epsilon", c.bridge_epsilon, c.bridge_epsilon >= 1e-300 && c.bridge_epsilon <= 1e-3, "1e-300 <= x <= 1e-3");
+  if (c.engine != EngineKind::Explicit) {
     if (m.kick_scheme != KickScheme::Synchronous)
-      throw UsageError("--engine noise-path with --kick-scheme " + kick_scheme +
-                       ": the noise-path engine needs synchronous kicks; allowed with noise-path: --kick-scheme synchronous "
+      throw UsageError("--engine " + engine + " with --kick-scheme " + kick_scheme + ": the " + engine +
+                       " engine needs synchronous kicks; allowed with " + engine + ": --kick-scheme synchronous "
                        "(or use --engine explicit)");
     for (double a : cfg.alphas)
       if (a == 1.0)
-        throw UsageError("--engine noise-path with --alpha 1: the elastic fluid is not driven, and the noise-path "
-                         "engine needs synchronous kicks; allowed with noise-path: 0 <= alpha < 1 (or use --engine explicit)");
+        throw UsageError("--engine " + engine + " with --alpha 1: the elastic fluid is not driven, and the " + engine +
+                         " engine needs synchronous kicks; allowed with " + engine + ": 0 <= alpha < 1 (or use --engine explicit)");
   }
   try {
     c.guard.kind = parse_guard_kind(guard);

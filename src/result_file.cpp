@@ -230,6 +230,8 @@ void write_point(const h5::Group& points_group, std::size_t position, const Poin
     write_column<std::uint64_t>(r, "windows", pt, mine, xfer, [](const ReplicaRow& row) { return row.outcome.windows; });
     write_column<std::uint64_t>(r, "cell_crossings", pt, mine, xfer,
                                 [](const ReplicaRow& row) { return row.outcome.cell_crossings; });
+    write_column<double>(r, "missed_contact_bound", pt, mine, xfer,
+                         [](const ReplicaRow& row) { return row.outcome.missed_contact_bound; });
     // Variable-length strings cannot be written through MPI-IO (HDF5 1.10): the dataset is
     // created here, collectively, and filled by rank 0 after the parallel file is closed.
     (void)r.create_string_dataset("error", pt.replicas.size());
@@ -567,6 +569,7 @@ PointResult read_point(const h5::Group& g, int index, const RunConfigParams& par
   const auto failed = column("failed", std::int64_t{0});
   const auto windows = column("windows", std::uint64_t{0});
   const auto cell_crossings = column("cell_crossings", std::uint64_t{0});
+  const auto missed_contact_bound = column("missed_contact_bound", 0.0);
   if (!g.has_group("performance")) throw std::runtime_error(g.path() + ": no performance group");
   const h5::Group f = g.open_group("performance");
   const auto wall_seconds = column_of(f, "wall_seconds", 0.0);
@@ -594,6 +597,7 @@ PointResult read_point(const h5::Group& g, int index, const RunConfigParams& par
     o.failed = failed[k] != 0;
     o.windows = windows[k];
     o.cell_crossings = cell_crossings[k];
+    o.missed_contact_bound = missed_contact_bound[k];
     o.engine_bytes = static_cast<std::size_t>(engine_bytes[k]);
     o.error = errors[k];
   }

@@ -48,6 +48,7 @@ EngineConfig engine_config(const ModelParams& model, const RunControl& control, 
   cfg.pair_list_skin = control.pair_list_skin;
   cfg.sort_interval = control.sort_interval;
   cfg.collapse_burst_limit = control.collapse_burst_limit;
+  cfg.bridge_epsilon = control.bridge_epsilon;
   cfg.label = describe(model) + " replica " + std::to_string(key.replica);
   return cfg;
 }
@@ -231,6 +232,7 @@ class ReplicaImpl final : public Replica::Impl {
     result.windows = engine_.windows();
     result.cell_crossings = engine_.cell_crossings();
     result.engine_bytes = engine_.memory_bytes();
+    if constexpr (requires { engine_.missed_contact_bound(); }) result.missed_contact_bound = engine_.missed_contact_bound();
     engine_.clear_observers();
   }
 
@@ -257,14 +259,15 @@ class ReplicaImpl final : public Replica::Impl {
 }  // namespace
 
 Replica::Replica(const ModelParams& model, const RunControl& control, const StreamKey& key) {
-  const bool noise_path = control.engine == EngineKind::NoisePath;
-  if (model.dim == 3) {
-    if (noise_path) impl_ = std::make_unique<ReplicaImpl<3, NoisePathEngine<3>>>(model, control, key);
-    else impl_ = std::make_unique<ReplicaImpl<3, Engine<3>>>(model, control, key);
-  } else {
-    if (noise_path) impl_ = std::make_unique<ReplicaImpl<2, NoisePathEngine<2>>>(model, control, key);
-    else impl_ = std::make_unique<ReplicaImpl<2, Engine<2>>>(model, control, key);
-  }
+  const auto make = [&]<int D>() -> std::unique_ptr<Impl> {
+    switch (control.engine) {
+      case EngineKind::NoisePath: return std::make_unique<ReplicaImpl<D, NoisePathEngine<D>>>(model, control, key);
+      case EngineKind::Bridge: return std::make_unique<ReplicaImpl<D, BridgeEngine<D>>>(model, control, key);
+      case EngineKind::Explicit: break;
+    }
+    return std::make_unique<ReplicaImpl<D, Engine<D>>>(model, control, key);
+  };
+  impl_ = model.dim == 3 ? make.template operator()<3>() : make.template operator()<2>();
 }
 Replica::~Replica() = default;
 Replica::Replica(Replica&&) noexcept = default;

@@ -98,3 +98,6 @@ endforeach()
 # The noise-path engine against the explicit one (FastNoisePath.* in CI, the statistical grid
 # NoisePathPhysics.* under physics).
 kickgas_test(test_noise_path SOURCES test_noise_path.cpp LABEL physics FAST_FILTER "FastNoisePath.*")
+# The bridge engine: its law, bounds and books (FastBridge.* in CI), and the statistical grid
+# against the explicit engine (BridgePhysics.* under physics).
+kickgas_test(test_bridge SOURCES test_bridge.cpp LABEL physics FAST_FILTER "FastBridge.*")

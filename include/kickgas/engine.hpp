@@ -73,6 +73,8 @@ struct EngineConfig {
   int collapse_burst_limit = 20000;    // watchdog: collisions within collapse_time_span...
   double collapse_time_span = 1e-9;    // ...of simulated time means inelastic collapse
   std::string label;               // names the run in error messages (alpha, phi, replica)
+  // Bridge engine: each pair test's "no contact" may be wrong with at most this probability.
+  double bridge_epsilon = 1e-12;
 };
 
 class InelasticCollapse : public std::runtime_error {

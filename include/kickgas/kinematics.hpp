@@ -1,5 +1,6 @@
 #pragma once
 // Free streaming and the exact pair contact time: the kinematics, apart from any collision rule.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -53,6 +54,19 @@ inline double approaching_contact(const Vec<D>& dr, const Vec<D>& dv, double hor
   const double gap = dr.squaredNorm() - 1.0;
   if (!(static_cast<int>(b < 0.0) & static_cast<int>(gap <= -2.0 * b * horizon))) return kNever;
   return contact_time<D>(dr, dv, 1.0);
+}
+
+// Whether |r + w s| < reach for some s in [0, span]: a chord of a pair's relative path against a
+// contact distance widened by the paths' bounds (the noise-path and bridge engines' block test).
+template <int D>
+inline bool chord_may_touch(const Vec<D>& r, const Vec<D>& w, double span, double reach) {
+  const double gap = r.squaredNorm() - reach * reach, b = r.dot(w);
+  // |r + w s|^2 >= |r|^2 + 2 b s: most pairs fail this cheap test (one branch, as in Engine).
+  if (!(static_cast<int>(gap <= 0.0) | (static_cast<int>(b < 0.0) & static_cast<int>(gap <= -2.0 * b * span))))
+    return false;
+  if (gap <= 0.0) return true;
+  const double s = std::min(-b / w.squaredNorm(), span);
+  return (r + w * s).squaredNorm() < reach * reach;
 }
 
 // x wrapped into the box [0, L)^D. Most coordinates are inside already, so floor (a library

@@ -405,24 +405,13 @@ class NoisePathEngine {
       const Vec<D> d = p.a - q.a;
       const Vec<D> r0 = minimum_image<D>(d, box_, inv_box_);
       const double reach = 1.0 + p.root_dev + q.root_dev + kMargin;
-      if (!chord_may_touch(r0, p.chord_velocity - q.chord_velocity, end_time_, reach)) continue;
+      if (!chord_may_touch<D>(r0, p.chord_velocity - q.chord_velocity, end_time_, reach)) continue;
       const double t = search(Pair{i, j, r0, u_[i] - u_[j], 0.0}, levels_, 0);
       if (t < end_time_) {
         offer_collision(i, j, t);
         offer_collision(j, i, t);
       }
     }
-  }
-
-  // Whether |r + w s| < reach for some s in [0, span] (a chord and its contact distance).
-  static bool chord_may_touch(const Vec<D>& r, const Vec<D>& w, double span, double reach) {
-    const double gap = r.squaredNorm() - reach * reach, b = r.dot(w);
-    // |r + w s|^2 >= |r|^2 + 2 b s: most pairs fail this cheap test (one branch, as in Engine).
-    if (!(static_cast<int>(gap <= 0.0) | (static_cast<int>(b < 0.0) & static_cast<int>(gap <= -2.0 * b * span))))
-      return false;
-    if (gap <= 0.0) return true;
-    const double s = std::min(-b / w.squaredNorm(), span);
-    return (r + w * s).squaredNorm() < reach * reach;
   }
 
   // A pair's relative path from time lo on: r(t) = da + du t + S_i(t) - S_j(t) (da with the
@@ -455,7 +444,7 @@ class NoisePathEngine {
       const double start = std::max(vt_[va], p.lo);
       double reach = 1.0 + kMargin;
       if (l > 1) reach += dev_[dev_row(l - 1, c) + p.i] + dev_[dev_row(l - 1, c) + p.j];
-      if (!chord_may_touch(ra + w * (start - vt_[va]), w, vt_[vb] - start, reach)) continue;
+      if (!chord_may_touch<D>(ra + w * (start - vt_[va]), w, vt_[vb] - start, reach)) continue;
       const double t = search(p, l - 1, c);
       if (t < kNever) return t;
     }
@@ -480,7 +469,7 @@ class NoisePathEngine {
     const Vec<D> da = (p.a - q.a) - image_shift<D>(now, box_, inv_box_);
     const double reach = 1.0 + p.root_dev + q.root_dev + kMargin;
     const Vec<D> w = p.chord_velocity - q.chord_velocity;
-    if (!chord_may_touch(da + w * lo, w, end_time_ - lo, reach)) return kNever;
+    if (!chord_may_touch<D>(da + w * lo, w, end_time_ - lo, reach)) return kNever;
     return search(Pair{i, j, da, du, lo}, levels_, 0);
   }
   // The segment that holds time t: the current one, or (for a skipped partner) a later start.

@@ -15,9 +15,12 @@
 
 namespace kickgas {
 
-// Which engine runs a replica: explicit kicks (engine.hpp, every drive), or the noise-path
-// engine (noise_path_engine.hpp, synchronous kicks only: whole blocks of kicks per window).
-enum class EngineKind { Explicit, NoisePath };
+// Which engine runs a replica: explicit kicks (engine.hpp, every drive), the noise-path engine
+// (noise_path_engine.hpp, synchronous kicks only: whole blocks of kicks per window, the same
+// trajectories) or the bridge engine (bridge_engine.hpp, synchronous kicks only: kick paths
+// drawn by block summaries and refined where a pair test needs it; a cost that does not grow
+// with K).
+enum class EngineKind { Explicit, NoisePath, Bridge };
 
 struct RunControl {
   double equilibration = 50.0;   // collisions per particle (pair collisions / N) before measuring
@@ -34,6 +37,7 @@ struct RunControl {
   double trajectory_interval = 0.0;      // trajectory frames every this many Enskog mean free times (0: none)
   int collapse_burst_limit = 20000;      // watchdog (see EngineConfig)
   EngineKind engine = EngineKind::Explicit;
+  double bridge_epsilon = 1e-12;         // bridge engine: failure probability of a "no contact" test
 };
 
 // Pair collisions a replica runs: equilibration * N, then the production's batches, each ending
@@ -53,6 +57,7 @@ struct ReplicaOutcome {
   std::uint64_t cell_crossings = 0;
   std::size_t engine_bytes = 0;         // engine memory at the end
   std::uint64_t frames = 0;             // trajectory frames in the report (observables/trajectory.hpp)
+  double missed_contact_bound = 0.0;    // bridge engine: bound on the expected contacts missed (else 0)
   bool failed = false;
   std::string error;                    // set when the replica stopped (inelastic collapse)
 };

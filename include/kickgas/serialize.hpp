@@ -59,6 +59,7 @@ inline void write_outcome(ByteWriter& w, const ReplicaOutcome& o) {
   w.put(o.production_wall_seconds);
   w.put(o.frames);
   w.put(o.cell_crossings); w.put(o.windows); w.put<std::uint64_t>(o.engine_bytes);
+  w.put(o.missed_contact_bound);
   w.put<std::uint8_t>(o.failed ? 1 : 0);
   w.put_string(o.error);
 }
@@ -72,6 +73,7 @@ inline ReplicaOutcome read_outcome(ByteReader& rd) {
   o.frames = rd.get<std::uint64_t>();
   o.cell_crossings = rd.get<std::uint64_t>(); o.windows = rd.get<std::uint64_t>();
   o.engine_bytes = rd.get<std::uint64_t>();
+  o.missed_contact_bound = rd.get<double>();
   o.failed = rd.get<std::uint8_t>() != 0;
   o.error = rd.get_string();
   return o;

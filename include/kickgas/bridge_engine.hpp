@@ -1,0 +1,810 @@
+#pragma once
+// The bridge engine: synchronous kicks at a cost that does not grow with K.
+//
+// As in the noise-path engine (noise_path_engine.hpp), particle i moves in a window of M = 2^m
+// kicks as x_i(t) = a_i + u_i t + S_i(t), S_i the integral of its kicks' sum W_i, and a pair is
+// tested against the chords of the paths, widened by bounds on the paths' distance from them,
+// and refined in dyadic halves where the test fails. Here the kicks are not drawn one by one:
+// each window draws every particle's summary (W and S at the window's end, jointly Gaussian;
+// bridge_law.hpp), and a block's midpoint is drawn only when a pair test needs it, exactly, from
+// its law given the block's ends (a Gaussian bridge), from a Philox block keyed by (window,
+// vertex, particle) so that the path does not depend on the order of the tests. An unrefined
+// block's bound on the distance from its chord holds with probability 1 - epsilon / (2 M_max)
+// (a chi-square tail and a union over its vertices), so that a "no contact" is wrong with
+// probability at most epsilon per test; the engine counts those tests (missed_contact_bound).
+//
+// The paths are the raw ones (every particle's own kicks): the mean kick is one common Galilean
+// shift of all of them, which changes no relative motion and so no collision, and it is taken out
+// at each window's end and in samples. Between window ends the observers see what the engine
+// cannot know without drawing every particle's path: the kinetic energy advances by the kicks'
+// mean (1/2) (N - 1) d s^2 each (exact at each window's end, where a kick record corrects it),
+// and collision records carry the velocities less the conditional mean of the centre-of-mass
+// drift. docs/architecture.md, "The bridge engine", has the design and these approximations.
+//
+// Window ends: a window that ends at a batch end (stop_at) discards the rest of its path, which
+// is unbiased since the stop depends on the path before it alone; the next window starts with a
+// single kick interval to come back to the kick times. A window whose excursions turn out too long
+// is split into halves, and the second half (already drawn) is kept for the next window.
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "kickgas/bridge_law.hpp"
+#include "kickgas/calendar_queue.hpp"
+#include "kickgas/collision.hpp"
+#include "kickgas/collision_policy.hpp"
+#include "kickgas/engine.hpp"  // EngineConfig, DriveMode, InelasticCollapse, BurstWatch
+#include "kickgas/kinematics.hpp"
+#include "kickgas/observer.hpp"
+#include "kickgas/pair_list.hpp"
+#include "kickgas/rng.hpp"
+#include "kickgas/vec.hpp"
+
+namespace kickgas {
+
+template <int D>
+class BridgeEngine {
+ public:
+  static constexpr int kMaxLevel = 12;
+  static constexpr int kMaxWindowKicks = 1 << kMaxLevel;
+
+  BridgeEngine(const EngineConfig& config, std::vector<Vec<D>> positions, std::vector<Vec<D>> velocities,
+               const StreamKey& key, CollisionPolicy<D>* policy = nullptr)
+      : cfg_(config),
+        policy_(policy),
+        n_(static_cast<int>(positions.size())),
+        box_(config.box_length),
+        inv_box_(1.0 / config.box_length),
+        x_(std::move(positions)),
+        v_(std::move(velocities)),
+        key_(key),
+        summary_stream_(key, StreamPurpose::BridgeSummaries) {
+    if (cfg_.drive != DriveMode::Synchronous || !(cfg_.kick_interval > 0.0))
+      throw std::invalid_argument("the bridge engine needs synchronous kicks (a kick interval > 0)");
+    if (n_ < 2) throw std::invalid_argument("engine needs at least 2 particles");
+    if (n_ >= (1 << 24)) throw std::invalid_argument("the bridge engine takes at most 2^24 - 1 particles");
+    if (!(cfg_.bridge_epsilon > 0.0 && cfg_.bridge_epsilon <= 1e-3))
+      throw std::invalid_argument("bridge engine: epsilon must be in (0, 1e-3], got " + std::to_string(cfg_.bridge_epsilon));
+    max_skin_ = 0.25 * box_ - 1.0 - 1e-9;
+    base_skin_ = std::min(cfg_.pair_list_skin > 0.0 ? cfg_.pair_list_skin : 0.5, max_skin_);
+    if (!(base_skin_ > 0.05))
+      throw std::invalid_argument("box side L = " + std::to_string(box_) +
+                                  " sigma is too small for the bridge engine (need L > 4.2 sigma): raise N or lower phi");
+    dt_ = cfg_.kick_interval;
+    sigma_ = std::sqrt(cfg_.noise_strength_sq * cfg_.kick_interval);
+    levels_table_ = bridge_levels(kMaxLevel, sigma_, dt_, D, 0.5 * cfg_.bridge_epsilon / kMaxWindowKicks);
+    // The kinetic energy a kick adds on average: (1/2) d s^2 per particle, less the mean kick's share.
+    kick_energy_ = 0.5 * D * sigma_ * sigma_ * (cfg_.subtract_mean_kick ? n_ - 1.0 : n_);
+    time_to_kick_ = dt_;
+    time_to_sample_ = cfg_.sample_interval > 0.0 ? cfg_.sample_interval + 0.5 * dt_ : kNever;
+    counts_.assign(n_, 0);
+    body_.resize(n_);
+    u_.resize(n_);
+    clock_.resize(n_);
+    w_end_.resize(n_);
+    s_end_.resize(n_);
+    queue_.reset(n_);
+    track_exact_energy();
+  }
+
+  void add_observer(Observer<D>* obs) { observers_.push_back(obs); }
+  void clear_observers() { observers_.clear(); }
+
+  // Runs one window. It ends early, at a collision, once the engine has counted `stop_at`
+  // collisions.
+  void advance_window(std::uint64_t stop_at = std::numeric_limits<std::uint64_t>::max()) {
+    begin_window();
+    const double tolerance = 1e-9 * dt_;  // a sample this close after a kick is taken before it
+    double end = end_time_;
+    seg_ = 0;
+    while (true) {
+      const double kick_time = vt(seg_ + 1);
+      const double t = queue_.top_key();
+      if (time_to_sample_ <= kick_time + tolerance && time_to_sample_ <= t) {
+        sample_inside(std::min(time_to_sample_, kick_time));
+        time_to_sample_ = (time_to_sample_ > kick_time ? kick_time : time_to_sample_) + cfg_.sample_interval;
+        continue;
+      }
+      if (kick_time <= t) {
+        emit_kick(seg_);
+        if (++seg_ == kicks_in_window_) break;
+        continue;
+      }
+      const int i = queue_.top();
+      Body& b = body_[i];
+      if (counts_[b.partner] != b.partner_count) {
+        predict(i, -1, 0.0);  // the partner has collided since: this prediction is stale
+        continue;
+      }
+      const int j = b.partner;
+      collide(i, j, t);
+      if (collisions_ >= stop_at) {
+        end = t;
+        break;
+      }
+      if (left_reach_) rebuild_inside(t, i, j);
+    }
+    end_window(end);
+  }
+
+  int size() const { return n_; }
+  double time() const { return elapsed_; }
+  std::uint64_t collisions() const { return collisions_; }
+  std::uint64_t kicks() const { return kicks_; }
+  std::uint64_t windows() const { return windows_; }
+  std::uint64_t cell_crossings() const { return 0; }  // (no cells)
+  std::uint64_t pair_list_builds() const { return pair_list_.builds(); }
+  std::uint64_t early_ends() const { return early_ends_; }
+  std::uint64_t refinements() const { return refinements_; }
+  // Pair tests whose "no contact" rests on a probabilistic bound, and the bound on the expected
+  // number of contacts missed that follows (epsilon each).
+  std::uint64_t probabilistic_tests() const { return probabilistic_tests_; }
+  double missed_contact_bound() const { return cfg_.bridge_epsilon * static_cast<double>(probabilistic_tests_); }
+  double pair_list_skin() const { return pair_list_.skin(); }
+  double box_length() const { return box_; }
+  int window_kicks() const { return window_kicks_; }
+  StateView<D> state() const { return {elapsed_, box_, x_, v_}; }
+  std::span<const Vec<D>> positions() const { return x_; }
+  std::span<const Vec<D>> velocities() const { return v_; }
+  std::size_t memory_bytes() const {
+    return (x_.capacity() + v_.capacity() + u_.capacity() + w_end_.capacity() + s_end_.capacity() +
+            pending_w_.capacity() + pending_s_.capacity() + origins_.capacity() + pos_view_.capacity() + vel_view_.capacity()) *
+               sizeof(Vec<D>) +
+           body_.capacity() * sizeof(Body) + store_.memory_bytes() +
+           (counts_.capacity() + neighbour_.capacity() + first_.capacity()) * sizeof(int) +
+           (clock_.capacity() + vt_.capacity()) * sizeof(double) + queue_.memory_bytes() + pair_list_.memory_bytes();
+  }
+
+  // Everything needed to continue the run exactly, taken between windows.
+  struct Snapshot {
+    std::vector<Vec<D>> positions, velocities;
+    double elapsed, clock_error, time_to_kick, time_to_sample, burst_start_time;
+    std::uint64_t collisions, kicks, windows, early_ends, draws, probabilistic_tests, refinements;
+    int burst_count, window_kicks;
+    std::vector<int> burst_particles;
+    RandomStream::State summary_stream;
+    std::vector<int> pending_kicks;           // the halves kept for the next windows (last: next)
+    std::vector<Vec<D>> pending_w, pending_s;  // their summaries, N per half
+    std::vector<Vec<D>> pair_list_origins;    // empty: no pair list built
+    double pair_list_skin;
+    template <class Self, class Visit>
+    static void fields(Self& s, Visit&& f) {
+      f(s.positions), f(s.velocities);
+      f(s.elapsed), f(s.clock_error), f(s.time_to_kick), f(s.time_to_sample), f(s.burst_start_time);
+      f(s.collisions), f(s.kicks), f(s.windows), f(s.early_ends), f(s.draws), f(s.probabilistic_tests), f(s.refinements);
+      f(s.burst_count), f(s.window_kicks), f(s.burst_particles);
+      f(s.summary_stream), f(s.pending_kicks), f(s.pending_w), f(s.pending_s);
+      f(s.pair_list_origins), f(s.pair_list_skin);
+    }
+  };
+  Snapshot snapshot() const {
+    return {x_, v_, elapsed_, clock_error_, time_to_kick_, time_to_sample_, burst_.start_time, collisions_, kicks_,
+            windows_, early_ends_, draws_, probabilistic_tests_, refinements_, burst_.count, window_kicks_,
+            burst_.particles, summary_stream_.state(), pending_kicks_, pending_w_, pending_s_, pair_list_.origins(),
+            pair_list_.skin()};
+  }
+  void restore(const Snapshot& s) {
+    x_ = s.positions;
+    v_ = s.velocities;
+    elapsed_ = s.elapsed;
+    clock_error_ = s.clock_error;
+    time_to_kick_ = s.time_to_kick;
+    time_to_sample_ = s.time_to_sample;
+    burst_.start_time = s.burst_start_time;
+    collisions_ = s.collisions;
+    kicks_ = s.kicks;
+    windows_ = s.windows;
+    early_ends_ = s.early_ends;
+    draws_ = s.draws;
+    probabilistic_tests_ = s.probabilistic_tests;
+    refinements_ = s.refinements;
+    burst_.count = s.burst_count;
+    window_kicks_ = s.window_kicks;
+    burst_.particles = s.burst_particles;
+    summary_stream_.restore(s.summary_stream);
+    pending_kicks_ = s.pending_kicks;
+    pending_w_ = s.pending_w;
+    pending_s_ = s.pending_s;
+    if (s.pair_list_origins.empty()) {
+      pair_list_.clear();
+    } else {
+      pair_list_.set_skin(s.pair_list_skin);
+      pair_list_.build(s.pair_list_origins, box_);
+      build_neighbours();
+    }
+    track_exact_energy();
+  }
+
+ private:
+  struct alignas(D == 2 ? 64 : 8) Body {
+    Vec<D> a;
+    Vec<D> chord_velocity;
+    double root_dev = 0.0;  // the bound on the path's distance from its chord over the window
+    double coll_time = kNever;
+    int partner = -1;
+    std::uint32_t partner_count = 0;
+  };
+  // A drawn vertex of a particle's path (0 < v < M): W and S there, and the bound of the block
+  // it is the midpoint of (from its halves').
+  struct Vertex {
+    Vec<D> w, s;
+    double dev = 0.0;
+  };
+  // The drawn vertices of the window, by (particle, vertex): open addressing with the key in the
+  // slot (one cache line per lookup: the table outgrows the caches), cleared per window.
+  class VertexStore {
+   public:
+    Vertex* find(std::uint64_t key) {
+      if (slots_.empty()) return nullptr;
+      for (std::size_t h = hash(key);; h = (h + 1) & mask_) {
+        if (slots_[h].key == key) return &slots_[h].vertex;
+        if (slots_[h].key == kEmpty) return nullptr;
+      }
+    }
+    Vertex& insert(std::uint64_t key) {
+      if (2 * (used_.size() + 1) > slots_.size()) grow();
+      std::size_t h = hash(key);
+      while (slots_[h].key != kEmpty) h = (h + 1) & mask_;
+      slots_[h].key = key;
+      used_.push_back(static_cast<std::uint32_t>(h));
+      return slots_[h].vertex;
+    }
+    void clear() {
+      for (std::uint32_t h : used_) slots_[h].key = kEmpty;
+      used_.clear();
+    }
+    std::size_t memory_bytes() const { return slots_.capacity() * sizeof(Slot) + used_.capacity() * sizeof(std::uint32_t); }
+
+   private:
+    static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+    struct alignas(64) Slot {
+      std::uint64_t key = kEmpty;
+      Vertex vertex;
+    };
+    std::size_t hash(std::uint64_t key) const { return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_); }
+    void grow() {
+      const std::size_t size = std::max<std::size_t>(1024, 2 * slots_.size());
+      std::vector<Slot> old(size);
+      old.swap(slots_);
+      mask_ = size - 1;
+      shift_ = 64 - std::countr_zero(size);
+      std::vector<std::uint32_t> old_used;
+      old_used.swap(used_);
+      for (std::uint32_t h : old_used) insert(old[h].key) = old[h].vertex;
+    }
+    std::vector<Slot> slots_;
+    std::vector<std::uint32_t> used_;
+    std::size_t mask_ = 0;
+    int shift_ = 64;
+  };
+
+  // Contact distances get this margin in the block tests (round-off in the chords).
+  static constexpr double kMargin = 1e-9;
+
+  double vt(int k) const { return vt_[k]; }
+  std::uint64_t vertex_key(int i, int v) const { return (static_cast<std::uint64_t>(i) << 13) | static_cast<std::uint64_t>(v); }
+
+  // ---- The window --------------------------------------------------------------------------
+
+  void begin_window() {
+    store_.clear();
+    ++draws_;  // a new key space for the window's vertices
+    int kicks = 0;
+    bool aligned = true;
+    if (!pending_kicks_.empty()) {  // the second half of a split window
+      kicks = pending_kicks_.back();
+      pending_kicks_.pop_back();
+      const std::size_t at = pending_w_.size() - n_;
+      std::copy(pending_w_.begin() + at, pending_w_.end(), w_end_.begin());
+      std::copy(pending_s_.begin() + at, pending_s_.end(), s_end_.begin());
+      pending_w_.resize(at);
+      pending_s_.resize(at);
+    } else if (time_to_kick_ < dt_ * (1.0 - 1e-9)) {  // after an early end: one interval to the next kick
+      kicks = 1;
+      aligned = false;
+      draw_summaries(1);
+    } else {
+      kicks = window_kicks_;
+      draw_summaries(kicks);
+    }
+    set_window(kicks, aligned);
+    // Excursions too long for the list (or for the box): the window's first half now, the
+    // second kept. The path is the same; only the windows are shorter.
+    const double own_limit = 0.5 * std::max(base_skin_, 1.0);
+    bool split = false;
+    while (kicks_in_window_ > 1 && (longest_excursion_ > own_limit || 2.0 * longest_excursion_ > max_skin_)) {
+      split_window();
+      split = true;
+    }
+    if (2.0 * longest_excursion_ > max_skin_)
+      throw std::runtime_error("bridge engine (" + cfg_.label + "): one kick interval moves a particle more than L/8 = " +
+                               std::to_string(box_ / 8) + " sigma; use the explicit engine (--engine explicit)");
+    // The next fresh window's length, from what this one's excursions were.
+    if (aligned) {
+      if (split) window_kicks_ = kicks_in_window_;
+      else if (kicks_in_window_ == window_kicks_ && window_kicks_ < kMaxWindowKicks && longest_excursion_ < 0.2 * own_limit)
+        window_kicks_ *= 2;
+    }
+    fit_pair_list();
+    for (int i = 0; i < n_; ++i) {
+      Body& b = body_[i];
+      b.coll_time = kNever;
+      b.partner = -1;
+      clock_[i] = 0.0;
+    }
+    sweep();
+    queue_.rebuild(n_, [&](int i) { return body_[i].coll_time; }, end_time_);
+    left_reach_ = false;
+    ++windows_;
+  }
+
+  // Every particle's summary of a fresh window of `kicks` intervals (one: the interval to the
+  // next kick, shorter than dt after an early end, whose kick comes at the window's end).
+  void draw_summaries(int kicks) {
+    const BridgeLevel& level = levels_table_[std::countr_zero(static_cast<unsigned>(kicks))];
+    const auto& c = level.summary_root;
+    normals_.resize(static_cast<std::size_t>(n_) * 2 * D);
+    summary_stream_.fill_normal(normals_.data(), normals_.size(), 1.0);
+    for (int i = 0; i < n_; ++i) {
+      const double* z = normals_.data() + static_cast<std::size_t>(i) * 2 * D;
+      for (int d = 0; d < D; ++d) {
+        const double A = c[0] * z[2 * d], B = c[2] * z[2 * d] + c[3] * z[2 * d + 1];
+        w_end_[i][d] = A;
+        s_end_[i][d] = kicks == 1 ? 0.0 : dt_ * B;
+      }
+    }
+  }
+
+  // The window of `kicks` intervals from the summaries in w_end_, s_end_: times, paths' offsets,
+  // root bounds and chords, and the longest excursion.
+  void set_window(int kicks, bool aligned) {
+    kicks_in_window_ = kicks;
+    levels_ = std::countr_zero(static_cast<unsigned>(kicks));
+    vt_.resize(kicks + 2);
+    vt_[0] = 0.0;
+    if (aligned) {
+      for (int k = 1; k <= kicks; ++k) vt_[k] = k * dt_;
+    } else {
+      vt_[1] = time_to_kick_;
+    }
+    vt_[kicks + 1] = kNever;
+    end_time_ = vt_[kicks];
+    Vec<D> w_sum = Vec<D>::Zero(), s_sum = Vec<D>::Zero();
+    double own = 0.0;
+    for (int i = 0; i < n_; ++i) {
+      Body& b = body_[i];
+      b.a = x_[i];
+      u_[i] = v_[i];
+      b.root_dev = levels_ > 0 ? block_bound(levels_, Vec<D>::Zero(), Vec<D>::Zero(), w_end_[i], s_end_[i]) : 0.0;
+      const Vec<D> displacement = u_[i] * end_time_ + s_end_[i];
+      b.chord_velocity = displacement / end_time_;
+      own = std::max(own, displacement.norm() + b.root_dev);
+      w_sum += w_end_[i];
+      s_sum += s_end_[i];
+    }
+    longest_excursion_ = own;
+    // The mean path's summary, for the conditional mean of the centre-of-mass drift.
+    const double inv_n = 1.0 / n_;
+    mean_a_ = w_sum * inv_n;
+    mean_b_ = (kicks == 1 ? Vec<D>::Zero() : Vec<D>(s_sum * inv_n / dt_));
+  }
+
+  // Draws every particle's window midpoint, makes the first half the window and keeps the
+  // second (its summaries relative to the midpoint) for the next.
+  void split_window() {
+    const int h = kicks_in_window_ / 2;
+    const std::size_t at = pending_w_.size();
+    pending_w_.resize(at + n_);
+    pending_s_.resize(at + n_);
+    for (int i = 0; i < n_; ++i) {
+      const Vertex& m = vertex(i, h);
+      pending_w_[at + i] = w_end_[i] - m.w;
+      pending_s_[at + i] = s_end_[i] - m.s - (h * dt_) * m.w;
+      w_end_[i] = m.w;
+      s_end_[i] = m.s;
+    }
+    pending_kicks_.push_back(h);
+    store_.clear();
+    ++draws_;  // (a new key space for the halves' vertices)
+    set_window(h, true);
+  }
+
+  // ---- The paths ---------------------------------------------------------------------------
+
+  // W and S of particle i at vertex v (drawn, with the blocks above it, if not yet).
+  struct VertexValue {
+    Vec<D> w, s;
+  };
+  VertexValue value(int i, int v) {
+    if (v == 0) return {Vec<D>::Zero(), Vec<D>::Zero()};
+    if (v == kicks_in_window_) return {w_end_[i], s_end_[i]};
+    const Vertex& x = vertex(i, v);
+    return {x.w, x.s};
+  }
+  const Vertex& vertex(int i, int v) {
+    if (Vertex* x = store_.find(vertex_key(i, v))) return *x;
+    return reveal(i, v);
+  }
+
+  // Draws vertex v of particle i, the midpoint of its block at level l = ctz(v) + 1, given the
+  // block's ends. The block's bound is then its halves' plus the midpoint's distance from the
+  // chord: it holds unless one of the halves' does, whatever is drawn inside them later (so the
+  // bounds above are not updated: each holds with the probability it had when it was set).
+  const Vertex& reveal(int i, int v) {
+    const int l = std::countr_zero(static_cast<unsigned>(v)) + 1, h = 1 << (l - 1);
+    const VertexValue lo = value(i, v - h), hi = value(i, v + h);
+    const BridgeLevel& level = levels_table_[l];
+    RandomStream stream(key_, StreamPurpose::BridgeRefinements);
+    stream.restore({((draws_ & 0xfffffffull) << 36 | static_cast<std::uint64_t>(v) << 24 | static_cast<std::uint64_t>(i)) + 1, 0});
+    Vertex x;
+    for (int d = 0; d < D; ++d) {
+      const double z0 = stream.normal(), z1 = stream.normal();
+      const auto [w, s] = bridge_midpoint(level, dt_, lo.w[d], lo.s[d], hi.w[d], hi.s[d], z0, z1);
+      x.w[d] = w;
+      x.s[d] = s;
+    }
+    const double mid = (x.s - 0.5 * (lo.s + hi.s)).norm();
+    x.dev = std::max(block_bound(l - 1, lo.w, lo.s, x.w, x.s), block_bound(l - 1, x.w, x.s, hi.w, hi.s)) + mid;
+    Vertex& stored = store_.insert(vertex_key(i, v));
+    stored = x;
+    ++refinements_;
+    return stored;
+  }
+
+  // The bound of particle i's block of level l that starts at vertex va (drawn midpoint or not).
+  double node_bound(int i, int l, int va) {
+    if (l == 0) return 0.0;
+    const int vm = va + (1 << (l - 1));
+    if (const Vertex* x = store_.find(vertex_key(i, vm))) return x->dev;
+    const VertexValue lo = value(i, va), hi = value(i, va + (1 << l));
+    return block_bound(l, lo.w, lo.s, hi.w, hi.s);
+  }
+
+  // The bound on an undrawn block's distance from its chord, from its ends (bridge_law.hpp).
+  double block_bound(int l, const Vec<D>& wa, const Vec<D>& sa, const Vec<D>& wb, const Vec<D>& sb) const {
+    return bridge_bound(levels_table_[l], dt_, wa, sa, wb, sb);
+  }
+
+  // ---- Pair tests --------------------------------------------------------------------------
+
+  // The chord test, counting the "no contact" answers that rest on a probabilistic bound.
+  bool may_touch(const Vec<D>& r, const Vec<D>& w, double span, double reach, int level) {
+    if (chord_may_touch<D>(r, w, span, reach)) return true;
+    if (level >= 2) ++probabilistic_tests_;
+    return false;
+  }
+
+  void fit_pair_list() {
+    if (pair_list_.built()) {
+      double reach = 0.0;
+      for (int i = 0; i < n_; ++i) {
+        const Vec<D> from = minimum_image<D>(x_[i] - pair_list_.origins()[i], box_, inv_box_);
+        const Vec<D> displacement = u_[i] * end_time_ + s_end_[i];
+        reach = std::max(reach, std::max(from.norm(), (from + displacement).norm()) + body_[i].root_dev);
+      }
+      if (reach <= 0.5 * pair_list_.skin()) return;
+    }
+    pair_list_.set_skin(std::min(std::max(base_skin_, 6.0 * longest_excursion_), max_skin_));
+    pair_list_.build(x_, box_);
+    build_neighbours();
+  }
+
+  void build_neighbours() {
+    first_.assign(n_ + 1, 0);
+    for (const auto& [i, j] : pair_list_.pairs()) ++first_[i + 1], ++first_[j + 1];
+    for (int i = 0; i < n_; ++i) first_[i + 1] += first_[i];
+    neighbour_.resize(first_[n_]);
+    fill_.assign(first_.begin(), first_.end() - 1);
+    for (const auto& [i, j] : pair_list_.pairs()) neighbour_[fill_[i]++] = j, neighbour_[fill_[j]++] = i;
+  }
+
+  void sweep() {
+    for (const auto& [first, second] : pair_list_.pairs()) {
+      const int i = std::min(first, second), j = std::max(first, second);
+      const Body& p = body_[i];
+      const Body& q = body_[j];
+      const Vec<D> r0 = minimum_image<D>(p.a - q.a, box_, inv_box_);
+      const double reach = 1.0 + p.root_dev + q.root_dev + kMargin;
+      if (!may_touch(r0, p.chord_velocity - q.chord_velocity, end_time_, reach, levels_)) continue;
+      const double t = search(Pair{i, j, r0, u_[i] - u_[j], 0.0}, levels_, 0);
+      if (t < end_time_) {
+        offer_collision(i, j, t);
+        offer_collision(j, i, t);
+      }
+    }
+  }
+
+  struct Pair {
+    int i, j;
+    Vec<D> da, du;
+    double lo;
+  };
+  Vec<D> relative_at_vertex(const Pair& p, int k) {
+    return p.da + p.du * vt_[k] + (value(p.i, k).s - value(p.j, k).s);
+  }
+  // The earliest contact in block b of level l (whose chord test has passed), or kNever.
+  double search(const Pair& p, int l, int b) {
+    if (l == 0) {
+      const int k = b;
+      const double start = std::max(vt_[k], p.lo);
+      const VertexValue xi = value(p.i, k), xj = value(p.j, k);
+      const Vec<D> dr = p.da + p.du * start + (xi.s - xj.s) + (xi.w - xj.w) * (start - vt_[k]);
+      const Vec<D> dv = p.du + (xi.w - xj.w);
+      const double horizon = vt_[k + 1] - start;
+      const double t = approaching_contact<D>(dr, dv, horizon);
+      return t < horizon ? start + t : kNever;
+    }
+    for (int c = 2 * b; c <= 2 * b + 1; ++c) {
+      const int span = 1 << (l - 1), va = c * span, vb = va + span;
+      if (vt_[vb] <= p.lo) continue;
+      const Vec<D> ra = relative_at_vertex(p, va), rb = relative_at_vertex(p, vb);
+      const Vec<D> w = (rb - ra) / (vt_[vb] - vt_[va]);
+      const double start = std::max(vt_[va], p.lo);
+      const double reach = 1.0 + kMargin + node_bound(p.i, l - 1, va) + node_bound(p.j, l - 1, va);
+      if (!may_touch(ra + w * (start - vt_[va]), w, vt_[vb] - start, reach, l - 1)) continue;
+      const double t = search(p, l - 1, c);
+      if (t < kNever) return t;
+    }
+    return kNever;
+  }
+
+  Vec<D> s_at(int i, int k, double t) {
+    const VertexValue x = value(i, k);
+    return x.s + x.w * (t - vt_[k]);
+  }
+  Vec<D> position_at(int i, int k, double t) { return body_[i].a + u_[i] * t + s_at(i, k, t); }
+
+  double earliest_contact(int first, int second, double lo) {
+    const int i = std::min(first, second), j = std::max(first, second);
+    const Body& p = body_[i];
+    const Body& q = body_[j];
+    const Vec<D> du = u_[i] - u_[j];
+    // The image: the nearest one of the chords at lo (within the bounds of the paths, far below
+    // L/4; the paths themselves are drawn only if the chord test passes).
+    const Vec<D> w = p.chord_velocity - q.chord_velocity;
+    const Vec<D> da = (p.a - q.a) - image_shift<D>(Vec<D>((p.a - q.a) + w * lo), box_, inv_box_);
+    const double reach = 1.0 + p.root_dev + q.root_dev + kMargin;
+    if (!may_touch(da + w * lo, w, end_time_ - lo, reach, levels_)) return kNever;
+    return search(Pair{i, j, da, du, lo}, levels_, 0);
+  }
+
+  void offer_collision(int i, int j, double t) {
+    Body& b = body_[i];
+    if (t < b.coll_time || (t == b.coll_time && j < b.partner)) {
+      b.coll_time = t;
+      b.partner = j;
+      b.partner_count = counts_[j];
+    }
+  }
+
+  // As in the noise-path engine: i's next collision with every neighbour, from the later of the
+  // current segment's start and the two particles' last collisions (skip: the partner i has just
+  // left, from skip_from on).
+  void predict(int i, int skip, double skip_from) {
+    Body& b = body_[i];
+    b.coll_time = kNever;
+    b.partner = -1;
+    const double next_kick = vt_[seg_ + 1];
+    const double from = std::max(vt_[seg_], clock_[i]);
+    for (int e = first_[i]; e < first_[i + 1]; ++e) {
+      const int j = neighbour_[e];
+      const double t = earliest_contact(i, j, j == skip ? skip_from : std::max(from, clock_[j]));
+      if (!(t < end_time_)) continue;
+      offer_collision(i, j, t);
+      if (t >= next_kick && (t < body_[j].coll_time || (t == body_[j].coll_time && i < body_[j].partner))) {
+        offer_collision(j, i, t);
+        queue_.update(j, body_[j].coll_time, end_time_);
+      }
+    }
+    queue_.update(i, b.coll_time, end_time_);
+  }
+
+  // The conditional mean of the centre-of-mass velocity's drift W-bar at vertex k, from the mean
+  // path's summary (bridge_law.hpp: the kicks' mean given (A, B)).
+  Vec<D> mean_drift(int k) const {
+    if (kicks_in_window_ == 1) return Vec<D>::Zero();
+    const BridgeLevel& level = levels_table_[levels_];
+    const double n = level.n;
+    const Vec<D> mu = (mean_b_ - level.wbar * mean_a_) / level.sww;
+    return mean_a_ * (k / n) + mu * (0.5 * k * (n - k));
+  }
+
+  void collide(int i, int j, double t) {
+    const int k = seg_;
+    const Vec<D> xi = position_at(i, k, t), xj = position_at(j, k, t);
+    const Vec<D> dr = minimum_image<D>(xi - xj, box_, inv_box_);
+    // Velocities in the (estimated) centre-of-mass frame for the record; the rule sees only
+    // their difference.
+    const Vec<D> drift = cfg_.subtract_mean_kick ? mean_drift(k) : Vec<D>::Zero();
+    Vec<D> vi = u_[i] + value(i, k).w - drift;
+    Vec<D> vj = u_[j] + value(j, k).w - drift;
+    const CollisionRecord<D> rec = collide_pair<D>(collisions_, elapsed_ + t, i, j, dr, vi, vj, cfg_.alpha, policy_);
+    change_velocity(i, vi - rec.vi_before, t);
+    change_velocity(j, vj - rec.vj_before, t);
+    ++counts_[i];
+    ++counts_[j];
+    ++collisions_;
+    tracked_energy_ -= rec.energy_loss();
+    burst_.note(i, j, elapsed_ + t, cfg_);
+    for (auto* o : observers_) o->on_collision(rec);
+    const Vec<D> g = vi - vj;
+    const bool separating = g.dot(rec.normal) >= -1e-10 * g.norm();
+    const double next_kick = vt_[k + 1];
+    clock_[i] = clock_[j] = t;
+    last_separating_ = separating;
+    if (left_reach_) return;  // (rebuild_inside predicts everything)
+    predict(i, separating ? j : -1, next_kick);
+    predict(j, separating ? i : -1, next_kick);
+  }
+
+  // A collision at t changes i's velocity by du: the path keeps x(t); the pair list is rebuilt
+  // if the rest of the path may now leave its reach (its chord from t to the end, widened by
+  // the bound).
+  void change_velocity(int i, const Vec<D>& du, double t) {
+    Body& b = body_[i];
+    u_[i] += du;
+    b.a -= du * t;
+    b.chord_velocity += du;
+    const Vec<D>& origin = pair_list_.origins()[i];
+    const double half_skin = 0.5 * pair_list_.skin();
+    const Vec<D> now = minimum_image<D>(b.a + b.chord_velocity * t - origin, box_, inv_box_);
+    const Vec<D> later = now + b.chord_velocity * (end_time_ - t);
+    if (std::max(now.norm(), later.norm()) + b.root_dev > half_skin) left_reach_ = true;
+  }
+
+  // A new pair list in the middle of the window, after the collision of i and j at t: each
+  // particle's origin is the middle of its chord over the rest of the window, and the skin covers
+  // the rest of every path; every prediction is made again from t.
+  void rebuild_inside(double t, int i, int j) {
+    left_reach_ = false;
+    origins_.resize(n_);
+    double reach = 0.0;
+    const double middle = 0.5 * (t + end_time_);
+    for (int p = 0; p < n_; ++p) {
+      const Body& b = body_[p];
+      origins_[p] = wrapped_into_box<D>(Vec<D>(b.a + b.chord_velocity * middle), box_, inv_box_);
+      reach = std::max(reach, 0.5 * b.chord_velocity.norm() * (end_time_ - t) + b.root_dev);
+    }
+    if (2.0 * reach > max_skin_)
+      throw std::runtime_error("bridge engine (" + cfg_.label + "): a collision sent a particle beyond the box's reach in one window; use the explicit engine (--engine explicit)");
+    pair_list_.set_skin(std::min(std::max(base_skin_, 3.0 * reach), max_skin_));
+    pair_list_.build(origins_, box_);
+    build_neighbours();
+    for (int p = 0; p < n_; ++p) clock_[p] = t;
+    const double next_kick = vt_[seg_ + 1];
+    for (int p = 0; p < n_; ++p) {
+      if (p == i) predict(i, last_separating_ ? j : -1, next_kick);
+      else if (p == j) predict(j, last_separating_ ? i : -1, next_kick);
+      else predict(p, -1, 0.0);
+    }
+    queue_.rebuild(n_, [&](int q) { return body_[q].coll_time; }, end_time_);
+  }
+
+  void emit_kick(int k) {
+    const KickRecord<D> rec{elapsed_ + vt_[k + 1], kick_energy_, Vec<D>::Zero()};
+    ++kicks_;
+    tracked_energy_ += kick_energy_;
+    for (auto* o : observers_) o->on_kick(rec);
+  }
+
+  // The window ends at `end` (after seg_ kicks): every particle moves there, the mean kick's
+  // common shift is taken out, and a kick record brings the observers' energy and momentum to
+  // the exact values.
+  void end_window(double end) {
+    const int k = seg_;
+    Vec<D> w_sum = Vec<D>::Zero(), s_sum = Vec<D>::Zero();
+    for (int i = 0; i < n_; ++i) {
+      const VertexValue x = value(i, k);
+      const Vec<D> s = k == kicks_in_window_ ? x.s : Vec<D>(x.s + x.w * (end - vt_[k]));
+      x_[i] = body_[i].a + u_[i] * end + s;
+      v_[i] = u_[i] + x.w;
+      w_sum += x.w;
+      s_sum += s;
+    }
+    if (cfg_.subtract_mean_kick) {
+      const Vec<D> w_mean = w_sum / n_, s_mean = s_sum / n_;
+      for (int i = 0; i < n_; ++i) x_[i] -= s_mean, v_[i] -= w_mean;
+    }
+    for (int i = 0; i < n_; ++i) x_[i] = wrapped_into_box<D>(x_[i], box_, inv_box_);
+    if (k < kicks_in_window_) {
+      time_to_kick_ = vt_[k + 1] - end;
+      pending_kicks_.clear();
+      pending_w_.clear();
+      pending_s_.clear();
+      ++early_ends_;
+    } else {
+      time_to_kick_ = dt_;
+    }
+    const double energy = tracked_energy_;
+    const Vec<D> momentum = tracked_momentum_;
+    track_exact_energy();
+    const KickRecord<D> correction{elapsed_ + end, tracked_energy_ - energy, tracked_momentum_ - momentum};
+    for (auto* o : observers_) o->on_kick(correction);
+    time_to_sample_ -= end;
+    advance_compensated(elapsed_, clock_error_, end);
+  }
+
+  void track_exact_energy() {
+    tracked_energy_ = 0.0;
+    tracked_momentum_ = Vec<D>::Zero();
+    for (const auto& v : v_) {
+      tracked_energy_ += 0.5 * v.squaredNorm();
+      tracked_momentum_ += v;
+    }
+  }
+
+  // A static sample at time t of the current segment: every path is drawn there; positions and
+  // velocities with the mean kick's common shift taken out.
+  [[gnu::noinline]] void sample_inside(double t) {
+    const auto n = static_cast<std::size_t>(n_);
+    pos_view_.resize(n);
+    vel_view_.resize(n);
+    const int k = seg_;
+    Vec<D> w_sum = Vec<D>::Zero(), s_sum = Vec<D>::Zero();
+    for (int i = 0; i < n_; ++i) {
+      const VertexValue x = value(i, k);
+      const Vec<D> s = x.s + x.w * (t - vt_[k]);
+      pos_view_[i] = body_[i].a + u_[i] * t + s;
+      vel_view_[i] = u_[i] + x.w;
+      w_sum += x.w;
+      s_sum += s;
+    }
+    const Vec<D> w_mean = cfg_.subtract_mean_kick ? Vec<D>(w_sum / n_) : Vec<D>::Zero();
+    const Vec<D> s_mean = cfg_.subtract_mean_kick ? Vec<D>(s_sum / n_) : Vec<D>::Zero();
+    for (int i = 0; i < n_; ++i) {
+      pos_view_[i] = wrapped_into_box<D>(Vec<D>(pos_view_[i] - s_mean), box_, inv_box_);
+      vel_view_[i] -= w_mean;
+    }
+    const StateView<D> view{elapsed_ + t, box_, pos_view_, vel_view_};
+    for (auto* o : observers_) o->on_sample(view);
+  }
+
+  EngineConfig cfg_;
+  CollisionPolicy<D>* policy_;
+  int n_;
+  double box_, inv_box_;
+  double dt_ = 0.0, sigma_ = 0.0, kick_energy_ = 0.0;
+  double base_skin_ = 0.5, max_skin_ = 0.0;
+  std::vector<BridgeLevel> levels_table_;
+  std::vector<Vec<D>> x_, v_;  // between windows
+  StreamKey key_;
+  RandomStream summary_stream_;
+  std::vector<double> normals_;
+  // The window.
+  std::vector<Body> body_;
+  std::vector<Vec<D>> u_, w_end_, s_end_;
+  std::vector<double> clock_;
+  std::vector<double> vt_;
+  VertexStore store_;
+  Vec<D> mean_a_ = Vec<D>::Zero(), mean_b_ = Vec<D>::Zero();
+  int kicks_in_window_ = 0, levels_ = 0, seg_ = 0;
+  int window_kicks_ = 1;
+  double longest_excursion_ = 0.0;
+  double end_time_ = 0.0;
+  bool left_reach_ = false, last_separating_ = false;
+  std::vector<int> pending_kicks_;
+  std::vector<Vec<D>> pending_w_, pending_s_;
+  std::vector<std::uint32_t> counts_;
+  CalendarQueue queue_;
+  PairList<D> pair_list_;
+  std::vector<Vec<D>> origins_;
+  std::vector<int> first_, neighbour_, fill_;
+  std::vector<Vec<D>> pos_view_, vel_view_;
+  std::vector<Observer<D>*> observers_;
+  double tracked_energy_ = 0.0;
+  Vec<D> tracked_momentum_ = Vec<D>::Zero();
+  double time_to_kick_ = kNever, time_to_sample_ = kNever;
+  double elapsed_ = 0.0, clock_error_ = 0.0;
+  std::uint64_t collisions_ = 0, kicks_ = 0, windows_ = 0, early_ends_ = 0, draws_ = 0;
+  std::uint64_t probabilistic_tests_ = 0, refinements_ = 0;
+  BurstWatch burst_;
+};
+
+}  // namespace kickgas

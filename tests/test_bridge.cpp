@@ -1,0 +1,311 @@
+// The bridge engine (bridge_engine.hpp) and the law it samples (bridge_law.hpp): the block
+// summaries and their Gaussian-bridge midpoints have the law of the kicks they stand for; the
+// bounds hold as often as they claim; the engine's collisions are contacts of approaching pairs,
+// its energy books balance, its snapshots continue exactly, and its statistics are those of the
+// explicit engine at the same K (BridgePhysics.*, physics label; FastBridge.* in CI).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "kickgas/batch_correlation.hpp"
+#include "kickgas/bridge_law.hpp"
+#include "kickgas/collapse_guards.hpp"
+#include "kickgas/params.hpp"
+#include "kickgas/setup.hpp"
+#include "physics_support.hpp"
+#include "recorder.hpp"
+
+using namespace kickgas;
+
+namespace {
+
+using test_support::Recorder;
+
+// One component's path over a block of n = 2^level intervals (dt = 1, kick spread 1), every
+// vertex drawn through the tree from a fresh summary: W[m], S[m] for m = 0..n.
+void bridge_path(const std::vector<BridgeLevel>& levels, int level, RandomStream& rng, std::vector<double>& w,
+                 std::vector<double>& s) {
+  const int n = 1 << level;
+  w.assign(n + 1, 0.0);
+  s.assign(n + 1, 0.0);
+  const auto& c = levels[level].summary_root;
+  const double z0 = rng.normal(), z1 = rng.normal();
+  w[n] = c[0] * z0;
+  s[n] = c[2] * z0 + c[3] * z1;
+  for (int l = level; l >= 1; --l) {
+    const int span = 1 << l;
+    for (int a = 0; a < n; a += span) {
+      const auto [wm, sm] = bridge_midpoint(levels[l], 1.0, w[a], s[a], w[a + span], s[a + span], rng.normal(), rng.normal());
+      w[a + span / 2] = wm;
+      s[a + span / 2] = sm;
+    }
+  }
+}
+
+ModelParams model(int dim, int N, double phi, double alpha, double K) {
+  ModelParams m;
+  m.dim = dim;
+  m.N = N;
+  m.phi = phi;
+  m.alpha = alpha;
+  m.kicks_per_collision = K;
+  return m;
+}
+
+template <int D>
+double kinetic(std::span<const Vec<D>> v) {
+  double e = 0.0;
+  for (const auto& x : v) e += 0.5 * x.squaredNorm();
+  return e;
+}
+
+template <int D>
+double closest_pair(const StateView<D>& s) {
+  double best = 1e300;
+  const auto n = s.positions.size();
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j)
+      best = std::min(best, minimum_image<D>(s.positions[i] - s.positions[j], s.box_length, 1.0 / s.box_length).norm());
+  return best;
+}
+
+}  // namespace
+
+// The tree's vertices have the law of a walk of independent unit kicks: Var W_m = m,
+// Var S_m = sum_{i < m} i^2, Cov(W_m, S_m) = sum_{i < m} i, and S at two vertices of different
+// blocks covaries as the walk's does. 20000 paths of 32 intervals; 4 SE of each (co)variance
+// estimate, SE = sqrt((var_x var_y + cov^2) / trials).
+TEST(FastBridge, TreeHasTheLawOfTheKicks) {
+  const int level = 5, n = 1 << level, trials = 20000;
+  const auto levels = bridge_levels(level, 1.0, 1.0, 2, 1e-6);
+  RandomStream rng(StreamKey{3, 0, 0}, StreamPurpose::BridgeRefinements);
+  std::vector<double> w, s;
+  const std::vector<int> probe{1, 5, 8, 16, 23, 31};
+  std::vector<double> sw2(n + 1), ss2(n + 1), sws(n + 1), s8s24 = {0.0};
+  for (int t = 0; t < trials; ++t) {
+    bridge_path(levels, level, rng, w, s);
+    for (int m : probe) sw2[m] += w[m] * w[m], ss2[m] += s[m] * s[m], sws[m] += w[m] * s[m];
+    s8s24[0] += s[8] * s[24];
+  }
+  auto sum_sq = [](int m) { return (m - 1.0) * m * (2.0 * m - 1.0) / 6.0; };
+  for (int m : probe) {
+    const double vw = m, vs = sum_sq(m), c = m * (m - 1.0) / 2.0;
+    EXPECT_NEAR(sw2[m] / trials, vw, 4.0 * vw * std::sqrt(2.0 / trials)) << m;
+    EXPECT_NEAR(ss2[m] / trials, vs, 4.0 * std::max(vs, 1e-12) * std::sqrt(2.0 / trials)) << m;
+    EXPECT_NEAR(sws[m] / trials, c, 4.0 * std::sqrt((vw * vs + c * c) / trials)) << m;
+  }
+  // Cov(S_8, S_24) of the walk: sum over kicks j of (8 - 1 - j)_+ (24 - 1 - j)_+.
+  double c = 0.0;
+  for (int j = 0; j < 7; ++j) c += (7.0 - j) * (23.0 - j);
+  EXPECT_NEAR(s8s24[0] / trials, c, 4.0 * std::sqrt((sum_sq(8) * sum_sq(24) + c * c) / trials));
+}
+
+// A block of two intervals is fixed by its ends (no spread), and one of one has no bound.
+TEST(FastBridge, SmallBlocksAreExact) {
+  const auto levels = bridge_levels(3, 0.7, 0.01, 3, 1e-12);
+  EXPECT_EQ(levels[1].child_root[0], 0.0);
+  EXPECT_EQ(levels[1].child_root[3], 0.0);
+  EXPECT_EQ(levels[1].spread, 0.0);
+  // Kicks 0.3 then -0.5 from W = 0.2: the middle is W = 0.5, S = dt * 0.2.
+  const double dt = 0.01, wa = 0.2, k0 = 0.3, k1 = -0.5;
+  const double wb = wa + k0 + k1, sb = 2 * dt * wa + dt * k0;
+  const auto [wm, sm] = bridge_midpoint(levels[1], dt, wa, 0.0, wb, sb, 1.0, -2.0);
+  EXPECT_NEAR(wm, wa + k0, 1e-14);
+  EXPECT_NEAR(sm, dt * wa, 1e-14);
+}
+
+// The bound of an undrawn block holds at least as often as claimed: with a block failure
+// probability of 0.05, materialised walks of 64 kicks (d = 2) exceed it in at most 5% of
+// blocks (plus 3 SE of the observed fraction).
+TEST(FastBridge, BoundsHoldAsOftenAsClaimed) {
+  const int n = 64, trials = 4000;
+  const double dt = 0.5, sigma = 1.3, p = 0.05;
+  const auto levels = bridge_levels(6, sigma, dt, 2, p);
+  RandomStream rng(StreamKey{4, 0, 0}, StreamPurpose::BridgeRefinements);
+  int failures = 0;
+  double worst_ratio = 0.0;
+  for (int t = 0; t < trials; ++t) {
+    std::vector<Vec<2>> w(n + 1, Vec<2>::Zero()), s(n + 1, Vec<2>::Zero());
+    w[0] = Vec<2>(rng.normal(), rng.normal());  // any start velocity
+    for (int j = 0; j < n; ++j) {
+      s[j + 1] = s[j] + dt * w[j];
+      w[j + 1] = w[j] + sigma * Vec<2>(rng.normal(), rng.normal());
+    }
+    double dev = 0.0;
+    for (int m = 0; m <= n; ++m) dev = std::max(dev, (s[m] - s[0] - (m / double(n)) * (s[n] - s[0])).norm());
+    const double bound = bridge_bound(levels[6], dt, w[0], s[0], w[n], s[n]);
+    failures += dev > bound;
+    worst_ratio = std::max(worst_ratio, dev / bound);
+  }
+  const double f = double(failures) / trials;
+  std::printf("  block failures %d of %d (claimed at most %.2f); largest deviation / bound %.3f\n", failures, trials, p,
+              worst_ratio);
+  EXPECT_LE(f, p + 3.0 * std::sqrt(p * (1 - p) / trials));
+}
+
+// Every collision is a contact of an approaching pair, no pair overlaps at a window end, the
+// kinetic energy changes by the kicks' records less the collisions' losses, and the total
+// momentum stays zero; alpha = 0.9 at K = 100 and 1000, alpha = 0 with the rotation guard.
+template <int D>
+void check_books(const ModelParams& m, double collisions_per_particle, const GuardParams& guard = {}) {
+  RunControl control;
+  const StreamKey key{9, 0, 0};
+  auto policy = make_collapse_guard<D>(guard, m.alpha, m.N, key);
+  BridgeEngine<D> e = initial_engine<D, BridgeEngine<D>>(m, control, key, policy.get());
+  Recorder<D> r;
+  e.add_observer(&r);
+  const double e0 = kinetic<D>(e.velocities());
+  double closest = 1e300;
+  const auto target = static_cast<std::uint64_t>(collisions_per_particle * m.N);
+  int windows = 0;
+  while (e.collisions() < target) {
+    e.advance_window(target);
+    if (++windows % 50 == 0) closest = std::min(closest, closest_pair<D>(e.state()));
+  }
+  closest = std::min(closest, closest_pair<D>(e.state()));
+  double lost = 0.0;
+  for (const auto& c : r.records) {
+    lost += c.energy_loss();
+    ASSERT_NEAR(c.distance, 1.0, 1e-9);
+    ASSERT_LT(c.normal_relative_velocity(), 0.0);
+  }
+  Vec<D> p = Vec<D>::Zero();
+  for (const auto& v : e.velocities()) p += v;
+  std::printf("  d=%d alpha=%.2f K=%g: %zu collisions, %llu windows of up to %d kicks, %llu refinements, "
+              "%llu probabilistic tests (missed-contact bound %.2g), closest pair %.12f\n",
+              D, m.alpha, m.kicks_per_collision, r.records.size(), static_cast<unsigned long long>(e.windows()),
+              e.window_kicks(), static_cast<unsigned long long>(e.refinements()),
+              static_cast<unsigned long long>(e.probabilistic_tests()), e.missed_contact_bound(), closest);
+  EXPECT_GT(closest, 1.0 - 1e-9);
+  EXPECT_NEAR(kinetic<D>(e.velocities()) - e0, r.kick_energy - lost, 1e-9 * (r.kick_energy + lost + e0));
+  EXPECT_LT(p.norm(), 1e-9 * std::sqrt(2 * e0));
+  EXPECT_GT(e.probabilistic_tests(), 0u);
+  EXPECT_LE(e.missed_contact_bound(), 1e-12 * static_cast<double>(e.probabilistic_tests()) * (1 + 1e-12));
+}
+
+TEST(FastBridge, BooksBalance2D) {
+  check_books<2>(model(2, 400, 0.2, 0.9, 100.0), 10.0);
+  check_books<2>(model(2, 400, 0.2, 0.9, 1000.0), 5.0);
+  GuardParams g;
+  g.kind = GuardKind::Rotation;
+  check_books<2>(model(2, 400, 0.2, 0.0, 1000.0), 5.0, g);
+}
+
+TEST(FastBridge, BooksBalance3D) { check_books<3>(model(3, 500, 0.2, 0.9, 1000.0), 3.0); }
+
+// A snapshot taken between windows continues bit-identically, also after a batch end inside a
+// window (an early end, then one interval to the next kick) and with halves kept.
+TEST(FastBridge, SnapshotContinuesExactly) {
+  const ModelParams m = model(2, 400, 0.2, 0.5, 300.0);
+  const StreamKey key{5, 0, 0};
+  BridgeEngine<2> a = initial_engine<2, BridgeEngine<2>>(m, RunControl{}, key);
+  while (a.collisions() < 1234) a.advance_window(1234);  // ends early, at a collision
+  a.advance_window();
+  const auto snap = a.snapshot();
+  BridgeEngine<2> b = initial_engine<2, BridgeEngine<2>>(m, RunControl{}, key);
+  b.restore(snap);
+  Recorder<2> ra, rb;
+  a.add_observer(&ra);
+  b.add_observer(&rb);
+  for (int w = 0; w < 200; ++w) a.advance_window(), b.advance_window();
+  ASSERT_GT(ra.records.size(), 100u);
+  ASSERT_EQ(ra.records.size(), rb.records.size());
+  for (std::size_t k = 0; k < ra.records.size(); ++k) {
+    ASSERT_EQ(ra.records[k].time, rb.records[k].time) << k;
+    ASSERT_EQ(ra.records[k].i, rb.records[k].i) << k;
+  }
+  for (int i = 0; i < m.N; ++i) ASSERT_EQ(a.positions()[i], b.positions()[i]) << i;
+  EXPECT_GT(a.early_ends(), 0u);
+}
+
+// The bridge engine refuses what it cannot run.
+TEST(FastBridge, NeedsSynchronousKicks) {
+  ModelParams m = model(2, 400, 0.2, 0.9, 100.0);
+  m.kick_scheme = KickScheme::Poisson;
+  EXPECT_THROW((initial_engine<2, BridgeEngine<2>>(m, RunControl{}, StreamKey{})), std::invalid_argument);
+}
+
+// ---- Statistics: the same observables as the explicit engine -------------------------------
+
+namespace {
+
+using physics_test::Measured;
+
+// As in test_noise_path.cpp: `replicas` replicas, error bars enlarged where the batch means are
+// correlated by the "correlated" verdict's factor.
+Measured measure_with(EngineKind engine, const ModelParams& m, double production, std::uint64_t seed, int replicas,
+                      int batches) {
+  RunControl c;
+  c.equilibration = 20.0;
+  c.production = production;
+  c.batches = batches;
+  c.engine = engine;
+  c.observables = {"recollisions", "moments", "collisional"};
+  if (m.alpha < 0.1) c.guard.kind = GuardKind::Rotation;
+  PointResult p;
+  p.model = m;
+  p.units = derive_units(m);
+  for (int r = 0; r < replicas; ++r) {
+    p.replicas.push_back({r, 0, run_replica(m, c, StreamKey{seed, 0, static_cast<std::uint32_t>(r)})});
+    EXPECT_FALSE(p.replicas.back().outcome.failed) << p.replicas.back().outcome.error;
+  }
+  merge_replicas(p);
+  Measured out{p.merged, point_estimates(p)};
+  for (auto& [name, e] : out.est) {
+    const auto s = p.statistics.find(name);
+    if (s == p.statistics.end()) continue;
+    const BatchCorrelation& bc = s->second.correlation;
+    if (!bc.testable || bc.pairs < kMinBatchPairs || !(bc.r1 > kCorrelationSigmas * bc.r1_stderr)) continue;
+    double factor = ar1_stderr_factor(bc.r1);
+    if (std::isfinite(s->second.scatter_ratio)) factor = std::max(factor, s->second.scatter_ratio);
+    e.stderr_of_mean *= std::max(1.0, factor);
+  }
+  return out;
+}
+
+void expect_same_statistics(const ModelParams& m, double production, double n_se, int replicas, int batches) {
+  const Measured ex = measure_with(EngineKind::Explicit, m, production, 21, replicas, batches);
+  const Measured br = measure_with(EngineKind::Bridge, m, production, 22, replicas, batches);
+  std::printf("  alpha=%.2f phi=%.2f K=%g d=%d N=%d\n", m.alpha, m.phi, m.kicks_per_collision, m.dim, m.N);
+  int compared = 0;
+  for (const auto& [name, e] : ex.est) {
+    if (name == "collisions_per_second" || name == "ns_per_particle_kick") continue;
+    const auto it = br.est.find(name);
+    ASSERT_TRUE(it != br.est.end()) << name;
+    const Estimate& b = it->second;
+    if (!std::isfinite(e.stderr_of_mean) || !std::isfinite(b.stderr_of_mean)) continue;
+    if (name.size() > 2 && name.compare(name.size() - 2, 2, "_0") == 0)
+      continue;  // B_n_0, b_n_0: the 1/|g.n| moments, divergent at small alpha (docs/observables.md)
+    const double se = std::hypot(e.stderr_of_mean, b.stderr_of_mean);
+    if (se == 0.0) continue;
+    std::printf("    %-26s explicit %11.6f  bridge %11.6f  (%+.1f SE)\n", name.c_str(), e.mean, b.mean, (b.mean - e.mean) / se);
+    EXPECT_LE(std::abs(b.mean - e.mean), n_se * se) << name;
+    ++compared;
+  }
+  EXPECT_GT(compared, 5);
+  for (const char* name : {"T", "omega", "Z", "energy_balance", "R1"}) {
+    const double se = std::hypot(ex.est.at(name).stderr_of_mean, br.est.at(name).stderr_of_mean);
+    EXPECT_LT(se, 0.05 * std::max(1.0, std::abs(ex.est.at(name).mean))) << name;
+  }
+}
+
+}  // namespace
+
+// CI: one point at high K, 3 combined SE, 8 replicas of each engine (so that the slow
+// temperature's error bar comes from the scatter of the replica means).
+TEST(FastBridge, SameStatisticsAsExplicit) { expect_same_statistics(model(2, 400, 0.2, 0.9, 1000.0), 10.0, 3.0, 8, 5); }
+
+// The grid alpha in {0, 0.5, 0.9}, phi in {0.05, 0.2}, K in {100, 1000}: 3 combined SE, each
+// engine with 8 replicas of 25 collisions per particle in 5 batches (alpha = 0 with the rotation
+// guard at its defaults).
+class BridgePhysics : public ::testing::TestWithParam<std::tuple<double, double, double>> {};
+TEST_P(BridgePhysics, SameStatisticsAsExplicit) {
+  const auto [alpha, phi, K] = GetParam();
+  expect_same_statistics(model(2, 1000, phi, alpha, K), 25.0, 3.0, 8, 5);
+}
+INSTANTIATE_TEST_SUITE_P(Grid, BridgePhysics,
+                         ::testing::Combine(::testing::Values(0.0, 0.5, 0.9), ::testing::Values(0.05, 0.2),
+                                            ::testing::Values(100.0, 1000.0)));
