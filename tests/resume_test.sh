@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Checkpoint and restart: a run stopped by SIGTERM and one killed by SIGKILL, both resumed with
 # --resume, give result files bit-identical to an uninterrupted run; no partial result file
-# ever appears; the same for the noise-path engine. Usage: resume_test.sh KICKGAS_BINARY
+# ever appears; the same for the noise-path and bridge engines. Usage: resume_test.sh KICKGAS_BINARY
 set -euo pipefail
 kickgas=$1
 here=$(cd "$(dirname "$0")" && pwd)
@@ -57,17 +57,21 @@ status=0
 "$kickgas" "${common[@]}" --seed 18 --output "$work/other.h5" --resume > /dev/null 2> "$work/err" || status=$?
 [ "$status" -eq 2 ] || { echo "FAIL: resuming another configuration gave status $status"; cat "$work/err"; exit 1; }
 grep -q "different configuration" "$work/err"
-# 4. The noise-path engine (--engine noise-path): SIGTERM in the middle, then --resume, gives the
-#    uninterrupted run's file (its snapshots go through the same checkpoint path).
-noise=(run --alpha 0.6 --phi 0.2 --N 400 --replicas 2 --equilibration 20 --production 600 --batches 8
-       --quiet --progress-interval 0.05 --seed 19 --engine noise-path --kicks-per-collision 200)
-"$kickgas" "${noise[@]}" --output "$work/noise_ref.h5" > /dev/null
-"$kickgas" "${noise[@]}" --output "$work/noise.h5" --checkpoint-interval 0.1 > /dev/null &
-pid=$!
-wait_for_checkpoint "$pid" "$work/noise.h5.ckpt"
-kill -TERM "$pid"
-status=0; wait "$pid" || status=$?
-[ "$status" -eq 5 ] || { echo "FAIL: noise-path SIGTERM exit status $status, expected 5"; exit 1; }
-"$kickgas" "${noise[@]}" --output "$work/noise.h5" --resume > /dev/null
-/usr/bin/python3 "$here/compare_results.py" "$work/noise_ref.h5" "$work/noise.h5"
+# 4. The noise-path and bridge engines (--engine noise-path | bridge): SIGTERM in the middle, then
+#    --resume, gives the uninterrupted run's file (their snapshots go through the same checkpoint
+#    path; the bridge engine's carry its summary stream, window counter and kept halves).
+for engine in noise-path bridge; do
+  noise=(run --alpha 0.6 --phi 0.2 --N 400 --replicas 2 --equilibration 20 --production 600 --batches 8
+         --quiet --progress-interval 0.05 --seed 19 --engine $engine --kicks-per-collision 200)
+  "$kickgas" "${noise[@]}" --output "$work/noise_ref.h5" --overwrite > /dev/null
+  rm -f "$work/noise.h5"
+  "$kickgas" "${noise[@]}" --output "$work/noise.h5" --checkpoint-interval 0.1 > /dev/null &
+  pid=$!
+  wait_for_checkpoint "$pid" "$work/noise.h5.ckpt"
+  kill -TERM "$pid"
+  status=0; wait "$pid" || status=$?
+  [ "$status" -eq 5 ] || { echo "FAIL: $engine SIGTERM exit status $status, expected 5"; exit 1; }
+  "$kickgas" "${noise[@]}" --output "$work/noise.h5" --resume > /dev/null
+  /usr/bin/python3 "$here/compare_results.py" "$work/noise_ref.h5" "$work/noise.h5"
+done
 echo "resume test: ok"

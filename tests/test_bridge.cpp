@@ -10,12 +10,11 @@
 #include <cstdio>
 #include <vector>
 
-#include "kickgas/batch_correlation.hpp"
 #include "kickgas/bridge_law.hpp"
 #include "kickgas/collapse_guards.hpp"
 #include "kickgas/params.hpp"
 #include "kickgas/setup.hpp"
-#include "physics_support.hpp"
+#include "engine_comparison.hpp"
 #include "recorder.hpp"
 
 using namespace kickgas;
@@ -228,83 +227,29 @@ TEST(FastBridge, NeedsSynchronousKicks) {
   EXPECT_THROW((initial_engine<2, BridgeEngine<2>>(m, RunControl{}, StreamKey{})), std::invalid_argument);
 }
 
-// ---- Statistics: the same observables as the explicit engine -------------------------------
-
 namespace {
-
-using physics_test::Measured;
-
-// As in test_noise_path.cpp: `replicas` replicas, error bars enlarged where the batch means are
-// correlated by the "correlated" verdict's factor.
-Measured measure_with(EngineKind engine, const ModelParams& m, double production, std::uint64_t seed, int replicas,
-                      int batches) {
-  RunControl c;
-  c.equilibration = 20.0;
-  c.production = production;
-  c.batches = batches;
-  c.engine = engine;
-  c.observables = {"recollisions", "moments", "collisional"};
-  if (m.alpha < 0.1) c.guard.kind = GuardKind::Rotation;
-  PointResult p;
-  p.model = m;
-  p.units = derive_units(m);
-  for (int r = 0; r < replicas; ++r) {
-    p.replicas.push_back({r, 0, run_replica(m, c, StreamKey{seed, 0, static_cast<std::uint32_t>(r)})});
-    EXPECT_FALSE(p.replicas.back().outcome.failed) << p.replicas.back().outcome.error;
-  }
-  merge_replicas(p);
-  Measured out{p.merged, point_estimates(p)};
-  for (auto& [name, e] : out.est) {
-    const auto s = p.statistics.find(name);
-    if (s == p.statistics.end()) continue;
-    const BatchCorrelation& bc = s->second.correlation;
-    if (!bc.testable || bc.pairs < kMinBatchPairs || !(bc.r1 > kCorrelationSigmas * bc.r1_stderr)) continue;
-    double factor = ar1_stderr_factor(bc.r1);
-    if (std::isfinite(s->second.scatter_ratio)) factor = std::max(factor, s->second.scatter_ratio);
-    e.stderr_of_mean *= std::max(1.0, factor);
-  }
-  return out;
+engine_comparison::Plan bridge_plan(double production) {
+  engine_comparison::Plan plan;
+  plan.production = production;
+  plan.observables = {"recollisions", "moments", "collisional"};
+  return plan;
 }
-
-void expect_same_statistics(const ModelParams& m, double production, double n_se, int replicas, int batches) {
-  const Measured ex = measure_with(EngineKind::Explicit, m, production, 21, replicas, batches);
-  const Measured br = measure_with(EngineKind::Bridge, m, production, 22, replicas, batches);
-  std::printf("  alpha=%.2f phi=%.2f K=%g d=%d N=%d\n", m.alpha, m.phi, m.kicks_per_collision, m.dim, m.N);
-  int compared = 0;
-  for (const auto& [name, e] : ex.est) {
-    if (name == "collisions_per_second" || name == "ns_per_particle_kick") continue;
-    const auto it = br.est.find(name);
-    ASSERT_TRUE(it != br.est.end()) << name;
-    const Estimate& b = it->second;
-    if (!std::isfinite(e.stderr_of_mean) || !std::isfinite(b.stderr_of_mean)) continue;
-    if (name.size() > 2 && name.compare(name.size() - 2, 2, "_0") == 0)
-      continue;  // B_n_0, b_n_0: the 1/|g.n| moments, divergent at small alpha (docs/observables.md)
-    const double se = std::hypot(e.stderr_of_mean, b.stderr_of_mean);
-    if (se == 0.0) continue;
-    std::printf("    %-26s explicit %11.6f  bridge %11.6f  (%+.1f SE)\n", name.c_str(), e.mean, b.mean, (b.mean - e.mean) / se);
-    EXPECT_LE(std::abs(b.mean - e.mean), n_se * se) << name;
-    ++compared;
-  }
-  EXPECT_GT(compared, 5);
-  for (const char* name : {"T", "omega", "Z", "energy_balance", "R1"}) {
-    const double se = std::hypot(ex.est.at(name).stderr_of_mean, br.est.at(name).stderr_of_mean);
-    EXPECT_LT(se, 0.05 * std::max(1.0, std::abs(ex.est.at(name).mean))) << name;
-  }
-}
-
 }  // namespace
 
 // CI: one point at high K, 3 combined SE, 8 replicas of each engine (so that the slow
 // temperature's error bar comes from the scatter of the replica means).
-TEST(FastBridge, SameStatisticsAsExplicit) { expect_same_statistics(model(2, 400, 0.2, 0.9, 1000.0), 10.0, 3.0, 8, 5); }
+TEST(FastBridge, SameStatisticsAsExplicit) {
+  engine_comparison::expect_same_statistics(EngineKind::Explicit, EngineKind::Bridge, "bridge",
+                                            model(2, 400, 0.2, 0.9, 1000.0), bridge_plan(10.0), 3.0);
+}
 
 // The grid alpha in {0, 0.5, 0.9}, phi in {0.05, 0.2}, K in {100, 1000}: 3 combined SE, each
-// engine with 8 replicas of 25 collisions per particle in 5 batches (alpha = 0 with the rotation
-// guard at its defaults).
+// engine with 8 replicas of 25 collisions per particle in 5 batches (engine_comparison.hpp).
 class BridgePhysics : public ::testing::TestWithParam<std::tuple<double, double, double>> {};
 TEST_P(BridgePhysics, SameStatisticsAsExplicit) {
   const auto [alpha, phi, K] = GetParam();
-  expect_same_statistics(model(2, 1000, phi, alpha, K), 25.0, 3.0, 8, 5);
+  engine_comparison::expect_same_statistics(EngineKind::Explicit, EngineKind::Bridge, "bridge",
+                                            model(2, 1000, phi, alpha, K), bridge_plan(25.0), 3.0);
 }
 INSTANTIATE_TEST_SUITE_P(Grid, BridgePhysics,
                          ::testing::Combine(::testing::Values(0.0, 0.5, 0.9), ::testing::Values(0.05, 0.2),

@@ -10,12 +10,11 @@
 #include <memory>
 #include <vector>
 
-#include "kickgas/batch_correlation.hpp"
 #include "kickgas/collapse_guards.hpp"
 #include "kickgas/params.hpp"
 #include "kickgas/setup.hpp"
 #include "recorder.hpp"
-#include "physics_support.hpp"
+#include "engine_comparison.hpp"
 
 using namespace kickgas;
 
@@ -202,97 +201,22 @@ TEST(FastNoisePath, NeedsSynchronousKicks) {
                std::invalid_argument);
 }
 
-// ---- Statistics: the same observables as the explicit engine -------------------------------
-
-namespace {
-
-using physics_test::Measured;
-
-// `replicas` independent replicas (stream keys seed, 0, r) of one point. Each statistic's error bar
-// is the batch one, enlarged where its batch means are correlated by the factor the "correlated"
-// verdict reports (src/diagnose_batches.cpp: AR(1) from the pooled lag-1 autocorrelation, or the
-// scatter of the replica means with 8 replicas or more, whichever is larger). At alpha = 0 the
-// temperature's batch means of 10 collisions per particle have r1 = 0.7, and the plain batch
-// error bar is 2.5 times too small: the comparison needs the honest one.
-Measured measure_with(EngineKind engine, const ModelParams& m, double production, std::uint64_t seed, int replicas = 1,
-                      int batches = 20) {
-  RunControl c;
-  c.equilibration = replicas > 1 ? 20.0 : 30.0;
-  c.production = production;
-  c.batches = batches;
-  c.engine = engine;
-  c.observables = {"recollisions", "moments"};
-  if (m.alpha < 0.1) c.guard.kind = GuardKind::Rotation;  // (alpha = 0 collapses without one)
-  PointResult p;
-  p.model = m;
-  p.units = derive_units(m);
-  for (int r = 0; r < replicas; ++r) {
-    p.replicas.push_back({r, 0, run_replica(m, c, StreamKey{seed, 0, static_cast<std::uint32_t>(r)})});
-    EXPECT_FALSE(p.replicas.back().outcome.failed) << p.replicas.back().outcome.error;
-  }
-  merge_replicas(p);
-  Measured out{p.merged, point_estimates(p)};
-  for (auto& [name, e] : out.est) {
-    const auto s = p.statistics.find(name);
-    if (s == p.statistics.end()) continue;
-    const BatchCorrelation& bc = s->second.correlation;
-    if (!bc.testable || bc.pairs < kMinBatchPairs || !(bc.r1 > kCorrelationSigmas * bc.r1_stderr)) continue;
-    double factor = ar1_stderr_factor(bc.r1);
-    if (std::isfinite(s->second.scatter_ratio)) factor = std::max(factor, s->second.scatter_ratio);
-    e.stderr_of_mean *= std::max(1.0, factor);
-  }
-  return out;
-}
-
-// Every batch series of both engines (apart from the wall-clock ones) agrees within n_se
-// combined standard errors (independent runs: different seeds); the main ones with a cap on
-// the error bar.
-void expect_same_statistics(const ModelParams& m, double production, double n_se, int replicas = 1, int batches = 20) {
-  const Measured ex = measure_with(EngineKind::Explicit, m, production, 11, replicas, batches);
-  const Measured np = measure_with(EngineKind::NoisePath, m, production, 12, replicas, batches);
-  std::printf("  alpha=%.2f phi=%.2f K=%g d=%d N=%d\n", m.alpha, m.phi, m.kicks_per_collision, m.dim, m.N);
-  int compared = 0;
-  for (const auto& [name, e] : ex.est) {
-    if (name == "collisions_per_second" || name == "ns_per_particle_kick") continue;
-    const auto it = np.est.find(name);
-    ASSERT_TRUE(it != np.est.end()) << name;
-    const Estimate& n = it->second;
-    if (!std::isfinite(e.stderr_of_mean) || !std::isfinite(n.stderr_of_mean)) continue;
-    const double se = std::hypot(e.stderr_of_mean, n.stderr_of_mean);
-    if (se == 0.0) {
-      EXPECT_EQ(e.mean, n.mean) << name;
-      continue;
-    }
-    std::printf("    %-26s explicit %11.6f  noise-path %11.6f  (%+.1f SE)\n", name.c_str(), e.mean, n.mean,
-                (n.mean - e.mean) / se);
-    EXPECT_LE(std::abs(n.mean - e.mean), n_se * se) << name;
-    ++compared;
-  }
-  EXPECT_GT(compared, 5);
-  // The error bars of the main observables must be small enough for the comparison to mean
-  // something (the higher moments are heavy-tailed at small alpha: no cap for them).
-  for (const char* name : {"T", "omega", "Z", "energy_balance", "R1"}) {
-    const double se = std::hypot(ex.est.at(name).stderr_of_mean, np.est.at(name).stderr_of_mean);
-    EXPECT_LT(se, 0.05 * std::max(1.0, std::abs(ex.est.at(name).mean))) << name;
-  }
-}
-
-}  // namespace
-
-// CI: one point at the noise-path engine's K, 3 combined SE (alpha = 0.9: its batch means of 3
-// collisions per particle are not correlated enough for the test to enlarge the error bars).
+// CI: one point at the noise-path engine's K, 3 combined SE, 8 replicas of each engine (so that
+// the slow temperature's error bar comes from the scatter of the replica means).
 TEST(FastNoisePath, SameStatisticsAsExplicit) {
-  expect_same_statistics(model(2, 400, 0.2, 0.9, 1000.0), 60.0, 3.0);
+  engine_comparison::Plan plan;
+  plan.production = 10.0;
+  engine_comparison::expect_same_statistics(EngineKind::Explicit, EngineKind::NoisePath, "noise-path",
+                                            model(2, 400, 0.2, 0.9, 1000.0), plan, 3.0);
 }
 
 // The grid alpha in {0, 0.5, 0.9}, phi in {0.05, 0.2}, K in {100, 1000}: 3 combined SE, each
-// engine with 8 replicas of 25 collisions per particle in 5 batches, so that the error bars of
-// the slowly relaxing statistics at alpha = 0 (T, omega) come from the scatter of the replica
-// means (alpha = 0 with the rotation guard at its defaults, which it needs against collapse).
+// engine with 8 replicas of 25 collisions per particle in 5 batches (engine_comparison.hpp).
 class NoisePathPhysics : public ::testing::TestWithParam<std::tuple<double, double, double>> {};
 TEST_P(NoisePathPhysics, SameStatisticsAsExplicit) {
   const auto [alpha, phi, K] = GetParam();
-  expect_same_statistics(model(2, 1000, phi, alpha, K), 25.0, 3.0, 8, 5);
+  engine_comparison::expect_same_statistics(EngineKind::Explicit, EngineKind::NoisePath, "noise-path",
+                                            model(2, 1000, phi, alpha, K), engine_comparison::Plan{}, 3.0);
 }
 INSTANTIATE_TEST_SUITE_P(Grid, NoisePathPhysics,
                          ::testing::Combine(::testing::Values(0.0, 0.5, 0.9), ::testing::Values(0.05, 0.2),

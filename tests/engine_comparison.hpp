@@ -1,0 +1,97 @@
+#pragma once
+// Shared by the engine validation tests (test_noise_path.cpp, test_bridge.cpp): the statistics of
+// one point from two engines, independent seeds, compared observable by observable.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "kickgas/batch_correlation.hpp"
+#include "physics_support.hpp"
+
+namespace kickgas::engine_comparison {
+
+using physics_test::Measured;
+
+struct Plan {
+  int replicas = 8;
+  double equilibration = 20.0;  // collisions per particle (at alpha < 0.1: at least 60, below)
+  double production = 25.0;
+  int batches = 5;
+  std::vector<std::string> observables = {"recollisions", "moments"};
+};
+
+// `plan.replicas` independent replicas (stream keys seed, 0, r) of one point. Each statistic's
+// error bar is the batch one, enlarged where its batch means are correlated by the factor the
+// "correlated" verdict reports (src/diagnose_batches.cpp: AR(1) from the pooled lag-1
+// autocorrelation, or the scatter of the replica means with 8 replicas or more, whichever is
+// larger): at alpha = 0 the temperature's batch means of 10 collisions per particle have
+// r1 = 0.7, and the plain batch error bar is 2.5 times too small. At alpha < 0.1 (with the
+// rotation guard, which alpha = 0 needs against collapse) the temperature relaxes over about 30
+// collisions per particle, so the equilibration is at least 60.
+inline Measured measure(EngineKind engine, const ModelParams& m, const Plan& plan, std::uint64_t seed) {
+  RunControl c;
+  c.equilibration = m.alpha < 0.1 ? std::max(plan.equilibration, 60.0) : plan.equilibration;
+  c.production = plan.production;
+  c.batches = plan.batches;
+  c.engine = engine;
+  c.observables = plan.observables;
+  if (m.alpha < 0.1) c.guard.kind = GuardKind::Rotation;
+  PointResult p;
+  p.model = m;
+  p.units = derive_units(m);
+  for (int r = 0; r < plan.replicas; ++r) {
+    p.replicas.push_back({r, 0, run_replica(m, c, StreamKey{seed, 0, static_cast<std::uint32_t>(r)})});
+    EXPECT_FALSE(p.replicas.back().outcome.failed) << p.replicas.back().outcome.error;
+  }
+  merge_replicas(p);
+  Measured out{p.merged, point_estimates(p)};
+  for (auto& [name, e] : out.est) {
+    const auto s = p.statistics.find(name);
+    if (s == p.statistics.end()) continue;
+    const BatchCorrelation& bc = s->second.correlation;
+    if (!bc.testable || bc.pairs < kMinBatchPairs || !(bc.r1 > kCorrelationSigmas * bc.r1_stderr)) continue;
+    double factor = ar1_stderr_factor(bc.r1);
+    if (std::isfinite(s->second.scatter_ratio)) factor = std::max(factor, s->second.scatter_ratio);
+    e.stderr_of_mean *= std::max(1.0, factor);
+  }
+  return out;
+}
+
+// Every batch series of the two engines (apart from the machine's figures and the divergent
+// 1/|g.n| moments B_n_0, b_n_0) agrees within n_se combined standard errors (seeds 11 and 12); the
+// main ones with a cap on the error bar, so that the comparison can fail.
+inline void expect_same_statistics(EngineKind reference, EngineKind tested, const char* tested_name,
+                                   const ModelParams& m, const Plan& plan, double n_se) {
+  const Measured a = measure(reference, m, plan, 11);
+  const Measured b = measure(tested, m, plan, 12);
+  std::printf("  alpha=%.2f phi=%.2f K=%g d=%d N=%d\n", m.alpha, m.phi, m.kicks_per_collision, m.dim, m.N);
+  int compared = 0;
+  for (const auto& [name, e] : a.est) {
+    if (name == "collisions_per_second" || name == "ns_per_particle_kick") continue;
+    if (name.size() > 2 && name.compare(name.size() - 2, 2, "_0") == 0) continue;
+    const auto it = b.est.find(name);
+    ASSERT_TRUE(it != b.est.end()) << name;
+    const Estimate& n = it->second;
+    if (!std::isfinite(e.stderr_of_mean) || !std::isfinite(n.stderr_of_mean)) continue;
+    const double se = std::hypot(e.stderr_of_mean, n.stderr_of_mean);
+    if (se == 0.0) {
+      EXPECT_EQ(e.mean, n.mean) << name;
+      continue;
+    }
+    std::printf("    %-28s explicit %11.6f  %s %11.6f  (%+.1f SE)\n", name.c_str(), e.mean, tested_name, n.mean,
+                (n.mean - e.mean) / se);
+    EXPECT_LE(std::abs(n.mean - e.mean), n_se * se) << name;
+    ++compared;
+  }
+  EXPECT_GT(compared, 5);
+  for (const char* name : {"T", "omega", "Z", "energy_balance", "R1"}) {
+    const double se = std::hypot(a.est.at(name).stderr_of_mean, b.est.at(name).stderr_of_mean);
+    EXPECT_LT(se, 0.05 * std::max(1.0, std::abs(a.est.at(name).mean))) << name;
+  }
+}
+
+}  // namespace kickgas::engine_comparison
