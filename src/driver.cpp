@@ -470,6 +470,12 @@ int run_command(int argc, const char* const* argv) {
                    p.busy, p.busy > 0 ? p.done / p.busy : 0.0, peaks[static_cast<std::size_t>(r)]);
     }
     std::fprintf(stderr, "  load imbalance (max/mean busy - 1): %.1f%%\n", 100.0 * imbalance);
+    double missed = 0.0;
+    for (const auto& point : points)
+      for (const auto& r : point.replicas) missed += r.outcome.missed_contact_bound;
+    if (cfg.control.engine == EngineKind::Bridge)
+      std::fprintf(stderr, "  bridge engine: expected contacts missed, at most %.3g over all replicas (--bridge-epsilon %.3g "
+                   "per pair test; docs/architecture.md)\n", missed, cfg.control.bridge_epsilon);
     std::fprintf(stderr, "  reduction %.3f s, result file %.3f s (%.2f%% of the run); non-collective transfers: %llu\n",
                  reduce_seconds, io.seconds, 100.0 * (reduce_seconds + io.seconds) / wall,
                  static_cast<unsigned long long>(io.noncollective_transfers));

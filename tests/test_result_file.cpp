@@ -282,6 +282,26 @@ TEST(ResultFile, RoundTripRestoresEveryReplicaAndTheSummaries) {
   EXPECT_TRUE(params.merged_from.empty());
 }
 
+// The bridge engine's bound on missed contacts goes into the replica table and comes back.
+TEST(ResultFile, BridgeMissedContactBoundRoundTrips) {
+  const Scratch tmp;
+  const RunConfig cfg = make_config({{"engine", "bridge"}, {"alpha", "0.7"}, {"kicks-per-collision", "300"}, {"N", "64"}});
+  const auto points = run_points(cfg);
+  const std::string path = tmp.file("bridge.h5");
+  write_result_file(MPI_COMM_SELF, path, cfg, points);
+  RunConfigParams params;
+  const auto back = read_result_file(path, params, nullptr);
+  ASSERT_EQ(back.size(), 1u);
+  ASSERT_EQ(back[0].replicas.size(), points[0].replicas.size());
+  for (std::size_t r = 0; r < back[0].replicas.size(); ++r) {
+    const double bound = points[0].replicas[r].outcome.missed_contact_bound;
+    EXPECT_GT(bound, 0.0);
+    EXPECT_LT(bound, 1e-6);
+    EXPECT_EQ(back[0].replicas[r].outcome.missed_contact_bound, bound);
+  }
+  EXPECT_EQ(params.options.at("engine"), "bridge");
+}
+
 TEST(ResultFile, LayoutIsTheAgreedOne) {
   const Scratch tmp;
   const RunConfig cfg = make_config({{"replicas", "3"}});
