@@ -16,6 +16,16 @@ namespace kickgas::engine_comparison {
 
 using physics_test::Measured;
 
+inline ModelParams model(int dim, int N, double phi, double alpha, double K) {
+  ModelParams m;
+  m.dim = dim;
+  m.N = N;
+  m.phi = phi;
+  m.alpha = alpha;
+  m.kicks_per_collision = K;
+  return m;
+}
+
 struct Plan {
   int replicas = 8;
   double equilibration = 20.0;  // collisions per particle (at alpha < 0.1: at least 60, below)

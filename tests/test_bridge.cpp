@@ -44,15 +44,7 @@ void bridge_path(const std::vector<BridgeLevel>& levels, int level, RandomStream
   }
 }
 
-ModelParams model(int dim, int N, double phi, double alpha, double K) {
-  ModelParams m;
-  m.dim = dim;
-  m.N = N;
-  m.phi = phi;
-  m.alpha = alpha;
-  m.kicks_per_collision = K;
-  return m;
-}
+using engine_comparison::model;
 
 template <int D>
 double kinetic(std::span<const Vec<D>> v) {

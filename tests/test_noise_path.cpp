@@ -22,15 +22,7 @@ namespace {
 
 using test_support::Recorder;
 
-ModelParams model(int dim, int N, double phi, double alpha, double K) {
-  ModelParams m;
-  m.dim = dim;
-  m.N = N;
-  m.phi = phi;
-  m.alpha = alpha;
-  m.kicks_per_collision = K;
-  return m;
-}
+using engine_comparison::model;
 
 // Runs engine e until it has `collisions` collisions (windows end exactly there).
 template <class E>

@@ -44,13 +44,20 @@
 #include "kickgas/kinematics.hpp"
 #include "kickgas/observer.hpp"
 #include "kickgas/pair_list.hpp"
+#include "kickgas/path_window.hpp"
 #include "kickgas/rng.hpp"
 #include "kickgas/vec.hpp"
 
 namespace kickgas {
 
 template <int D>
-class BridgeEngine {
+class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
+  using Base = PathWindow<BridgeEngine<D>, D>;
+  friend Base;
+  using typename Base::Body;
+  using Base::body_, Base::clock_, Base::vt_, Base::kicks_in_window_, Base::seg_, Base::end_time_, Base::counts_,
+      Base::queue_, Base::pair_list_, Base::first_, Base::neighbour_, Base::fill_, Base::offer_collision, Base::predict;
+
  public:
   static constexpr int kMaxLevel = 12;
   static constexpr int kMaxWindowKicks = 1 << kMaxLevel;
@@ -105,7 +112,7 @@ class BridgeEngine {
     double end = end_time_;
     seg_ = 0;
     while (true) {
-      const double kick_time = vt(seg_ + 1);
+      const double kick_time = vt_[seg_ + 1];
       const double t = queue_.top_key();
       if (time_to_sample_ <= kick_time + tolerance && time_to_sample_ <= t) {
         sample_inside(std::min(time_to_sample_, kick_time));
@@ -217,20 +224,12 @@ class BridgeEngine {
     } else {
       pair_list_.set_skin(s.pair_list_skin);
       pair_list_.build(s.pair_list_origins, box_);
-      build_neighbours();
+      this->build_neighbours(n_);
     }
     track_exact_energy();
   }
 
  private:
-  struct alignas(D == 2 ? 64 : 8) Body {
-    Vec<D> a;
-    Vec<D> chord_velocity;
-    double root_dev = 0.0;  // the bound on the path's distance from its chord over the window
-    double coll_time = kNever;
-    int partner = -1;
-    std::uint32_t partner_count = 0;
-  };
   // A drawn vertex of a particle's path (0 < v < M): W and S there, and the bound of the block
   // it is the midpoint of (from its halves').
   struct Vertex {
@@ -288,7 +287,6 @@ class BridgeEngine {
   // Contact distances get this margin in the block tests (round-off in the chords).
   static constexpr double kMargin = 1e-9;
 
-  double vt(int k) const { return vt_[k]; }
   std::uint64_t vertex_key(int i, int v) const { return (static_cast<std::uint64_t>(i) << 13) | static_cast<std::uint64_t>(v); }
 
   // ---- The window --------------------------------------------------------------------------
@@ -493,16 +491,7 @@ class BridgeEngine {
     }
     pair_list_.set_skin(std::min(std::max(base_skin_, 6.0 * longest_excursion_), max_skin_));
     pair_list_.build(x_, box_);
-    build_neighbours();
-  }
-
-  void build_neighbours() {
-    first_.assign(n_ + 1, 0);
-    for (const auto& [i, j] : pair_list_.pairs()) ++first_[i + 1], ++first_[j + 1];
-    for (int i = 0; i < n_; ++i) first_[i + 1] += first_[i];
-    neighbour_.resize(first_[n_]);
-    fill_.assign(first_.begin(), first_.end() - 1);
-    for (const auto& [i, j] : pair_list_.pairs()) neighbour_[fill_[i]++] = j, neighbour_[fill_[j]++] = i;
+    this->build_neighbours(n_);
   }
 
   void sweep() {
@@ -575,37 +564,6 @@ class BridgeEngine {
     return search(Pair{i, j, da, du, lo}, levels_, 0);
   }
 
-  void offer_collision(int i, int j, double t) {
-    Body& b = body_[i];
-    if (t < b.coll_time || (t == b.coll_time && j < b.partner)) {
-      b.coll_time = t;
-      b.partner = j;
-      b.partner_count = counts_[j];
-    }
-  }
-
-  // As in the noise-path engine: i's next collision with every neighbour, from the later of the
-  // current segment's start and the two particles' last collisions (skip: the partner i has just
-  // left, from skip_from on).
-  void predict(int i, int skip, double skip_from) {
-    Body& b = body_[i];
-    b.coll_time = kNever;
-    b.partner = -1;
-    const double next_kick = vt_[seg_ + 1];
-    const double from = std::max(vt_[seg_], clock_[i]);
-    for (int e = first_[i]; e < first_[i + 1]; ++e) {
-      const int j = neighbour_[e];
-      const double t = earliest_contact(i, j, j == skip ? skip_from : std::max(from, clock_[j]));
-      if (!(t < end_time_)) continue;
-      offer_collision(i, j, t);
-      if (t >= next_kick && (t < body_[j].coll_time || (t == body_[j].coll_time && i < body_[j].partner))) {
-        offer_collision(j, i, t);
-        queue_.update(j, body_[j].coll_time, end_time_);
-      }
-    }
-    queue_.update(i, b.coll_time, end_time_);
-  }
-
   // The conditional mean of the centre-of-mass velocity's drift W-bar at vertex k, from the mean
   // path's summary (bridge_law.hpp: the kicks' mean given (A, B)).
   Vec<D> mean_drift(int k) const {
@@ -676,7 +634,7 @@ class BridgeEngine {
       throw std::runtime_error("bridge engine (" + cfg_.label + "): a collision sent a particle beyond the box's reach in one window; use the explicit engine (--engine explicit)");
     pair_list_.set_skin(std::min(std::max(base_skin_, 3.0 * reach), max_skin_));
     pair_list_.build(origins_, box_);
-    build_neighbours();
+    this->build_neighbours(n_);
     for (int p = 0; p < n_; ++p) clock_[p] = t;
     const double next_kick = vt_[seg_ + 1];
     for (int p = 0; p < n_; ++p) {
@@ -778,24 +736,16 @@ class BridgeEngine {
   RandomStream summary_stream_;
   std::vector<double> normals_;
   // The window.
-  std::vector<Body> body_;
   std::vector<Vec<D>> u_, w_end_, s_end_;
-  std::vector<double> clock_;
-  std::vector<double> vt_;
   VertexStore store_;
   Vec<D> mean_a_ = Vec<D>::Zero(), mean_b_ = Vec<D>::Zero();
-  int kicks_in_window_ = 0, levels_ = 0, seg_ = 0;
+  int levels_ = 0;
   int window_kicks_ = 1;
   double longest_excursion_ = 0.0;
-  double end_time_ = 0.0;
   bool left_reach_ = false, last_separating_ = false;
   std::vector<int> pending_kicks_;
   std::vector<Vec<D>> pending_w_, pending_s_;
-  std::vector<std::uint32_t> counts_;
-  CalendarQueue queue_;
-  PairList<D> pair_list_;
   std::vector<Vec<D>> origins_;
-  std::vector<int> first_, neighbour_, fill_;
   std::vector<Vec<D>> pos_view_, vel_view_;
   std::vector<Observer<D>*> observers_;
   double tracked_energy_ = 0.0;

@@ -41,13 +41,20 @@
 #include "kickgas/kinematics.hpp"
 #include "kickgas/observer.hpp"
 #include "kickgas/pair_list.hpp"
+#include "kickgas/path_window.hpp"
 #include "kickgas/rng.hpp"
 #include "kickgas/vec.hpp"
 
 namespace kickgas {
 
 template <int D>
-class NoisePathEngine {
+class NoisePathEngine : PathWindow<NoisePathEngine<D>, D> {
+  using Base = PathWindow<NoisePathEngine<D>, D>;
+  friend Base;
+  using typename Base::Body;
+  using Base::body_, Base::clock_, Base::vt_, Base::kicks_in_window_, Base::seg_, Base::end_time_, Base::counts_,
+      Base::queue_, Base::pair_list_, Base::first_, Base::neighbour_, Base::fill_, Base::offer_collision, Base::predict;
+
  public:
   // Kicks per window (a power of 2). Measured best at K = 1000 and 10000 (docs/performance.md).
   static constexpr int kDefaultBlockKicks = 32;
@@ -197,22 +204,11 @@ class NoisePathEngine {
     } else {
       pair_list_.set_skin(s.pair_list_skin);
       pair_list_.build(s.pair_list_origins, box_);
-      build_neighbours();
+      this->build_neighbours(n_);
     }
   }
 
  private:
-  // Per particle, what the pair tests read: the path's offset a (x = a + u t + S(t)), the chord
-  // velocity over the window, (x(T) - x(0)) / T, and the bound on the distance from the chord
-  // over the whole window; and its next collision (partner and the partner's counter then).
-  struct alignas(D == 2 ? 64 : 8) Body {
-    Vec<D> a;
-    Vec<D> chord_velocity;
-    double root_dev = 0.0;
-    double coll_time = kNever;
-    int partner = -1;
-    std::uint32_t partner_count = 0;
-  };
   // Contact distances get this margin in the block tests, so that round-off in the chords
   // (positions of order L, compared to 1e-16 L) can never hide a contact that the exact leaf
   // test would find.
@@ -345,7 +341,7 @@ class NoisePathEngine {
     if (2.0 * own > max_skin_) return false;
     pair_list_.set_skin(std::min(std::max(base_skin_, 6.0 * own), max_skin_));
     pair_list_.build(x_, box_);
-    build_neighbours();
+    this->build_neighbours(n_);
     return true;
   }
 
@@ -384,16 +380,6 @@ class NoisePathEngine {
     std::size_t offset = 0;
     for (int k = 1; k < l; ++k) offset += kicks_in_window_ >> k;
     return (offset + b) * static_cast<std::size_t>(n_);
-  }
-
-  // Per-particle neighbour lists (compressed rows) from the pair list.
-  void build_neighbours() {
-    first_.assign(n_ + 1, 0);
-    for (const auto& [i, j] : pair_list_.pairs()) ++first_[i + 1], ++first_[j + 1];
-    for (int i = 0; i < n_; ++i) first_[i + 1] += first_[i];
-    neighbour_.resize(first_[n_]);
-    fill_.assign(first_.begin(), first_.end() - 1);
-    for (const auto& [i, j] : pair_list_.pairs()) neighbour_[fill_[i]++] = j, neighbour_[fill_[j]++] = i;
   }
 
   // Every listed pair from the window start: the whole-window chord test, refined where it fails.
@@ -477,44 +463,6 @@ class NoisePathEngine {
     int k = seg_;
     while (k + 1 < kicks_in_window_ && vt_[k + 1] <= t) ++k;
     return k;
-  }
-
-  void offer_collision(int i, int j, double t) {
-    // Ties go to the lower partner index, so the choice never depends on the scan order.
-    Body& b = body_[i];
-    if (t < b.coll_time || (t == b.coll_time && j < b.partner)) {
-      b.coll_time = t;
-      b.partner = j;
-      b.partner_count = counts_[j];
-    }
-  }
-
-  // Re-predicts i's next collision with every neighbour j, from the later of the current
-  // segment's start and the two particles' last collisions: a function of the pair's state and
-  // the segment alone, never of when or why the prediction is made (as in the explicit engine,
-  // which predicts from every window start), so both particles of a pair get the same time to
-  // the last bit. `skip` (the partner i has just left) only from `skip_from` on, the next kick.
-  // A contact after the next kick is
-  // offered to the partner too, as the explicit engine's sweep at that kick offers it to both:
-  // then the pair's order in the record (and a collapse guard's draw) is the same in both
-  // engines, which the trajectory comparison relies on.
-  void predict(int i, int skip, double skip_from) {
-    Body& b = body_[i];
-    b.coll_time = kNever;
-    b.partner = -1;
-    const double next_kick = vt_[seg_ + 1];
-    const double from = std::max(vt_[seg_], clock_[i]);
-    for (int e = first_[i]; e < first_[i + 1]; ++e) {
-      const int j = neighbour_[e];
-      const double t = earliest_contact(i, j, j == skip ? skip_from : std::max(from, clock_[j]));
-      if (!(t < end_time_)) continue;
-      offer_collision(i, j, t);
-      if (t >= next_kick && (t < body_[j].coll_time || (t == body_[j].coll_time && i < body_[j].partner))) {
-        offer_collision(j, i, t);
-        queue_.update(j, body_[j].coll_time, end_time_);
-      }
-    }
-    queue_.update(i, b.coll_time, end_time_);
   }
 
   void collide(int i, int j, double t) {
@@ -615,25 +563,17 @@ class NoisePathEngine {
   // Between windows: the state.
   std::vector<Vec<D>> x_, v_;
   // In a window: the paths, the kicks' rows and records.
-  std::vector<Body> body_;
   std::vector<Vec<D>> u_;
-  std::vector<double> clock_;  // time of the particle's last collision in the window (0: none)
   std::vector<Vec<D>> w_, s_;
   std::vector<double> dev_;
-  std::vector<double> vt_;
   std::vector<double> kick_energy_;
   std::vector<Vec<D>> kick_momentum_;
   std::vector<RandomStream::State> stream_state_;  // before kick k of the window
   std::vector<Vec<D>> kick_buffer_;
-  int kicks_in_window_ = 0, levels_ = 0, seg_ = 0;
+  int levels_ = 0;
   int window_kicks_ = 0;            // the next window's first try (a snapshot keeps it)
   double longest_excursion_ = 0.0;  // this window's, over all particles
-  double end_time_ = 0.0;
   bool left_reach_ = false;
-  std::vector<std::uint32_t> counts_;  // collisions per particle, for lazy invalidation
-  CalendarQueue queue_;
-  PairList<D> pair_list_;
-  std::vector<int> first_, neighbour_, fill_;
   mutable std::vector<Vec<D>> pos_view_, vel_view_;
   std::vector<Observer<D>*> observers_;
   double time_to_kick_ = kNever, time_to_sample_ = kNever;
