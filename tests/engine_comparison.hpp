@@ -6,10 +6,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "kickgas/batch_correlation.hpp"
+#include "kickgas/verdicts.hpp"
 #include "physics_support.hpp"
 
 namespace kickgas::engine_comparison {
@@ -42,7 +45,15 @@ struct Plan {
 // r1 = 0.7, and the plain batch error bar is 2.5 times too small. At alpha < 0.1 (with the
 // rotation guard, which alpha = 0 needs against collapse) the temperature relaxes over about 30
 // collisions per particle, so the equilibration is at least 60.
-inline Measured measure(EngineKind engine, const ModelParams& m, const Plan& plan, std::uint64_t seed) {
+struct EngineMeasurement {
+  Measured measured;
+  // Statistics whose error bar the verdicts call not meaningful for a reason other than
+  // correlated batches (which the factor below handles): heavy tails (1/v12 and 1/|g.n| moments
+  // at small alpha), no contact plateau. They cannot be compared by their error bars.
+  std::map<std::string, std::string> unreliable;
+};
+
+inline EngineMeasurement measure(EngineKind engine, const ModelParams& m, const Plan& plan, std::uint64_t seed) {
   RunControl c;
   c.equilibration = m.alpha < 0.1 ? std::max(plan.equilibration, 60.0) : plan.equilibration;
   c.production = plan.production;
@@ -58,7 +69,24 @@ inline Measured measure(EngineKind engine, const ModelParams& m, const Plan& pla
     EXPECT_FALSE(p.replicas.back().outcome.failed) << p.replicas.back().outcome.error;
   }
   merge_replicas(p);
-  Measured out{p.merged, point_estimates(p)};
+  EngineMeasurement result{{p.merged, point_estimates(p)}, {}};
+  for (const auto& [name, v] : diagnose(p)) {
+    if (v.stderr_meaningful) continue;
+    std::istringstream parts(v.status);
+    for (std::string part; std::getline(parts, part, ';');) {
+      part.erase(0, part.find_first_not_of(' '));
+      if (part != "correlated") result.unreliable[name] = v.status;
+    }
+  }
+  // The 1/v12 moments B_0_m, b_0_m are heavy-tailed where clusters make collisions at tiny
+  // relative speed common (alpha < 0.1: between independent runs of one engine they differ by
+  // several of their error bars); the verdicts test the tail of |g.n| only, so they are set
+  // aside here by name.
+  if (m.alpha < 0.1)
+    for (const auto& [name, e] : result.measured.est)
+      if (name.rfind("B_0_", 0) == 0 || name.rfind("b_0_", 0) == 0)
+        result.unreliable.emplace(name, "1/v12 moment at alpha < 0.1: heavy-tailed");
+  Measured& out = result.measured;
   for (auto& [name, e] : out.est) {
     const auto s = p.statistics.find(name);
     if (s == p.statistics.end()) continue;
@@ -68,21 +96,28 @@ inline Measured measure(EngineKind engine, const ModelParams& m, const Plan& pla
     if (std::isfinite(s->second.scatter_ratio)) factor = std::max(factor, s->second.scatter_ratio);
     e.stderr_of_mean *= std::max(1.0, factor);
   }
-  return out;
+  return result;
 }
 
-// Every batch series of the two engines (apart from the machine's figures and the divergent
-// 1/|g.n| moments B_n_0, b_n_0) agrees within n_se combined standard errors (seeds 11 and 12); the
-// main ones with a cap on the error bar, so that the comparison can fail.
+// Every batch series of the two engines (apart from the machine's figures and those whose error
+// bar either engine's verdicts call not meaningful, see EngineMeasurement) agrees within n_se
+// combined standard errors (seeds 11 and 12); the main ones with a cap on the error bar, so that
+// the comparison can fail.
 inline void expect_same_statistics(EngineKind reference, EngineKind tested, const char* tested_name,
                                    const ModelParams& m, const Plan& plan, double n_se) {
-  const Measured a = measure(reference, m, plan, 11);
-  const Measured b = measure(tested, m, plan, 12);
+  const EngineMeasurement ma = measure(reference, m, plan, 11);
+  const EngineMeasurement mb = measure(tested, m, plan, 12);
+  const Measured& a = ma.measured;
+  const Measured& b = mb.measured;
   std::printf("  alpha=%.2f phi=%.2f K=%g d=%d N=%d\n", m.alpha, m.phi, m.kicks_per_collision, m.dim, m.N);
   int compared = 0;
   for (const auto& [name, e] : a.est) {
     if (name == "collisions_per_second" || name == "ns_per_particle_kick") continue;
-    if (name.size() > 2 && name.compare(name.size() - 2, 2, "_0") == 0) continue;
+    if (ma.unreliable.count(name) || mb.unreliable.count(name)) {
+      std::printf("    %-28s not compared: %s\n", name.c_str(),
+                  (ma.unreliable.count(name) ? ma.unreliable.at(name) : mb.unreliable.at(name)).c_str());
+      continue;
+    }
     const auto it = b.est.find(name);
     ASSERT_TRUE(it != b.est.end()) << name;
     const Estimate& n = it->second;
