@@ -109,21 +109,27 @@ TEST(FastBridge, SmallBlocksAreExact) {
 }
 
 // The bound of an undrawn block holds at least as often as claimed: with a block failure
-// probability of 0.05, materialised walks of 64 kicks (d = 2) exceed it in at most 5% of
-// blocks (plus 3 SE of the observed fraction).
-TEST(FastBridge, BoundsHoldAsOftenAsClaimed) {
+// probability of 0.05, materialised walks of 64 kicks exceed it in at most 5% of blocks (plus 3 SE
+// of the observed fraction), in 2D and 3D (the chi-square tails differ).
+template <int D>
+void check_bound_failures() {
   const int n = 64, trials = 4000;
   const double dt = 0.5, sigma = 1.3, p = 0.05;
-  const auto levels = bridge_levels(6, sigma, dt, 2, p);
+  const auto levels = bridge_levels(6, sigma, dt, D, p);
   RandomStream rng(StreamKey{4, 0, 0}, StreamPurpose::BridgeRefinements);
+  auto draw = [&] {
+    Vec<D> x;
+    for (int d = 0; d < D; ++d) x[d] = rng.normal();
+    return x;
+  };
   int failures = 0;
   double worst_ratio = 0.0;
   for (int t = 0; t < trials; ++t) {
-    std::vector<Vec<2>> w(n + 1, Vec<2>::Zero()), s(n + 1, Vec<2>::Zero());
-    w[0] = Vec<2>(rng.normal(), rng.normal());  // any start velocity
+    std::vector<Vec<D>> w(n + 1, Vec<D>::Zero()), s(n + 1, Vec<D>::Zero());
+    w[0] = draw();  // any start velocity
     for (int j = 0; j < n; ++j) {
       s[j + 1] = s[j] + dt * w[j];
-      w[j + 1] = w[j] + sigma * Vec<2>(rng.normal(), rng.normal());
+      w[j + 1] = w[j] + sigma * draw();
     }
     double dev = 0.0;
     for (int m = 0; m <= n; ++m) dev = std::max(dev, (s[m] - s[0] - (m / double(n)) * (s[n] - s[0])).norm());
@@ -132,21 +138,40 @@ TEST(FastBridge, BoundsHoldAsOftenAsClaimed) {
     worst_ratio = std::max(worst_ratio, dev / bound);
   }
   const double f = double(failures) / trials;
-  std::printf("  block failures %d of %d (claimed at most %.2f); largest deviation / bound %.3f\n", failures, trials, p,
-              worst_ratio);
+  std::printf("  d=%d: block failures %d of %d (claimed at most %.2f); largest deviation / bound %.3f\n", D, failures,
+              trials, p, worst_ratio);
   EXPECT_LE(f, p + 3.0 * std::sqrt(p * (1 - p) / trials));
 }
 
-// Every collision is a contact of an approaching pair, no pair overlaps at a window end, the
+TEST(FastBridge, BoundsHoldAsOftenAsClaimed) {
+  check_bound_failures<2>();
+  check_bound_failures<3>();
+}
+
+// Every collision is a contact of an approaching pair, no pair overlaps at a window end or a
+// static sample, the
 // kinetic energy changes by the kicks' records less the collisions' losses, and the total
 // momentum stays zero; alpha = 0.9 at K = 100 and 1000, alpha = 0 with the rotation guard.
+// A missed contact shows up as a pair closer than 1 at a static sample (samples every 0.05 mean
+// free times here; a pass-through lasts about a mean free time, a graze at impact parameter
+// 1 - 1e-3 a tenth of one).
+template <int D>
+struct ClosestInSamples : Recorder<D> {
+  double closest = 1e300;
+  void on_sample(const StateView<D>& s) override {
+    Recorder<D>::on_sample(s);
+    closest = std::min(closest, closest_pair<D>(s));
+  }
+};
+
 template <int D>
 void check_books(const ModelParams& m, double collisions_per_particle, const GuardParams& guard = {}) {
   RunControl control;
+  control.sample_interval = 0.05;
   const StreamKey key{9, 0, 0};
   auto policy = make_collapse_guard<D>(guard, m.alpha, m.N, key);
   BridgeEngine<D> e = initial_engine<D, BridgeEngine<D>>(m, control, key, policy.get());
-  Recorder<D> r;
+  ClosestInSamples<D> r;
   e.add_observer(&r);
   const double e0 = kinetic<D>(e.velocities());
   double closest = 1e300;
@@ -166,11 +191,14 @@ void check_books(const ModelParams& m, double collisions_per_particle, const Gua
   Vec<D> p = Vec<D>::Zero();
   for (const auto& v : e.velocities()) p += v;
   std::printf("  d=%d alpha=%.2f K=%g: %zu collisions, %llu windows of up to %d kicks, %llu refinements, "
-              "%llu probabilistic tests (missed-contact bound %.2g), closest pair %.12f\n",
+              "%llu probabilistic tests (missed-contact bound %.2g), closest pair %.12f (in %zu samples %.12f)\n",
               D, m.alpha, m.kicks_per_collision, r.records.size(), static_cast<unsigned long long>(e.windows()),
               e.window_kicks(), static_cast<unsigned long long>(e.refinements()),
-              static_cast<unsigned long long>(e.probabilistic_tests()), e.missed_contact_bound(), closest);
+              static_cast<unsigned long long>(e.probabilistic_tests()), e.missed_contact_bound(), closest,
+              r.sample_times.size(), r.closest);
   EXPECT_GT(closest, 1.0 - 1e-9);
+  EXPECT_GT(r.sample_times.size(), 20u);
+  EXPECT_GT(r.closest, 1.0 - 1e-9);
   EXPECT_NEAR(kinetic<D>(e.velocities()) - e0, r.kick_energy - lost, 1e-9 * (r.kick_energy + lost + e0));
   EXPECT_LT(p.norm(), 1e-9 * std::sqrt(2 * e0));
   EXPECT_GT(e.probabilistic_tests(), 0u);
