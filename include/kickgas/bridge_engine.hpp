@@ -310,6 +310,13 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       draw_summaries(1);
     } else {
       kicks = window_kicks_;
+      // A static sample inside the window would draw every particle's path at its time; ending
+      // the window at the kick before it puts the sample in the next window's first interval,
+      // where every path is known (W = S = 0).
+      if (time_to_sample_ < kicks * dt_) {
+        const double before = std::floor(time_to_sample_ / dt_);
+        if (before >= 1.0) kicks = static_cast<int>(std::bit_floor(static_cast<unsigned>(before)));
+      }
       draw_summaries(kicks);
     }
     set_window(kicks, aligned);
