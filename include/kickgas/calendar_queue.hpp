@@ -16,6 +16,7 @@
 // renumbers them in memory). Trajectories do not depend on the bucket width.
 #include <algorithm>
 #include <bit>
+#include <cassert>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -74,6 +75,41 @@ class CalendarQueue {
     stale_min_ = true;
   }
 
+  // The same as rebuild, with only the particles in list[0..count) as candidates (a particle
+  // may be listed more than once): every other particle stays out of the queue. For an empty
+  // queue only (every entry absent), so that a window in which few particles have an event
+  // costs O(count) instead of O(n). The same order as rebuild over all particles.
+  template <class Key>
+  void rebuild_listed(const int* list, int count, Key&& key, double limit, const int* rank = nullptr) {
+    assert(size_ == 0);
+    rank_ = rank;
+    double sum = 0.0;
+    int queued = 0;
+    active_.resize(static_cast<std::size_t>(count));
+    for (int a = 0; a < count; ++a) {
+      const int i = list[a];
+      if (entry_[i].day == kListed) continue;
+      const double k = key(i);
+      entry_[i].key = k;
+      const bool in_window = k < limit;
+      entry_[i].day = in_window ? kListed : kAbsent;
+      active_[static_cast<std::size_t>(queued)] = i;
+      queued += static_cast<int>(in_window);
+      sum += in_window ? k : 0.0;
+    }
+    const double mean = queued > 0 ? sum / queued : 1.0;
+    const auto buckets = std::bit_ceil(static_cast<std::uint32_t>(2 * queued + 2));
+    inv_width_ = queued > 0 && mean > 0.0 ? queued / (2.0 * mean) : 1.0;
+    if (!(inv_width_ < 1e12)) inv_width_ = 1e12;
+    // Only the bucket heads need resetting: an entry's own link is written when it is inserted.
+    link_.resize(static_cast<std::size_t>(n_) + 1 + buckets);
+    std::fill(link_.begin() + n_ + 1, link_.end(), -1);
+    mask_ = buckets - 1;
+    today_ = 0;
+    for (int a = 0; a < queued; ++a) insert(active_[static_cast<std::size_t>(a)]);
+    stale_min_ = true;
+  }
+
   // Sets particle i's key; keys at or beyond `limit` take it out of the queue.
   void update(int i, double key, double limit) {
     if (entry_[i].day != kAbsent) remove(i);
@@ -97,6 +133,7 @@ class CalendarQueue {
 
  private:
   static constexpr std::int32_t kAbsent = -1;
+  static constexpr std::int32_t kListed = -2;  // rebuild_listed: seen once already
   static constexpr double kLastDay = 0x1p30;
   static constexpr double kNone = std::numeric_limits<double>::infinity();
 

@@ -241,7 +241,7 @@ class Engine {
     const std::size_t n = particles_.capacity();
     return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + sizeof(std::uint32_t) + 2 * sizeof(int) + sizeof(double)) +
            kick_buffer_.capacity() * sizeof(Vec<D>) + queue_.memory_bytes() + grid_.memory_bytes() +
-           pair_list_.memory_bytes() + outliers_.capacity() * sizeof(int);
+           pair_list_.memory_bytes() + (outliers_.capacity() + candidates_.capacity()) * sizeof(int);
   }
 
   // Everything needed to continue the run exactly, taken between windows (all clocks are 0).
@@ -279,6 +279,7 @@ class Engine {
             identity ? std::vector<int>{} : std::vector<int>(label_.begin(), label_.end() - 1), sorted_at_};
   }
   void restore(const Snapshot& s) {
+    prepared_ = false;  // (the next window is found from the restored state alone)
     if (s.slot_labels.empty()) {
       label_ = identity_labels(s.positions.size());
     } else {
@@ -311,7 +312,7 @@ class Engine {
 
  private:
   double begin_window() {
-    if (sort_every_ > 0 && collisions_ - sorted_at_ >= sort_every_) renumber();
+    if (renumber_due()) renumber();
     // (Static samples do not end a window: they are taken inside it, see sample_inside.)
     double window = std::min(time_to_kick_, cfg_.max_window);
     if (small_box_) {
@@ -326,6 +327,17 @@ class Engine {
     window_ = window;
     // (Every collision time is kNever here: set so by the constructor, restore and the drift
     // pass of end_window. The partner needs no reset: it is only read where the time is finite.)
+    if (prepared_) {
+      // The drift pass has found this window's cell crossings and outliers (end_window): only
+      // the particles with an event in the window go into the queue.
+      assert(window == prepared_window_);
+      prepared_ = false;
+      test_listed_pairs(window, far_outlier_ || outliers_.size() > static_cast<std::size_t>(size()) / 32);
+      queue_.rebuild_listed(candidates_.data(), static_cast<int>(candidates_.size()),
+                            [&](int i) { return next_event_time(i); }, window, label_.data());
+      ++windows_;
+      return window;
+    }
     if (pair_list_.skin() > 0.0) sweep_pair_list(window); else sweep_cells(window);
     const bool cells = !grid_.single_cell();
     queue_.rebuild(size(), [&](int i) {
@@ -336,6 +348,7 @@ class Engine {
     ++windows_;
     return window;
   }
+  bool renumber_due() const { return sort_every_ > 0 && collisions_ - sorted_at_ >= sort_every_; }
 
   // Every pair in the same or adjacent cells, once (half stencil).
   void sweep_cells(double window) {
@@ -358,32 +371,53 @@ class Engine {
 
   // The listed pairs, and every pair in adjacent cells of an outlier (see pair_list.hpp).
   void sweep_pair_list(double window) {
-    const double half_skin = 0.5 * pair_list_.skin(), half_skin2 = half_skin * half_skin;
     outliers_.clear();
     bool rebuild = !pair_list_.built();
     if (!rebuild) {
       const auto& origin = pair_list_.origins();
-      // The displacement since the build is read as a minimum image, which is unambiguous only
-      // below L/2: a particle that has gone L/4 forces a rebuild (it moves far less per window).
-      const double far2 = box_ * box_ / 16.0;
       // Locals, so the compiler need not reload them after every push_back.
-      const double box = box_, inv_box = inv_box_;
+      const OutlierTest test = outlier_test(window);
       const int n = size();
       const Particle* const particle = particles_.data();
       const Vec<D>* const from = origin.data();
-      for (int i = 0; i < n; ++i) {
-        const Particle& p = particle[i];
-        const Vec<D> d = minimum_image<D>(p.x - from[i], box, inv_box);
-        const double d2 = d.squaredNorm(), flight2 = p.v.squaredNorm() * window * window;
-        // (|d| + |v| w)^2 <= 2 (d^2 + v^2 w^2): the square roots only where that is not enough.
-        if (2.0 * (d2 + flight2) >= half_skin2 && std::sqrt(d2) + std::sqrt(flight2) >= half_skin) {
-          outliers_.push_back(i);
-          rebuild = rebuild || d2 > far2;
-        }
-      }
+      for (int i = 0; i < n; ++i) rebuild = test(particle[i].x, particle[i].v, from[i], i, outliers_) || rebuild;
       rebuild = rebuild || outliers_.size() > static_cast<std::size_t>(size()) / 32;
     }
+    test_listed_pairs(window, rebuild);
+  }
+  // The outlier test of one particle (see pair_list.hpp): pushes i to `outliers` if its reach,
+  // the displacement since the build plus the window's free flight, is at least skin / 2, and
+  // returns whether it has gone so far that the list must be rebuilt.
+  struct OutlierTest {
+    double box, inv_box, half_skin2, window2, far2;
+    bool operator()(const Vec<D>& x, const Vec<D>& v, const Vec<D>& origin, int i, std::vector<int>& outliers) const {
+      const Vec<D> d = minimum_image<D>(x - origin, box, inv_box);
+      const double d2 = d.squaredNorm(), flight2 = v.squaredNorm() * window2;
+      // |d| + |v| w >= h (h = skin / 2) without a square root, as: |v| w >= h, or else
+      // |d|^2 >= (h - |v| w)^2, i.e. l = h^2 + v^2 w^2 - d^2 <= 2 h |v| w, i.e. l <= 0 or
+      // l^2 <= 4 h^2 v^2 w^2. One branch, rarely taken: a quick test first (and a square root
+      // after it) went either way at random once the particles had moved from their origins.
+      const double l = half_skin2 + flight2 - d2;
+      if (static_cast<int>(flight2 >= half_skin2) | static_cast<int>(l <= 0.0) |
+          static_cast<int>(l * l <= 4.0 * half_skin2 * flight2)) [[unlikely]] {
+        outliers.push_back(i);
+        return d2 > far2;
+      }
+      return false;
+    }
+  };
+  OutlierTest outlier_test(double window) const {
+    const double half_skin = 0.5 * pair_list_.skin();
+    // The displacement since the build is read as a minimum image, which is unambiguous only
+    // below L/2: a particle that has gone L/4 forces a rebuild (it moves far less per window).
+    return {box_, inv_box_, half_skin * half_skin, window * window, box_ * box_ / 16.0};
+  }
+  // Tests the listed pairs and the outliers' neighbours (outliers_), after rebuilding the list
+  // (and finding the outliers again) if `rebuild`. Every particle of a pair that may touch in
+  // the window goes into candidates_.
+  void test_listed_pairs(double window, bool rebuild) {
     if (rebuild) {
+      const double half_skin = 0.5 * pair_list_.skin(), half_skin2 = half_skin * half_skin;
       pair_list_.build(size(), [&](int i) -> const Vec<D>& { return particles_[i].x; }, box_);
       outliers_.clear();
       for (int i = 0; i < size(); ++i)
@@ -395,6 +429,8 @@ class Engine {
       if (t < window) {
         offer_collision(i, j, t);
         offer_collision(j, i, t);
+        candidates_.push_back(i);
+        candidates_.push_back(j);
       }
     };
     for (const auto& [i, j] : pair_list_.pairs()) test(i, j);
@@ -582,31 +618,15 @@ class Engine {
     KickSums sums;
     Vec<D> mean_kick = Vec<D>::Zero();
     if (kick_in_drift) mean_kick = draw_kicks();
-    // Locals, so the compiler need not reload them after every store through a particle.
-    const double box = box_, inv_box = inv_box_;
-    const int n = size();
-    Particle* const particle = particles_.data();
-    const Vec<D>* const kicks = kick_buffer_.data();
-    const int* const label = label_.data();
-    for (int i = 0; i < n; ++i) {
-      Particle& p = particle[i];
-      p.x += p.v * (end - p.clock);
-      p.clock = 0.0;
-      p.coll_time = kNever;  // for the next window (saves begin_window a pass)
-      for (int k = 0; k < D; ++k) {
-        double& x = p.x[k];
-        if (x >= 0.0 && x < box) [[likely]] continue;
-        const double images = std::floor(x * inv_box);
-        x -= images * box;
-        if (x >= box) x -= box;  // round-off can leave x == L
-        grid_.rebase(i, k, -static_cast<int>(images));
-      }
-      if (kick_in_drift) {
-        // (The kicks are in label order: a gather once renumbered, prefetched ahead.)
-        __builtin_prefetch(kicks + label[std::min(i + 16, n)]);
-        apply_kick(p.v, kicks[label[i]] - mean_kick, sums);
-      }
-    }
+    // With the kick in the pass and the next window a pair-list window, the pass also does that
+    // window's per-particle work while the particle is at hand (begin_window): its cell
+    // crossing and its outlier test. The queue must be empty (the window was not cut short by
+    // a batch end), and no renumbering due.
+    prepared_ = kick_in_drift && pair_list_.skin() > 0.0 && pair_list_.built() && !small_box_ && queue_.empty() &&
+                !grid_.single_cell() && !renumber_due();
+    if (prepared_) drift_pass<true, true>(end, mean_kick, sums);
+    else if (kick_in_drift) drift_pass<true, false>(end, mean_kick, sums);
+    else drift_pass<false, false>(end, mean_kick, sums);
     views_stale_ = true;
     if (cfg_.drive == DriveMode::Poisson)
       for (auto& t : next_kick_) t -= end;
@@ -698,6 +718,62 @@ class Engine {
     sums.energy += v.dot(dv) + 0.5 * dv.squaredNorm();
     sums.momentum += dv;
     v += dv;
+  }
+
+  // Drifts every particle to the window end, wraps it into the box, rebases its clock and, with
+  // Kick, adds its kick (kick_buffer_ - mean_kick). With Prepare (kick_in_drift of end_window),
+  // also the next window's cell crossing and outlier test (outliers_, far_outlier_), and the
+  // particles that cross a cell wall in it go into candidates_.
+  template <bool Kick, bool Prepare>
+  void drift_pass(double end, const Vec<D>& mean_kick, KickSums& sums) {
+    // Locals, so the compiler need not reload them after every store through a particle.
+    const double box = box_, inv_box = inv_box_;
+    const int n = size();
+    Particle* const particle = particles_.data();
+    const Vec<D>* const kicks = kick_buffer_.data();
+    const int* const label = label_.data();
+    [[maybe_unused]] const Vec<D>* const origin = pair_list_.origins().data();
+    [[maybe_unused]] double next_window = 0.0;
+    [[maybe_unused]] OutlierTest outlier{};
+    bool far = false;
+    if constexpr (Prepare) {
+      next_window = std::min(cfg_.kick_interval, cfg_.max_window);  // (begin_window's choice)
+      prepared_window_ = next_window;
+      window_ = next_window;  // (find_crossing reads it)
+      outlier = outlier_test(next_window);
+      outliers_.clear();
+      candidates_.clear();
+    }
+    for (int i = 0; i < n; ++i) {
+      Particle& p = particle[i];
+      p.x += p.v * (end - p.clock);
+      p.clock = 0.0;
+      p.coll_time = kNever;  // for the next window (saves begin_window a pass)
+      for (int k = 0; k < D; ++k) {
+        double& x = p.x[k];
+        if (x >= 0.0 && x < box) [[likely]] continue;
+        const double images = std::floor(x * inv_box);
+        x -= images * box;
+        if (x >= box) x -= box;  // round-off can leave x == L
+        grid_.rebase(i, k, -static_cast<int>(images));
+      }
+      if constexpr (Kick) {
+        // (The kicks are in label order: a gather once renumbered, prefetched ahead.)
+        __builtin_prefetch(kicks + label[std::min(i + 16, n)]);
+        apply_kick(p.v, kicks[label[i]] - mean_kick, sums);
+      }
+    }
+    if constexpr (Prepare) {
+      // Two more passes rather than one longer: each one's dependency chain is short, so the
+      // processor overlaps many particles (in one pass the chain from the drift to the last
+      // compare set the pace). The particles are in the caches from the first.
+      for (int i = 0; i < n; ++i) far = outlier(particle[i].x, particle[i].v, origin[i], i, outliers_) || far;
+      for (int i = 0; i < n; ++i) {
+        find_crossing(i);
+        if (particle[i].cross_time < next_window) [[unlikely]] candidates_.push_back(i);
+      }
+    }
+    far_outlier_ = far;
   }
 
   void poisson_kick(int i, double t) {
@@ -831,6 +907,12 @@ class Engine {
   CellGrid<D> grid_;
   PairList<D> pair_list_;
   std::vector<int> outliers_;  // this window's particles that the pair list cannot vouch for
+  // A window prepared by the drift pass of the one before (drift_pass with Prepare): its length,
+  // whether an outlier has gone far enough to force a list rebuild, and the particles that may
+  // have an event in it (cell crossings, then the pairs that may touch; with repeats).
+  bool prepared_ = false, far_outlier_ = false;
+  double prepared_window_ = 0.0;
+  std::vector<int> candidates_;
   double box_, inv_box_;
   bool small_box_ = false;
   bool poisson_ = false;  // Poisson kicks: next_kick_ is read
