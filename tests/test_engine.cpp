@@ -372,6 +372,42 @@ TEST(PairList, RestoredEngineContinuesBitForBit) {
     }
 }
 
+// At frequent kicks a window is prepared by the drift pass of the one before, which skips the
+// outlier, cell-crossing and pair tests whose budgets the displacement bound has not reached
+// (engine.hpp, moved_bound_). A restored engine always takes the full path (every test, the
+// queue rebuilt from every particle), so an engine restored from its own snapshot after every
+// window must follow the prepared one bit for bit: the skipped tests would have found nothing.
+// K = 1000 (budgets last tens of windows) and K = 100, with list rebuilds along the way.
+TEST(PairList, PreparedWindowsChangeNoTrajectory) {
+  for (double K : {1000.0, 100.0}) {
+    Engine<2> prepared = model_engine(1000, 0.2, 0.9, K, 21);
+    Engine<2> full = model_engine(1000, 0.2, 0.9, K, 21);
+    ASSERT_TRUE(prepared.uses_pair_list());
+    Recorder<2> a, b;
+    prepared.add_observer(&a);
+    full.add_observer(&b);
+    const int windows = K > 500.0 ? 6000 : 1500;
+    for (int w = 0; w < windows; ++w) {
+      prepared.advance_window();
+      full.advance_window();
+      full.restore(full.snapshot());
+    }
+    ASSERT_GT(a.records.size(), 1000u) << "K = " << K;
+    EXPECT_GE(prepared.pair_list_builds(), 10u) << "K = " << K;
+    ASSERT_EQ(a.records.size(), b.records.size()) << "K = " << K;
+    for (std::size_t k = 0; k < a.records.size(); ++k) {
+      ASSERT_EQ(a.records[k].i, b.records[k].i) << "K = " << K << ", collision " << k;
+      ASSERT_EQ(a.records[k].j, b.records[k].j) << "K = " << K << ", collision " << k;
+      ASSERT_EQ(a.records[k].time, b.records[k].time) << "K = " << K << ", collision " << k;
+    }
+    for (int i = 0; i < prepared.size(); ++i)
+      for (int k = 0; k < 2; ++k) {
+        ASSERT_EQ(prepared.positions()[i][k], full.positions()[i][k]);
+        ASSERT_EQ(prepared.velocities()[i][k], full.velocities()[i][k]);
+      }
+  }
+}
+
 // Hard spheres (D = 3) through the same engine: elastic energy and momentum conserved, no
 // overlap at any contact or at window ends (every 8th), with the 3D stencils (13 forward cells, far
 // layers of 9) and, driven at K = 100, the pair list.

@@ -241,7 +241,8 @@ class Engine {
     const std::size_t n = particles_.capacity();
     return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + sizeof(std::uint32_t) + 2 * sizeof(int) + sizeof(double)) +
            kick_buffer_.capacity() * sizeof(Vec<D>) + queue_.memory_bytes() + grid_.memory_bytes() +
-           pair_list_.memory_bytes() + (outliers_.capacity() + candidates_.capacity()) * sizeof(int);
+           pair_list_.memory_bytes() + (outliers_.capacity() + candidates_.capacity()) * sizeof(int) +
+           (outlier_budget_.capacity() + cross_budget_.capacity() + pair_budget_.capacity()) * sizeof(double);
   }
 
   // Everything needed to continue the run exactly, taken between windows (all clocks are 0).
@@ -332,12 +333,14 @@ class Engine {
       // the particles with an event in the window go into the queue.
       assert(window == prepared_window_);
       prepared_ = false;
-      test_listed_pairs(window, far_outlier_ || outliers_.size() > static_cast<std::size_t>(size()) / 32);
+      test_listed_pairs<true>(window, far_outlier_ || outliers_.size() > static_cast<std::size_t>(size()) / 32);
       queue_.rebuild_listed(candidates_.data(), static_cast<int>(candidates_.size()),
                             [&](int i) { return next_event_time(i); }, window, label_.data());
       ++windows_;
       return window;
     }
+    budgets_valid_ = false;  // (this window's tests set none)
+    window_speed_ = 0.0;
     if (pair_list_.skin() > 0.0) sweep_pair_list(window); else sweep_cells(window);
     const bool cells = !grid_.single_cell();
     queue_.rebuild(size(), [&](int i) {
@@ -383,7 +386,7 @@ class Engine {
       for (int i = 0; i < n; ++i) rebuild = test(particle[i].x, particle[i].v, from[i], i, outliers_) || rebuild;
       rebuild = rebuild || outliers_.size() > static_cast<std::size_t>(size()) / 32;
     }
-    test_listed_pairs(window, rebuild);
+    test_listed_pairs<false>(window, rebuild);
   }
   // The outlier test of one particle (see pair_list.hpp): pushes i to `outliers` if its reach,
   // the displacement since the build plus the window's free flight, is at least skin / 2, and
@@ -414,14 +417,21 @@ class Engine {
   }
   // Tests the listed pairs and the outliers' neighbours (outliers_), after rebuilding the list
   // (and finding the outliers again) if `rebuild`. Every particle of a pair that may touch in
-  // the window goes into candidates_.
+  // the window goes into candidates_. With Budgets (a prepared window), a listed pair is tested
+  // only once the displacement bound has caught up with its budget (see moved_bound_).
+  template <bool Budgets>
   void test_listed_pairs(double window, bool rebuild) {
+    const double half_skin = 0.5 * pair_list_.skin();
     if (rebuild) {
-      const double half_skin = 0.5 * pair_list_.skin(), half_skin2 = half_skin * half_skin;
       pair_list_.build(size(), [&](int i) -> const Vec<D>& { return particles_[i].x; }, box_);
       outliers_.clear();
       for (int i = 0; i < size(); ++i)
-        if (particles_[i].v.squaredNorm() * window * window >= half_skin2) outliers_.push_back(i);
+        if (particles_[i].v.squaredNorm() * window * window >= half_skin * half_skin) outliers_.push_back(i);
+      if constexpr (Budgets) {
+        pair_budget_.assign(pair_list_.pairs().size(), -kNever);
+        // (every particle is at its origin: |d| = 0)
+        std::fill(outlier_budget_.begin(), outlier_budget_.end(), moved_bound_ + half_skin - kBudgetMargin);
+      }
     }
     auto test = [&](int i, int j) {
       const Vec<D> dr = minimum_image<D>(particles_[i].x - particles_[j].x, box_, inv_box_);
@@ -432,8 +442,22 @@ class Engine {
         candidates_.push_back(i);
         candidates_.push_back(j);
       }
+      return dr;
     };
-    for (const auto& [i, j] : pair_list_.pairs()) test(i, j);
+    const auto& pairs = pair_list_.pairs();
+    if constexpr (Budgets) {
+      // The pair cannot touch before the bound on the two displacements since the test that set
+      // the budget, plus this window's flights, covers half the gap then: bound_next <
+      // bound_then + (|dr| - 1) / 2.
+      const double bound = moved_bound_, bound_next = next_bound_;
+      double* const budget = pair_budget_.data();
+      for (std::size_t p = 0; p < pairs.size(); ++p) {
+        if (bound_next < budget[p]) [[likely]] continue;
+        budget[p] = bound + 0.5 * (test(pairs[p][0], pairs[p][1]).norm() - 1.0) - kBudgetMargin;
+      }
+    } else {
+      for (const auto& [i, j] : pairs) test(i, j);
+    }
     for (const int i : outliers_) grid_.for_each_neighbour(i, [&](int j) { test(i, j); });
   }
 
@@ -587,6 +611,7 @@ class Engine {
   void cross_cell(int i, double t) {
     const int k = cross_code_[i] / 2, dir = (cross_code_[i] % 2) ? 1 : -1;
     grid_.move(i, k, dir);
+    if (budgets_valid_) cross_budget_[i] = -kNever;  // (another cell, other walls)
     ++crossings_;
     grid_.for_each_new_neighbour(i, k, dir, [&](int j) {
       const double tc = predicted_contact(i, j, t);
@@ -605,6 +630,14 @@ class Engine {
   }
 
   void end_window(double end) {
+    // No particle moved further in this window than its largest speed (at the start or after a
+    // collision) times its length.
+    moved_bound_ += end * std::max(window_speed_, std::sqrt(collision_speed2_)) * (1.0 + 1e-12);
+    collision_speed2_ = 0.0;
+    if (moved_bound_ > 1024.0) {  // (the budgets keep their precision)
+      moved_bound_ = 0.0;
+      budgets_valid_ = false;
+    }
     time_to_kick_ -= end;
     time_to_sample_ -= end;
     // A sample this close after a kick is taken before it (see the constructor).
@@ -681,6 +714,7 @@ class Engine {
     const CollisionRecord<D> rec =
         collide_pair<D>(collisions_, elapsed_ + t, label_[i], label_[j], dr, vi, vj, cfg_.alpha, policy_);
     const Vec<D>& normal = rec.normal;
+    collision_speed2_ = std::max(collision_speed2_, std::max(vi.squaredNorm(), vj.squaredNorm()));
     ++counts_[i];
     ++counts_[j];
     ++collisions_;
@@ -725,24 +759,31 @@ class Engine {
   // also the next window's cell crossing and outlier test (outliers_, far_outlier_), and the
   // particles that cross a cell wall in it go into candidates_.
   template <bool Kick, bool Prepare>
-  void drift_pass(double end, const Vec<D>& mean_kick, KickSums& sums) {
-    // Locals, so the compiler need not reload them after every store through a particle.
+  void drift_pass(double end, const Vec<D>& mean_kick, KickSums& kick_sums) {
+    // Locals, so the compiler need not reload them after every store through a particle (the
+    // sums through the reference would be a store-to-load chain from each particle to the next).
     const double box = box_, inv_box = inv_box_;
+    KickSums sums;
     const int n = size();
     Particle* const particle = particles_.data();
     const Vec<D>* const kicks = kick_buffer_.data();
     const int* const label = label_.data();
     [[maybe_unused]] const Vec<D>* const origin = pair_list_.origins().data();
     [[maybe_unused]] double next_window = 0.0;
-    [[maybe_unused]] OutlierTest outlier{};
     bool far = false;
+    double speed2 = 0.0;
     if constexpr (Prepare) {
       next_window = std::min(cfg_.kick_interval, cfg_.max_window);  // (begin_window's choice)
       prepared_window_ = next_window;
       window_ = next_window;  // (find_crossing reads it)
-      outlier = outlier_test(next_window);
       outliers_.clear();
       candidates_.clear();
+      if (!budgets_valid_) {
+        outlier_budget_.assign(static_cast<std::size_t>(n), -kNever);
+        cross_budget_.assign(static_cast<std::size_t>(n), -kNever);
+        pair_budget_.assign(pair_list_.pairs().size(), -kNever);
+        budgets_valid_ = true;
+      }
     }
     for (int i = 0; i < n; ++i) {
       Particle& p = particle[i];
@@ -756,24 +797,58 @@ class Engine {
         x -= images * box;
         if (x >= box) x -= box;  // round-off can leave x == L
         grid_.rebase(i, k, -static_cast<int>(images));
+        if constexpr (Prepare) cross_budget_[i] = -kNever;
       }
       if constexpr (Kick) {
         // (The kicks are in label order: a gather once renumbered, prefetched ahead.)
         __builtin_prefetch(kicks + label[std::min(i + 16, n)]);
         apply_kick(p.v, kicks[label[i]] - mean_kick, sums);
       }
+      if constexpr (Prepare) {
+        speed2 = std::max(speed2, p.v.squaredNorm());
+        p.cross_time = kNever;  // (found below for the particles a wall may be within reach of)
+      }
     }
     if constexpr (Prepare) {
-      // Two more passes rather than one longer: each one's dependency chain is short, so the
-      // processor overlaps many particles (in one pass the chain from the drift to the last
-      // compare set the pace). The particles are in the caches from the first.
-      for (int i = 0; i < n; ++i) far = outlier(particle[i].x, particle[i].v, origin[i], i, outliers_) || far;
+      // The tests of the next window, in two more passes rather than in the first (there the
+      // chain from the drift to the last compare set the pace), and only for the particles
+      // whose budgets the displacement bound has reached (see moved_bound_): the others cannot
+      // be outliers or reach a cell wall in the window.
+      window_speed_ = std::sqrt(speed2);
+      const double bound = moved_bound_, bound_next = bound + window_speed_ * next_window;
+      next_bound_ = bound_next;
+      const double half_skin = 0.5 * pair_list_.skin(), far2 = box * box / 16.0;  // (far2: see sweep_pair_list)
+      double* const outlier_budget = outlier_budget_.data();
+      double* const cross_budget = cross_budget_.data();
       for (int i = 0; i < n; ++i) {
+        if (bound_next < outlier_budget[i]) [[likely]] continue;
+        // reach = |d| + |v| w >= skin / 2; later reaches are at most |d| + bound_next' - bound.
+        const Vec<D> d = minimum_image<D>(particle[i].x - origin[i], box, inv_box);
+        const double moved = d.norm();
+        outlier_budget[i] = bound + half_skin - moved - kBudgetMargin;
+        if (moved + particle[i].v.norm() * next_window >= half_skin) [[unlikely]] {
+          outliers_.push_back(i);
+          far = far || moved * moved > far2;
+        }
+      }
+      const double side = grid_.side();
+      for (int i = 0; i < n; ++i) {
+        if (bound_next < cross_budget[i]) [[likely]] continue;
         find_crossing(i);
+        // The distance to the nearest wall of the cell: none is reached while the bound
+        // grows by less.
+        const auto& cell = grid_.unwrapped_cell(i);
+        double wall = kNever;
+        for (int k = 0; k < D; ++k) {
+          const double below = particle[i].x[k] - cell[k] * side;
+          wall = std::min(wall, std::min(below, side - below));
+        }
+        cross_budget[i] = bound + wall - kBudgetMargin;
         if (particle[i].cross_time < next_window) [[unlikely]] candidates_.push_back(i);
       }
     }
     far_outlier_ = far;
+    kick_sums = sums;
   }
 
   void poisson_kick(int i, double t) {
@@ -913,6 +988,19 @@ class Engine {
   bool prepared_ = false, far_outlier_ = false;
   double prepared_window_ = 0.0;
   std::vector<int> candidates_;
+  // The displacement bound of prepared windows: no particle has moved further than
+  // moved_bound_ - b since the bound was b (each window adds its length times the largest
+  // speed in it: window_speed_, the largest at its start, or collision_speed2_, after a
+  // collision). A test that finds no outlier, no cell crossing or no contact leaves a budget,
+  // the bound at which its answer could change; until the bound plus the next window's
+  // flights (next_bound_) reaches it, the test is skipped with the same answer. The skipped
+  // tests would all have found nothing, so trajectories do not depend on the budgets, which
+  // are kept for a chain of prepared windows only (budgets_valid_) and never checkpointed.
+  static constexpr double kBudgetMargin = 1e-9;  // (sigma: far above the round-off of the bounds)
+  double moved_bound_ = 0.0, next_bound_ = 0.0, window_speed_ = 0.0, collision_speed2_ = 0.0;
+  bool budgets_valid_ = false;
+  BigVector<double> outlier_budget_, cross_budget_;  // per slot
+  std::vector<double> pair_budget_;                  // per listed pair
   double box_, inv_box_;
   bool small_box_ = false;
   bool poisson_ = false;  // Poisson kicks: next_kick_ is read
