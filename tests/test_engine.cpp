@@ -377,16 +377,16 @@ TEST(PairList, RestoredEngineContinuesBitForBit) {
 // (engine.hpp, moved_bound_). A restored engine always takes the full path (every test, the
 // queue rebuilt from every particle), so an engine restored from its own snapshot after every
 // window must follow the prepared one bit for bit: the skipped tests would have found nothing.
-// K = 1000 (budgets last tens of windows) and K = 100, with list rebuilds along the way.
+// K = 1000 (budgets last tens of windows) and K = 300 (a few), with list rebuilds along the way.
 TEST(PairList, PreparedWindowsChangeNoTrajectory) {
-  for (double K : {1000.0, 100.0}) {
+  for (double K : {1000.0, 300.0}) {
     Engine<2> prepared = model_engine(1000, 0.2, 0.9, K, 21);
     Engine<2> full = model_engine(1000, 0.2, 0.9, K, 21);
     ASSERT_TRUE(prepared.uses_pair_list());
     Recorder<2> a, b;
     prepared.add_observer(&a);
     full.add_observer(&b);
-    const int windows = K > 500.0 ? 6000 : 1500;
+    const int windows = K > 500.0 ? 6000 : 2500;
     for (int w = 0; w < windows; ++w) {
       prepared.advance_window();
       full.advance_window();

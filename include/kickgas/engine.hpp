@@ -155,6 +155,11 @@ class Engine {
     if (cfg_.drive == DriveMode::Synchronous && cfg_.pair_list_skin > 0.0 && !small_box_ &&
         std::sqrt(2.0) * cfg_.kick_interval <= cfg_.pair_list_skin / 20.0 && 1.0 + cfg_.pair_list_skin < 0.25 * box_)
       pair_list_.set_skin(cfg_.pair_list_skin);
+    // Windows prepared by the drift pass before (end_window) pay once a window's flights are
+    // small enough against the skin for the budgets to last many windows (measured, 2D,
+    // phi = 0.2: 1.3 times faster at K = 1000, break-even at K = 300 (skin / 136), 1.1 times
+    // slower at K = 180 (skin / 82); 3D, phi = 0.2: 1.3 times faster at K = 100 (skin / 167)).
+    prepare_windows_ = pair_list_.skin() > 0.0 && std::sqrt(2.0) * cfg_.kick_interval <= pair_list_.skin() / kPrepareFlights;
     time_to_kick_ = cfg_.drive == DriveMode::Synchronous ? cfg_.kick_interval : kNever;
     // With synchronous kicks the velocity distribution jumps at every kick, so a sample taken
     // at a kick would see one side of the jump. Samples are therefore shifted by half a kick
@@ -655,7 +660,7 @@ class Engine {
     // window's per-particle work while the particle is at hand (begin_window): its cell
     // crossing and its outlier test. The queue must be empty (the window was not cut short by
     // a batch end), and no renumbering due.
-    prepared_ = kick_in_drift && pair_list_.skin() > 0.0 && pair_list_.built() && !small_box_ && queue_.empty() &&
+    prepared_ = kick_in_drift && prepare_windows_ && pair_list_.built() && !small_box_ && queue_.empty() &&
                 !grid_.single_cell() && !renumber_due();
     if (prepared_) drift_pass<true, true>(end, mean_kick, sums);
     else if (kick_in_drift) drift_pass<true, false>(end, mean_kick, sums);
@@ -985,6 +990,8 @@ class Engine {
   // A window prepared by the drift pass of the one before (drift_pass with Prepare): its length,
   // whether an outlier has gone far enough to force a list rebuild, and the particles that may
   // have an event in it (cell crossings, then the pairs that may touch; with repeats).
+  static constexpr double kPrepareFlights = 120.0;  // prepared windows at sqrt(2) dt <= skin / this
+  bool prepare_windows_ = false;
   bool prepared_ = false, far_outlier_ = false;
   double prepared_window_ = 0.0;
   std::vector<int> candidates_;
