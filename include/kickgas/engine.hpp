@@ -656,10 +656,9 @@ class Engine {
     KickSums sums;
     Vec<D> mean_kick = Vec<D>::Zero();
     if (kick_in_drift) mean_kick = draw_kicks();
-    // With the kick in the pass and the next window a pair-list window, the pass also does that
-    // window's per-particle work while the particle is at hand (begin_window): its cell
-    // crossing and its outlier test. The queue must be empty (the window was not cut short by
-    // a batch end), and no renumbering due.
+    // With the kick in the pass and prepared windows in use (prepare_windows_), the pass also
+    // prepares the next window (drift_pass, begin_window): its outliers and cell crossings. The
+    // queue must be empty (the window was not cut short by a batch end), and no renumbering due.
     prepared_ = kick_in_drift && prepare_windows_ && pair_list_.built() && !small_box_ && queue_.empty() &&
                 !grid_.single_cell() && !renumber_due();
     if (prepared_) drift_pass<true, true>(end, mean_kick, sums);
