@@ -157,6 +157,11 @@ class Engine {
     if (cfg_.drive == DriveMode::Synchronous && cfg_.pair_list_skin > 0.0 && !small_box_ &&
         std::sqrt(2.0) * cfg_.kick_interval <= cfg_.pair_list_skin / 20.0 && 1.0 + cfg_.pair_list_skin < 0.25 * box_)
       pair_list_.set_skin(cfg_.pair_list_skin);
+    // Windows prepared by the drift pass before (end_window) pay once a window's flights are
+    // small enough against the skin for the budgets to last many windows (measured, 2D,
+    // phi = 0.2: 1.3 times faster at K = 1000, break-even at K = 300 (skin / 136), 1.1 times
+    // slower at K = 180 (skin / 82); 3D, phi = 0.2: 1.3 times faster at K = 100 (skin / 167)).
+    prepare_windows_ = pair_list_.skin() > 0.0 && std::sqrt(2.0) * cfg_.kick_interval <= pair_list_.skin() / kPrepareFlights;
     time_to_kick_ = cfg_.drive == DriveMode::Synchronous ? cfg_.kick_interval : kNever;
     // With synchronous kicks the velocity distribution jumps at every kick, so a sample taken
     // at a kick would see one side of the jump. Samples are therefore shifted by half a kick
@@ -243,7 +248,8 @@ class Engine {
     const std::size_t n = particles_.capacity();
     return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + sizeof(std::uint32_t) + 2 * sizeof(int) + sizeof(double)) +
            kick_buffer_.capacity() * sizeof(Vec<D>) + queue_.memory_bytes() + grid_.memory_bytes() +
-           pair_list_.memory_bytes() + outliers_.capacity() * sizeof(int);
+           pair_list_.memory_bytes() + (outliers_.capacity() + candidates_.capacity()) * sizeof(int) +
+           (outlier_budget_.capacity() + cross_budget_.capacity() + pair_budget_.capacity()) * sizeof(double);
   }
 
   // Everything needed to continue the run exactly, taken between windows (all clocks are 0).
@@ -281,6 +287,7 @@ class Engine {
             identity ? std::vector<int>{} : std::vector<int>(label_.begin(), label_.end() - 1), sorted_at_};
   }
   void restore(const Snapshot& s) {
+    prepared_ = false;  // (the next window is found from the restored state alone)
     if (s.slot_labels.empty()) {
       label_ = identity_labels(s.positions.size());
     } else {
@@ -313,7 +320,7 @@ class Engine {
 
  private:
   double begin_window() {
-    if (sort_every_ > 0 && collisions_ - sorted_at_ >= sort_every_) renumber();
+    if (renumber_due()) renumber();
     // (Static samples do not end a window: they are taken inside it, see sample_inside.)
     double window = std::min(time_to_kick_, cfg_.max_window);
     if (small_box_) {
@@ -328,6 +335,19 @@ class Engine {
     window_ = window;
     // (Every collision time is kNever here: set so by the constructor, restore and the drift
     // pass of end_window. The partner needs no reset: it is only read where the time is finite.)
+    if (prepared_) {
+      // The drift pass has found this window's cell crossings and outliers (end_window): only
+      // the particles with an event in the window go into the queue.
+      assert(window == prepared_window_);
+      prepared_ = false;
+      test_listed_pairs<true>(window, far_outlier_ || outliers_.size() > static_cast<std::size_t>(size()) / 32);
+      queue_.rebuild_listed(candidates_.data(), static_cast<int>(candidates_.size()),
+                            [&](int i) { return next_event_time(i); }, window, label_.data());
+      ++windows_;
+      return window;
+    }
+    budgets_valid_ = false;  // (this window's tests set none)
+    window_speed_ = 0.0;
     if (pair_list_.skin() > 0.0) sweep_pair_list(window); else sweep_cells(window);
     const bool cells = !grid_.single_cell();
     queue_.rebuild(size(), [&](int i) {
@@ -338,6 +358,7 @@ class Engine {
     ++windows_;
     return window;
   }
+  bool renumber_due() const { return sort_every_ > 0 && collisions_ - sorted_at_ >= sort_every_; }
 
   // Every pair in the same or adjacent cells, once (half stencil).
   void sweep_cells(double window) {
@@ -360,36 +381,64 @@ class Engine {
 
   // The listed pairs, and every pair in adjacent cells of an outlier (see pair_list.hpp).
   void sweep_pair_list(double window) {
-    const double half_skin = 0.5 * pair_list_.skin(), half_skin2 = half_skin * half_skin;
     outliers_.clear();
     bool rebuild = !pair_list_.built();
     if (!rebuild) {
       const auto& origin = pair_list_.origins();
-      // The displacement since the build is read as a minimum image, which is unambiguous only
-      // below L/2: a particle that has gone L/4 forces a rebuild (it moves far less per window).
-      const double far2 = box_ * box_ / 16.0;
       // Locals, so the compiler need not reload them after every push_back.
-      const double box = box_, inv_box = inv_box_;
+      const OutlierTest test = outlier_test(window);
       const int n = size();
       const Particle* const particle = particles_.data();
       const Vec<D>* const from = origin.data();
-      for (int i = 0; i < n; ++i) {
-        const Particle& p = particle[i];
-        const Vec<D> d = minimum_image<D>(p.x - from[i], box, inv_box);
-        const double d2 = d.squaredNorm(), flight2 = p.v.squaredNorm() * window * window;
-        // (|d| + |v| w)^2 <= 2 (d^2 + v^2 w^2): the square roots only where that is not enough.
-        if (2.0 * (d2 + flight2) >= half_skin2 && std::sqrt(d2) + std::sqrt(flight2) >= half_skin) {
-          outliers_.push_back(i);
-          rebuild = rebuild || d2 > far2;
-        }
-      }
+      for (int i = 0; i < n; ++i) rebuild = test(particle[i].x, particle[i].v, from[i], i, outliers_) || rebuild;
       rebuild = rebuild || outliers_.size() > static_cast<std::size_t>(size()) / 32;
     }
+    test_listed_pairs<false>(window, rebuild);
+  }
+  // The outlier test of one particle (see pair_list.hpp): pushes i to `outliers` if its reach,
+  // the displacement since the build plus the window's free flight, is at least skin / 2, and
+  // returns whether it has gone so far that the list must be rebuilt.
+  struct OutlierTest {
+    double box, inv_box, half_skin2, window2, far2;
+    bool operator()(const Vec<D>& x, const Vec<D>& v, const Vec<D>& origin, int i, std::vector<int>& outliers) const {
+      const Vec<D> d = minimum_image<D>(x - origin, box, inv_box);
+      const double d2 = d.squaredNorm(), flight2 = v.squaredNorm() * window2;
+      // |d| + |v| w >= h (h = skin / 2) without a square root, as: |v| w >= h, or else
+      // |d|^2 >= (h - |v| w)^2, i.e. l = h^2 + v^2 w^2 - d^2 <= 2 h |v| w, i.e. l <= 0 or
+      // l^2 <= 4 h^2 v^2 w^2. One branch, rarely taken: a quick test first (and a square root
+      // after it) went either way at random once the particles had moved from their origins.
+      const double l = half_skin2 + flight2 - d2;
+      if (static_cast<int>(flight2 >= half_skin2) | static_cast<int>(l <= 0.0) |
+          static_cast<int>(l * l <= 4.0 * half_skin2 * flight2)) [[unlikely]] {
+        outliers.push_back(i);
+        return d2 > far2;
+      }
+      return false;
+    }
+  };
+  OutlierTest outlier_test(double window) const {
+    const double half_skin = 0.5 * pair_list_.skin();
+    // The displacement since the build is read as a minimum image, which is unambiguous only
+    // below L/2: a particle that has gone L/4 forces a rebuild (it moves far less per window).
+    return {box_, inv_box_, half_skin * half_skin, window * window, box_ * box_ / 16.0};
+  }
+  // Tests the listed pairs and the outliers' neighbours (outliers_), after rebuilding the list
+  // (and finding the outliers again) if `rebuild`. Every particle of a pair that may touch in
+  // the window goes into candidates_. With Budgets (a prepared window), a listed pair is tested
+  // only once the displacement bound has caught up with its budget (see moved_bound_).
+  template <bool Budgets>
+  void test_listed_pairs(double window, bool rebuild) {
+    const double half_skin = 0.5 * pair_list_.skin();
     if (rebuild) {
       pair_list_.build(size(), [&](int i) -> const Vec<D>& { return particles_[i].x; }, box_);
       outliers_.clear();
       for (int i = 0; i < size(); ++i)
-        if (particles_[i].v.squaredNorm() * window * window >= half_skin2) outliers_.push_back(i);
+        if (particles_[i].v.squaredNorm() * window * window >= half_skin * half_skin) outliers_.push_back(i);
+      if constexpr (Budgets) {
+        pair_budget_.assign(pair_list_.pairs().size(), -kNever);
+        // (every particle is at its origin: |d| = 0)
+        std::fill(outlier_budget_.begin(), outlier_budget_.end(), moved_bound_ + half_skin - kBudgetMargin);
+      }
     }
     auto test = [&](int i, int j) {
       const Vec<D> dr = minimum_image<D>(particles_[i].x - particles_[j].x, box_, inv_box_);
@@ -397,9 +446,25 @@ class Engine {
       if (t < window) {
         offer_collision(i, j, t);
         offer_collision(j, i, t);
+        candidates_.push_back(i);
+        candidates_.push_back(j);
       }
+      return dr;
     };
-    for (const auto& [i, j] : pair_list_.pairs()) test(i, j);
+    const auto& pairs = pair_list_.pairs();
+    if constexpr (Budgets) {
+      // The pair cannot touch before the bound on the two displacements since the test that set
+      // the budget, plus this window's flights, covers half the gap then: bound_next <
+      // bound_then + (|dr| - 1) / 2.
+      const double bound = moved_bound_, bound_next = next_bound_;
+      double* const budget = pair_budget_.data();
+      for (std::size_t p = 0; p < pairs.size(); ++p) {
+        if (bound_next < budget[p]) [[likely]] continue;
+        budget[p] = bound + 0.5 * (test(pairs[p][0], pairs[p][1]).norm() - 1.0) - kBudgetMargin;
+      }
+    } else {
+      for (const auto& [i, j] : pairs) test(i, j);
+    }
     for (const int i : outliers_) grid_.for_each_neighbour(i, [&](int j) { test(i, j); });
   }
 
@@ -553,6 +618,7 @@ class Engine {
   void cross_cell(int i, double t) {
     const int k = cross_code_[i] / 2, dir = (cross_code_[i] % 2) ? 1 : -1;
     grid_.move(i, k, dir);
+    if (budgets_valid_) cross_budget_[i] = -kNever;  // (another cell, other walls)
     ++crossings_;
     grid_.for_each_new_neighbour(i, k, dir, [&](int j) {
       const double tc = predicted_contact(i, j, t);
@@ -571,6 +637,14 @@ class Engine {
   }
 
   void end_window(double end) {
+    // No particle moved further in this window than its largest speed (at the start or after a
+    // collision) times its length.
+    moved_bound_ += end * std::max(window_speed_, std::sqrt(collision_speed2_)) * (1.0 + 1e-12);
+    collision_speed2_ = 0.0;
+    if (moved_bound_ > 1024.0) {  // (the budgets keep their precision)
+      moved_bound_ = 0.0;
+      budgets_valid_ = false;
+    }
     time_to_kick_ -= end;
     time_to_sample_ -= end;
     // A sample this close after a kick is taken before it (see the constructor).
@@ -584,31 +658,14 @@ class Engine {
     KickSums sums;
     Vec<D> mean_kick = Vec<D>::Zero();
     if (kick_in_drift) mean_kick = draw_kicks();
-    // Locals, so the compiler need not reload them after every store through a particle.
-    const double box = box_, inv_box = inv_box_;
-    const int n = size();
-    Particle* const particle = particles_.data();
-    const Vec<D>* const kicks = kick_buffer_.data();
-    const int* const label = label_.data();
-    for (int i = 0; i < n; ++i) {
-      Particle& p = particle[i];
-      p.x += p.v * (end - p.clock);
-      p.clock = 0.0;
-      p.coll_time = kNever;  // for the next window (saves begin_window a pass)
-      for (int k = 0; k < D; ++k) {
-        double& x = p.x[k];
-        if (x >= 0.0 && x < box) [[likely]] continue;
-        const double images = std::floor(x * inv_box);
-        x -= images * box;
-        if (x >= box) x -= box;  // round-off can leave x == L
-        grid_.rebase(i, k, -static_cast<int>(images));
-      }
-      if (kick_in_drift) {
-        // (The kicks are in label order: a gather once renumbered, prefetched ahead.)
-        __builtin_prefetch(kicks + label[std::min(i + 16, n)]);
-        apply_kick(p.v, kicks[label[i]] - mean_kick, sums);
-      }
-    }
+    // With the kick in the pass and prepared windows in use (prepare_windows_), the pass also
+    // prepares the next window (drift_pass, begin_window): its outliers and cell crossings. The
+    // queue must be empty (the window was not cut short by a batch end), and no renumbering due.
+    prepared_ = kick_in_drift && prepare_windows_ && pair_list_.built() && !small_box_ && queue_.empty() &&
+                !grid_.single_cell() && !renumber_due();
+    if (prepared_) drift_pass<true, true>(end, mean_kick, sums);
+    else if (kick_in_drift) drift_pass<true, false>(end, mean_kick, sums);
+    else drift_pass<false, false>(end, mean_kick, sums);
     views_stale_ = true;
     if (cfg_.drive == DriveMode::Poisson)
       for (auto& t : next_kick_) t -= end;
@@ -663,6 +720,7 @@ class Engine {
     const CollisionRecord<D> rec =
         collide_pair<D>(collisions_, elapsed_ + t, label_[i], label_[j], dr, vi, vj, cfg_.alpha, policy_);
     const Vec<D>& normal = rec.normal;
+    collision_speed2_ = std::max(collision_speed2_, std::max(vi.squaredNorm(), vj.squaredNorm()));
     ++counts_[i];
     ++counts_[j];
     ++collisions_;
@@ -700,6 +758,103 @@ class Engine {
     sums.energy += v.dot(dv) + 0.5 * dv.squaredNorm();
     sums.momentum += dv;
     v += dv;
+  }
+
+  // Drifts every particle to the window end, wraps it into the box, rebases its clock and, with
+  // Kick, adds its kick (kick_buffer_ - mean_kick). With Prepare (kick_in_drift of end_window),
+  // also the next window's cell crossing and outlier test (outliers_, far_outlier_), and the
+  // particles that cross a cell wall in it go into candidates_.
+  template <bool Kick, bool Prepare>
+  void drift_pass(double end, const Vec<D>& mean_kick, KickSums& kick_sums) {
+    // Locals, so the compiler need not reload them after every store through a particle (the
+    // sums through the reference would be a store-to-load chain from each particle to the next).
+    const double box = box_, inv_box = inv_box_;
+    KickSums sums;
+    const int n = size();
+    Particle* const particle = particles_.data();
+    const Vec<D>* const kicks = kick_buffer_.data();
+    const int* const label = label_.data();
+    [[maybe_unused]] const Vec<D>* const origin = pair_list_.origins().data();
+    [[maybe_unused]] double next_window = 0.0;
+    bool far = false;
+    double speed2 = 0.0;
+    if constexpr (Prepare) {
+      next_window = std::min(cfg_.kick_interval, cfg_.max_window);  // (begin_window's choice)
+      prepared_window_ = next_window;
+      window_ = next_window;  // (find_crossing reads it)
+      outliers_.clear();
+      candidates_.clear();
+      if (!budgets_valid_) {
+        outlier_budget_.assign(static_cast<std::size_t>(n), -kNever);
+        cross_budget_.assign(static_cast<std::size_t>(n), -kNever);
+        pair_budget_.assign(pair_list_.pairs().size(), -kNever);
+        budgets_valid_ = true;
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      Particle& p = particle[i];
+      p.x += p.v * (end - p.clock);
+      p.clock = 0.0;
+      p.coll_time = kNever;  // for the next window (saves begin_window a pass)
+      for (int k = 0; k < D; ++k) {
+        double& x = p.x[k];
+        if (x >= 0.0 && x < box) [[likely]] continue;
+        const double images = std::floor(x * inv_box);
+        x -= images * box;
+        if (x >= box) x -= box;  // round-off can leave x == L
+        grid_.rebase(i, k, -static_cast<int>(images));
+        if constexpr (Prepare) cross_budget_[i] = -kNever;
+      }
+      if constexpr (Kick) {
+        // (The kicks are in label order: a gather once renumbered, prefetched ahead.)
+        __builtin_prefetch(kicks + label[std::min(i + 16, n)]);
+        apply_kick(p.v, kicks[label[i]] - mean_kick, sums);
+      }
+      if constexpr (Prepare) {
+        speed2 = std::max(speed2, p.v.squaredNorm());
+        p.cross_time = kNever;  // (found below for the particles a wall may be within reach of)
+      }
+    }
+    if constexpr (Prepare) {
+      // The tests of the next window, in two more passes rather than in the first (there the
+      // chain from the drift to the last compare set the pace), and only for the particles
+      // whose budgets the displacement bound has reached (see moved_bound_): the others cannot
+      // be outliers or reach a cell wall in the window.
+      window_speed_ = std::sqrt(speed2);
+      const double bound = moved_bound_, bound_next = bound + window_speed_ * next_window;
+      next_bound_ = bound_next;
+      const double half_skin = 0.5 * pair_list_.skin(), far2 = box * box / 16.0;  // (far2: see sweep_pair_list)
+      double* const outlier_budget = outlier_budget_.data();
+      double* const cross_budget = cross_budget_.data();
+      for (int i = 0; i < n; ++i) {
+        if (bound_next < outlier_budget[i]) [[likely]] continue;
+        // reach = |d| + |v| w >= skin / 2; later reaches are at most |d| + bound_next' - bound.
+        const Vec<D> d = minimum_image<D>(particle[i].x - origin[i], box, inv_box);
+        const double moved = d.norm();
+        outlier_budget[i] = bound + half_skin - moved - kBudgetMargin;
+        if (moved + particle[i].v.norm() * next_window >= half_skin) [[unlikely]] {
+          outliers_.push_back(i);
+          far = far || moved * moved > far2;
+        }
+      }
+      const double side = grid_.side();
+      for (int i = 0; i < n; ++i) {
+        if (bound_next < cross_budget[i]) [[likely]] continue;
+        find_crossing(i);
+        // The distance to the nearest wall of the cell: none is reached while the bound
+        // grows by less.
+        const auto& cell = grid_.unwrapped_cell(i);
+        double wall = kNever;
+        for (int k = 0; k < D; ++k) {
+          const double below = particle[i].x[k] - cell[k] * side;
+          wall = std::min(wall, std::min(below, side - below));
+        }
+        cross_budget[i] = bound + wall - kBudgetMargin;
+        if (particle[i].cross_time < next_window) [[unlikely]] candidates_.push_back(i);
+      }
+    }
+    far_outlier_ = far;
+    kick_sums = sums;
   }
 
   void poisson_kick(int i, double t) {
@@ -833,6 +988,27 @@ class Engine {
   CellGrid<D> grid_;
   PairList<D> pair_list_;
   std::vector<int> outliers_;  // this window's particles that the pair list cannot vouch for
+  // A window prepared by the drift pass of the one before (drift_pass with Prepare): its length,
+  // whether an outlier has gone far enough to force a list rebuild, and the particles that may
+  // have an event in it (cell crossings, then the pairs that may touch; with repeats).
+  static constexpr double kPrepareFlights = 120.0;  // prepared windows at sqrt(2) dt <= skin / this
+  bool prepare_windows_ = false;
+  bool prepared_ = false, far_outlier_ = false;
+  double prepared_window_ = 0.0;
+  std::vector<int> candidates_;
+  // The displacement bound of prepared windows: no particle has moved further than
+  // moved_bound_ - b since the bound was b (each window adds its length times the largest
+  // speed in it: window_speed_, the largest at its start, or collision_speed2_, after a
+  // collision). A test that finds no outlier, no cell crossing or no contact leaves a budget,
+  // the bound at which its answer could change; until the bound plus the next window's
+  // flights (next_bound_) reaches it, the test is skipped with the same answer. The skipped
+  // tests would all have found nothing, so trajectories do not depend on the budgets, which
+  // are kept for a chain of prepared windows only (budgets_valid_) and never checkpointed.
+  static constexpr double kBudgetMargin = 1e-9;  // (sigma: far above the round-off of the bounds)
+  double moved_bound_ = 0.0, next_bound_ = 0.0, window_speed_ = 0.0, collision_speed2_ = 0.0;
+  bool budgets_valid_ = false;
+  BigVector<double> outlier_budget_, cross_budget_;  // per slot
+  std::vector<double> pair_budget_;                  // per listed pair
   double box_, inv_box_;
   bool small_box_ = false;
   bool poisson_ = false;  // Poisson kicks: next_kick_ is read
