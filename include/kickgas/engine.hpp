@@ -777,7 +777,8 @@ class Engine {
   // Renumbers the slots along a Morton curve of the particles' cells (ties by label, so the
   // order is a function of the state alone), between windows: every clock is 0 and no
   // prediction is kept, so only the per-particle arrays move; the cell lists are rebuilt in slot
-  // order and the pair list's pairs from its (moved) origins.
+  // order and the pair list's pairs from its (moved) origins. The arrays are permuted in place,
+  // cycle by cycle (copies of them raised the peak memory by half at N = 10^6).
   void renumber() {
     const int n = size();
     const double inv_side = 1.0 / grid_.side();
@@ -795,11 +796,26 @@ class Engine {
       return a.first < b.first || (a.first == b.first && label_[a.second] < label_[b.second]);
     };
     std::sort(key.begin(), key.end(), by_curve);
-    const auto permute = [&](auto& v) {  // v[new slot] = v[old slot], slots 0..n-1
-      std::remove_reference_t<decltype(v)> moved(v.size());
-      for (int s = 0; s < n; ++s) moved[s] = v[key[s].second];
-      for (std::size_t s = n; s < v.size(); ++s) moved[s] = v[s];  // the sentinel's
-      v.swap(moved);
+    std::vector<int> from(static_cast<std::size_t>(n));  // new slot s holds old slot from[s]
+    for (int s = 0; s < n; ++s) from[s] = key[s].second;
+    key = {};
+    std::vector<bool> done(static_cast<std::size_t>(n));
+    const auto permute = [&](auto& v) {  // v[s] = old v[from[s]] for slots 0..n-1 (not the sentinel)
+      std::fill(done.begin(), done.end(), false);
+      for (int start = 0; start < n; ++start) {
+        if (done[start]) continue;
+        auto saved = v[start];
+        for (int s = start;;) {
+          done[s] = true;
+          const int next = from[s];
+          if (next == start) {
+            v[s] = saved;
+            break;
+          }
+          v[s] = v[next];
+          s = next;
+        }
+      }
     };
     permute(particles_);
     permute(counts_);
