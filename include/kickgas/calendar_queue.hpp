@@ -129,6 +129,9 @@ class CalendarQueue {
   // and it goes either way at random.
   int or_dummy(int j) const { return j + ((j >> 31) & (n_ + 1)); }
   int rank_of(int i) const { return rank_ ? rank_[i] : i; }
+  // (Out of line: inlined, the compiler read both ranks before the keys were compared, a miss
+  // on the rank array for every entry walked in a large system, where ties almost never come.)
+  [[gnu::noinline]] bool ranks_before(int i, int j) const { return rank_of(i) < rank_of(j); }
   int head_slot(std::int64_t day) const { return n_ + 1 + static_cast<int>(static_cast<std::uint64_t>(day) & mask_); }
   // The smallest (key, index) of today's entries; days without entries are skipped, and after
   // a full turn of empty buckets the next day is found directly.
@@ -145,7 +148,7 @@ class CalendarQueue {
       }
       int best = -1;
       for (int i = link_[head_slot(today_)]; i >= 0; i = link_[i])
-        if (entry_[i].day == today_ && (best < 0 || entry_[i].key < entry_[best].key || (entry_[i].key == entry_[best].key && rank_of(i) < rank_of(best)))) best = i;
+        if (entry_[i].day == today_ && (best < 0 || entry_[i].key < entry_[best].key || (entry_[i].key == entry_[best].key && ranks_before(i, best)))) best = i;
       if (best >= 0) {
         min_ = best;
         return;

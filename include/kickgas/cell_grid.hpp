@@ -39,10 +39,7 @@ class CellGrid {
       const auto around = stencil_of(centre);
       for (int s = 0; s < kStencil; ++s) interior_offset_[s] = around[s] - around[0];
     }
-    Coords home{};
-    edge_cell_.assign(cells, 0);
-    for (int c = 0; c < cells; ++c, advance(home))
-      for (int k = 0; k < D; ++k) edge_cell_[c] |= static_cast<std::uint8_t>(home[k] == 0 || home[k] == per_side_ - 1);
+    cells_ = cells;
   }
 
   // Builds membership from positions in [0, L). Afterwards it is kept up to date by move().
@@ -110,7 +107,7 @@ class CellGrid {
     const auto& slot = slots[2 * k + (dir > 0 ? 1 : 0)];
     const Place& p = place_[i];
     std::array<int, kLayer> layer, first;
-    if (edge_cell_[p.cell]) {
+    if (on_edge(p.wrapped)) {
       const auto cells = stencil_of(p.wrapped);
       for (int s = 0; s < kLayer; ++s) layer[s] = cells[slot[s]];
     } else {  // only the layer's cells, not the whole stencil
@@ -142,7 +139,7 @@ class CellGrid {
       const Vec<D> ri = position(i), vi = velocity(i);
       for (int j = link_[i]; j >= 0; j = link_[j]) f(i, j, ri - position(j), vi - velocity(j));
       const Coords& home = place_[i].wrapped;
-      const bool edge = edge_cell_[place_[i].cell];  // only these see neighbours through the boundary
+      const bool edge = on_edge(home);  // only these see neighbours through the boundary
       const auto cells = stencil(place_[i]);
       const int* neighbour = &cells[1];
 #pragma GCC unroll 4
@@ -162,8 +159,7 @@ class CellGrid {
   }
 
   std::size_t memory_bytes() const {
-    return link_.capacity() * sizeof(int) + edge_cell_.capacity() +
-           place_.capacity() * sizeof(Place);
+    return link_.capacity() * sizeof(int) + place_.capacity() * sizeof(Place);
   }
 
  private:
@@ -206,7 +202,7 @@ class CellGrid {
     return out;
   }
   int size() const { return n_; }
-  std::size_t cell_count() const { return edge_cell_.size(); }
+  std::size_t cell_count() const { return static_cast<std::size_t>(cells_); }
   // The first particle of each occupied cell among cells[0..count), in order, and how many:
   // collected without a branch on whether a cell is empty (about one in four is occupied, so
   // that branch would go either way at random: the neighbour loops' costliest).
@@ -224,7 +220,7 @@ class CellGrid {
   // Computed from the coordinates (a few adds) rather than looked up: a table would cost
   // 4 * 3^D bytes per cell, the largest item of the engine's memory.
   std::array<int, kStencil> stencil(const Place& p) const {
-    if (edge_cell_[p.cell]) return stencil_of(p.wrapped);
+    if (on_edge(p.wrapped)) return stencil_of(p.wrapped);
     std::array<int, kStencil> out;
     for (int s = 0; s < kStencil; ++s) out[s] = p.cell + interior_offset_[s];
     return out;
@@ -249,18 +245,20 @@ class CellGrid {
     }
     return out;
   }
+  // Whether a cell is on the box edge, where the stencil wraps: from its coordinates (a table by
+  // cell was a cache miss per look-up in a large system). c - 1 >= per_side - 2 as unsigned
+  // means c = 0 or c = per_side - 1, without branches.
+  bool on_edge(const Coords& w) const {
+    bool edge = false;
+    for (int k = 0; k < D; ++k) edge |= static_cast<unsigned>(w[k] - 1) >= static_cast<unsigned>(per_side_ - 2);
+    return edge;
+  }
   // Wraps a coordinate that is at most one cell outside [0, per_side).
   int wrap_once(int c) const { return c < 0 ? c + per_side_ : (c >= per_side_ ? c - per_side_ : c); }
   int index(const Coords& w) const {
     int c = 0;
     for (int k = D - 1; k >= 0; --k) c = c * per_side_ + w[k];
     return c;
-  }
-  void advance(Coords& w) const {
-    for (int k = 0; k < D; ++k) {
-      if (++w[k] < per_side_) return;
-      w[k] = 0;
-    }
   }
   // The lists are singly linked through link_; a particle's prev is the link_ slot that holds
   // it (a cell's head or another particle's successor), so that insertion and removal need no
@@ -290,7 +288,7 @@ class CellGrid {
   int n_ = 0, head0_ = 1;
 
   BigVector<Place> place_;
-  std::vector<std::uint8_t> edge_cell_;  // 1 for cells on the box edge
+  int cells_ = 1;
   std::array<int, kStencil> interior_offset_{};  // stencil index offsets off the edge
 };
 
