@@ -288,7 +288,7 @@ class CellGrid {
   int n_ = 0, head0_ = 1;
 
   BigVector<Place> place_;
-  int cells_ = 1;
+  int cells_ = 1;  // per_side^D (1: a single cell)
   std::array<int, kStencil> interior_offset_{};  // stencil index offsets off the edge
 };
 
