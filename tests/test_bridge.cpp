@@ -109,13 +109,13 @@ TEST(FastBridge, SmallBlocksAreExact) {
 }
 
 // The bound of an undrawn block holds at least as often as claimed: with a block failure
-// probability of 0.05, materialised walks of 64 kicks exceed it in at most 5% of blocks (plus 3 SE
-// of the observed fraction), in 2D and 3D (the chi-square tails differ).
+// probability of 0.05, materialised walks of 4 to 64 kicks exceed it in at most 5% of blocks (plus
+// 3 SE of the observed fraction), in 2D and 3D (the chi-square tails differ).
 template <int D>
-void check_bound_failures() {
-  const int n = 64, trials = 4000;
+void check_bound_failures(int level) {
+  const int n = 1 << level, trials = 4000;
   const double dt = 0.5, sigma = 1.3, p = 0.05;
-  const auto levels = bridge_levels(6, sigma, dt, D, p);
+  const auto levels = bridge_levels(level, sigma, dt, D, p);
   RandomStream rng(StreamKey{4, 0, 0}, StreamPurpose::BridgeRefinements);
   auto draw = [&] {
     Vec<D> x;
@@ -133,19 +133,21 @@ void check_bound_failures() {
     }
     double dev = 0.0;
     for (int m = 0; m <= n; ++m) dev = std::max(dev, (s[m] - s[0] - (m / double(n)) * (s[n] - s[0])).norm());
-    const double bound = bridge_bound(levels[6], dt, w[0], s[0], w[n], s[n]);
+    const double bound = bridge_bound(levels[level], dt, w[0], s[0], w[n], s[n]);
     failures += dev > bound;
     worst_ratio = std::max(worst_ratio, dev / bound);
   }
   const double f = double(failures) / trials;
-  std::printf("  d=%d: block failures %d of %d (claimed at most %.2f); largest deviation / bound %.3f\n", D, failures,
-              trials, p, worst_ratio);
+  std::printf("  d=%d, %d intervals: block failures %d of %d (claimed at most %.2f); largest deviation / bound %.3f\n",
+              D, n, failures, trials, p, worst_ratio);
   EXPECT_LE(f, p + 3.0 * std::sqrt(p * (1 - p) / trials));
 }
 
 TEST(FastBridge, BoundsHoldAsOftenAsClaimed) {
-  check_bound_failures<2>();
-  check_bound_failures<3>();
+  for (int level : {2, 3, 4, 6}) {
+    check_bound_failures<2>(level);
+    check_bound_failures<3>(level);
+  }
 }
 
 // Every collision is a contact of an approaching pair, no pair overlaps at a window end or a
