@@ -98,7 +98,7 @@ void run_case(const Case& c, int N, const Settings& set) {
   const double cpu = thread_cpu_seconds() - cpu0;
   const double coll = static_cast<double>(e.collisions() - c0);
   const double kicks = static_cast<double>(e.kicks() - k0);
-  std::printf("%-28s N=%-7d coll/s=%7.3f M  ns/particle-kick=%6.1f  (CPU time: coll/s=%7.3f M  ns/particle-kick=%6.1f)  "
+  std::printf("%-28s N=%-7d coll/s=%8.4f M  ns/particle-kick=%6.1f  (CPU time: coll/s=%8.4f M  ns/particle-kick=%6.1f)  "
               "crossings/coll=%5.2f  engine=%6.1f B/particle  peak RSS=%7.1f MiB\n",
               c.name, N, coll / s / 1e6, kicks > 0 ? 1e9 * s / (N * kicks) : 0.0, coll / cpu / 1e6,
               kicks > 0 ? 1e9 * cpu / (N * kicks) : 0.0, static_cast<double>(e.cell_crossings() - x0) / coll,
