@@ -55,8 +55,10 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   using Base = PathWindow<BridgeEngine<D>, D>;
   friend Base;
   using typename Base::Body;
-  using Base::body_, Base::clock_, Base::vt_, Base::kicks_in_window_, Base::seg_, Base::end_time_, Base::counts_,
-      Base::queue_, Base::pair_list_, Base::first_, Base::neighbour_, Base::fill_, Base::offer_collision, Base::predict;
+  using typename Base::Pair;
+  using Base::kMargin, Base::box_, Base::inv_box_, Base::body_, Base::u_, Base::levels_, Base::clock_, Base::vt_, Base::kicks_in_window_,
+      Base::seg_, Base::end_time_, Base::counts_, Base::queue_, Base::pair_list_, Base::first_, Base::neighbour_,
+      Base::fill_, Base::offer_collision, Base::predict, Base::sweep;
 
  public:
   static constexpr int kMaxLevel = 12;
@@ -64,11 +66,10 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
 
   BridgeEngine(const EngineConfig& config, std::vector<Vec<D>> positions, std::vector<Vec<D>> velocities,
                const StreamKey& key, CollisionPolicy<D>* policy = nullptr)
-      : cfg_(config),
+      : Base(config.box_length),
+        cfg_(config),
         policy_(policy),
         n_(static_cast<int>(positions.size())),
-        box_(config.box_length),
-        inv_box_(1.0 / config.box_length),
         x_(std::move(positions)),
         v_(std::move(velocities)),
         key_(key),
@@ -131,12 +132,12 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
         continue;
       }
       const int j = b.partner;
-      collide(i, j, t);
+      const bool separating = collide(i, j, t);
       if (collisions_ >= stop_at) {
         end = t;
         break;
       }
-      if (left_reach_) rebuild_inside(t, i, j);
+      if (left_reach_) rebuild_inside(t, i, j, separating);
     }
     end_window(end);
   }
@@ -284,8 +285,6 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     int shift_ = 64;
   };
 
-  // Contact distances get this margin in the block tests (round-off in the chords).
-  static constexpr double kMargin = 1e-9;
 
   std::uint64_t vertex_key(int i, int v) const { return (static_cast<std::uint64_t>(i) << 13) | static_cast<std::uint64_t>(v); }
 
@@ -480,7 +479,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // ---- Pair tests --------------------------------------------------------------------------
 
   // The chord test, counting the "no contact" answers that rest on a probabilistic bound.
-  bool may_touch(const Vec<D>& r, const Vec<D>& w, double span, double reach, int level) {
+  bool chord_test(const Vec<D>& r, const Vec<D>& w, double span, double reach, int level) {
     if (chord_may_touch<D>(r, w, span, reach)) return true;
     if (level >= 2) ++probabilistic_tests_;
     return false;
@@ -501,27 +500,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     this->build_neighbours(n_);
   }
 
-  void sweep() {
-    for (const auto& [first, second] : pair_list_.pairs()) {
-      const int i = std::min(first, second), j = std::max(first, second);
-      const Body& p = body_[i];
-      const Body& q = body_[j];
-      const Vec<D> r0 = minimum_image<D>(p.a - q.a, box_, inv_box_);
-      const double reach = 1.0 + p.root_dev + q.root_dev + kMargin;
-      if (!may_touch(r0, p.chord_velocity - q.chord_velocity, end_time_, reach, levels_)) continue;
-      const double t = search(Pair{i, j, r0, u_[i] - u_[j], 0.0}, levels_, 0);
-      if (t < end_time_) {
-        offer_collision(i, j, t);
-        offer_collision(j, i, t);
-      }
-    }
-  }
 
-  struct Pair {
-    int i, j;
-    Vec<D> da, du;
-    double lo;
-  };
   Vec<D> relative_at_vertex(const Pair& p, int k) {
     return p.da + p.du * vt_[k] + (value(p.i, k).s - value(p.j, k).s);
   }
@@ -537,14 +516,20 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       const double t = approaching_contact<D>(dr, dv, horizon);
       return t < horizon ? start + t : kNever;
     }
+    // The two halves share their middle vertex: its relative position is looked up once.
+    Vec<D> middle;
+    bool have_middle = false;
     for (int c = 2 * b; c <= 2 * b + 1; ++c) {
       const int span = 1 << (l - 1), va = c * span, vb = va + span;
       if (vt_[vb] <= p.lo) continue;
-      const Vec<D> ra = relative_at_vertex(p, va), rb = relative_at_vertex(p, vb);
+      const Vec<D> ra = have_middle ? middle : relative_at_vertex(p, va);
+      const Vec<D> rb = relative_at_vertex(p, vb);
+      middle = rb;
+      have_middle = true;
       const Vec<D> w = (rb - ra) / (vt_[vb] - vt_[va]);
       const double start = std::max(vt_[va], p.lo);
       const double reach = 1.0 + kMargin + node_bound(p.i, l - 1, va) + node_bound(p.j, l - 1, va);
-      if (!may_touch(ra + w * (start - vt_[va]), w, vt_[vb] - start, reach, l - 1)) continue;
+      if (!chord_test(ra + w * (start - vt_[va]), w, vt_[vb] - start, reach, l - 1)) continue;
       const double t = search(p, l - 1, c);
       if (t < kNever) return t;
     }
@@ -567,7 +552,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     const Vec<D> w = p.chord_velocity - q.chord_velocity;
     const Vec<D> da = (p.a - q.a) - image_shift<D>(Vec<D>((p.a - q.a) + w * lo), box_, inv_box_);
     const double reach = 1.0 + p.root_dev + q.root_dev + kMargin;
-    if (!may_touch(da + w * lo, w, end_time_ - lo, reach, levels_)) return kNever;
+    if (!chord_test(da + w * lo, w, end_time_ - lo, reach, levels_)) return kNever;
     return search(Pair{i, j, da, du, lo}, levels_, 0);
   }
 
@@ -581,7 +566,9 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     return mean_a_ * (k / n) + mu * (0.5 * k * (n - k));
   }
 
-  void collide(int i, int j, double t) {
+  // Whether the pair separates (or slides) afterwards: then it is not tested again before the
+  // next kick.
+  bool collide(int i, int j, double t) {
     const int k = seg_;
     const Vec<D> xi = position_at(i, k, t), xj = position_at(j, k, t);
     const Vec<D> dr = minimum_image<D>(xi - xj, box_, inv_box_);
@@ -603,10 +590,10 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     const bool separating = g.dot(rec.normal) >= -1e-10 * g.norm();
     const double next_kick = vt_[k + 1];
     clock_[i] = clock_[j] = t;
-    last_separating_ = separating;
-    if (left_reach_) return;  // (rebuild_inside predicts everything)
+    if (left_reach_) return separating;  // (rebuild_inside predicts everything)
     predict(i, separating ? j : -1, next_kick);
     predict(j, separating ? i : -1, next_kick);
+    return separating;
   }
 
   // A collision at t changes i's velocity by du: the path keeps x(t); the pair list is rebuilt
@@ -627,7 +614,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // A new pair list in the middle of the window, after the collision of i and j at t: each
   // particle's origin is the middle of its chord over the rest of the window, and the skin covers
   // the rest of every path; every prediction is made again from t.
-  void rebuild_inside(double t, int i, int j) {
+  void rebuild_inside(double t, int i, int j, bool separating) {
     left_reach_ = false;
     origins_.resize(n_);
     double reach = 0.0;
@@ -645,8 +632,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     for (int p = 0; p < n_; ++p) clock_[p] = t;
     const double next_kick = vt_[seg_ + 1];
     for (int p = 0; p < n_; ++p) {
-      if (p == i) predict(i, last_separating_ ? j : -1, next_kick);
-      else if (p == j) predict(j, last_separating_ ? i : -1, next_kick);
+      if (p == i) predict(i, separating ? j : -1, next_kick);
+      else if (p == j) predict(j, separating ? i : -1, next_kick);
       else predict(p, -1, 0.0);
     }
     queue_.rebuild(n_, [&](int q) { return body_[q].coll_time; }, end_time_);
@@ -664,20 +651,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // the exact values.
   void end_window(double end) {
     const int k = seg_;
-    Vec<D> w_sum = Vec<D>::Zero(), s_sum = Vec<D>::Zero();
-    for (int i = 0; i < n_; ++i) {
-      const VertexValue x = value(i, k);
-      const Vec<D> s = k == kicks_in_window_ ? x.s : Vec<D>(x.s + x.w * (end - vt_[k]));
-      x_[i] = body_[i].a + u_[i] * end + s;
-      v_[i] = u_[i] + x.w;
-      w_sum += x.w;
-      s_sum += s;
-    }
-    if (cfg_.subtract_mean_kick) {
-      const Vec<D> w_mean = w_sum / n_, s_mean = s_sum / n_;
-      for (int i = 0; i < n_; ++i) x_[i] -= s_mean, v_[i] -= w_mean;
-    }
-    for (int i = 0; i < n_; ++i) x_[i] = wrapped_into_box<D>(x_[i], box_, inv_box_);
+    state_at(end, x_, v_);
     if (k < kicks_in_window_) {
       time_to_kick_ = vt_[k + 1] - end;
       pending_kicks_.clear();
@@ -705,28 +679,31 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     }
   }
 
-  // A static sample at time t of the current segment: every path is drawn there; positions and
-  // velocities with the mean kick's common shift taken out.
-  [[gnu::noinline]] void sample_inside(double t) {
-    const auto n = static_cast<std::size_t>(n_);
-    pos_view_.resize(n);
-    vel_view_.resize(n);
+  // Every particle at time t of the current segment (its path drawn there), with the mean kick's
+  // common shift taken out and the positions wrapped into the box: the state at a window's end
+  // and at a static sample.
+  void state_at(double t, std::vector<Vec<D>>& x, std::vector<Vec<D>>& v) {
     const int k = seg_;
+    x.resize(n_);
+    v.resize(n_);
     Vec<D> w_sum = Vec<D>::Zero(), s_sum = Vec<D>::Zero();
     for (int i = 0; i < n_; ++i) {
-      const VertexValue x = value(i, k);
-      const Vec<D> s = x.s + x.w * (t - vt_[k]);
-      pos_view_[i] = body_[i].a + u_[i] * t + s;
-      vel_view_[i] = u_[i] + x.w;
-      w_sum += x.w;
+      const VertexValue p = value(i, k);
+      const Vec<D> s = p.s + p.w * (t - vt_[k]);
+      x[i] = body_[i].a + u_[i] * t + s;
+      v[i] = u_[i] + p.w;
+      w_sum += p.w;
       s_sum += s;
     }
-    const Vec<D> w_mean = cfg_.subtract_mean_kick ? Vec<D>(w_sum / n_) : Vec<D>::Zero();
-    const Vec<D> s_mean = cfg_.subtract_mean_kick ? Vec<D>(s_sum / n_) : Vec<D>::Zero();
-    for (int i = 0; i < n_; ++i) {
-      pos_view_[i] = wrapped_into_box<D>(Vec<D>(pos_view_[i] - s_mean), box_, inv_box_);
-      vel_view_[i] -= w_mean;
+    if (cfg_.subtract_mean_kick) {
+      const Vec<D> w_mean = w_sum / n_, s_mean = s_sum / n_;
+      for (int i = 0; i < n_; ++i) x[i] -= s_mean, v[i] -= w_mean;
     }
+    for (int i = 0; i < n_; ++i) x[i] = wrapped_into_box<D>(x[i], box_, inv_box_);
+  }
+
+  [[gnu::noinline]] void sample_inside(double t) {
+    state_at(t, pos_view_, vel_view_);
     const StateView<D> view{elapsed_ + t, box_, pos_view_, vel_view_};
     for (auto* o : observers_) o->on_sample(view);
   }
@@ -734,7 +711,6 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   EngineConfig cfg_;
   CollisionPolicy<D>* policy_;
   int n_;
-  double box_, inv_box_;
   double dt_ = 0.0, sigma_ = 0.0, kick_energy_ = 0.0;
   double base_skin_ = 0.5, max_skin_ = 0.0;
   std::vector<BridgeLevel> levels_table_;
@@ -743,13 +719,12 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   RandomStream summary_stream_;
   std::vector<double> normals_;
   // The window.
-  std::vector<Vec<D>> u_, w_end_, s_end_;
+  std::vector<Vec<D>> w_end_, s_end_;
   VertexStore store_;
   Vec<D> mean_a_ = Vec<D>::Zero(), mean_b_ = Vec<D>::Zero();
-  int levels_ = 0;
   int window_kicks_ = 1;
   double longest_excursion_ = 0.0;
-  bool left_reach_ = false, last_separating_ = false;
+  bool left_reach_ = false;
   std::vector<int> pending_kicks_;
   std::vector<Vec<D>> pending_w_, pending_s_;
   std::vector<Vec<D>> origins_;

@@ -52,8 +52,10 @@ class NoisePathEngine : PathWindow<NoisePathEngine<D>, D> {
   using Base = PathWindow<NoisePathEngine<D>, D>;
   friend Base;
   using typename Base::Body;
-  using Base::body_, Base::clock_, Base::vt_, Base::kicks_in_window_, Base::seg_, Base::end_time_, Base::counts_,
-      Base::queue_, Base::pair_list_, Base::first_, Base::neighbour_, Base::fill_, Base::offer_collision, Base::predict;
+  using typename Base::Pair;
+  using Base::kMargin, Base::box_, Base::inv_box_, Base::body_, Base::u_, Base::levels_, Base::clock_, Base::vt_, Base::kicks_in_window_,
+      Base::seg_, Base::end_time_, Base::counts_, Base::queue_, Base::pair_list_, Base::first_, Base::neighbour_,
+      Base::fill_, Base::offer_collision, Base::predict, Base::sweep;
 
  public:
   // Kicks per window (a power of 2). Measured best at K = 1000 and 10000 (docs/performance.md).
@@ -61,11 +63,10 @@ class NoisePathEngine : PathWindow<NoisePathEngine<D>, D> {
 
   NoisePathEngine(const EngineConfig& config, std::vector<Vec<D>> positions, std::vector<Vec<D>> velocities,
                   const StreamKey& key, CollisionPolicy<D>* policy = nullptr, int block_kicks = kDefaultBlockKicks)
-      : cfg_(config),
+      : Base(config.box_length),
+        cfg_(config),
         policy_(policy),
         n_(static_cast<int>(positions.size())),
-        box_(config.box_length),
-        inv_box_(1.0 / config.box_length),
         block_kicks_(block_kicks),
         x_(std::move(positions)),
         v_(std::move(velocities)),
@@ -209,10 +210,10 @@ class NoisePathEngine : PathWindow<NoisePathEngine<D>, D> {
   }
 
  private:
-  // Contact distances get this margin in the block tests, so that round-off in the chords
-  // (positions of order L, compared to 1e-16 L) can never hide a contact that the exact leaf
-  // test would find.
-  static constexpr double kMargin = 1e-9;
+  // The block test (the drawn paths' bounds are exact: no test is probabilistic).
+  static bool chord_test(const Vec<D>& r, const Vec<D>& w, double span, double reach, int /*level*/) {
+    return chord_may_touch<D>(r, w, span, reach);
+  }
 
   // Kick k of the window comes at vt_[k + 1]; segment k is [vt_[k], vt_[k + 1]], where particle
   // i's velocity is u_i + W_k(i). Rows of N: w_[k N + i] = W_k(i) (k = 0..M), s_[k N + i] =
@@ -381,32 +382,6 @@ class NoisePathEngine : PathWindow<NoisePathEngine<D>, D> {
     for (int k = 1; k < l; ++k) offset += kicks_in_window_ >> k;
     return (offset + b) * static_cast<std::size_t>(n_);
   }
-
-  // Every listed pair from the window start: the whole-window chord test, refined where it fails.
-  void sweep() {
-    for (const auto& [first, second] : pair_list_.pairs()) {
-      const int i = std::min(first, second), j = std::max(first, second);  // (see earliest_contact)
-      const Body& p = body_[i];
-      const Body& q = body_[j];
-      const Vec<D> d = p.a - q.a;
-      const Vec<D> r0 = minimum_image<D>(d, box_, inv_box_);
-      const double reach = 1.0 + p.root_dev + q.root_dev + kMargin;
-      if (!chord_may_touch<D>(r0, p.chord_velocity - q.chord_velocity, end_time_, reach)) continue;
-      const double t = search(Pair{i, j, r0, u_[i] - u_[j], 0.0}, levels_, 0);
-      if (t < end_time_) {
-        offer_collision(i, j, t);
-        offer_collision(j, i, t);
-      }
-    }
-  }
-
-  // A pair's relative path from time lo on: r(t) = da + du t + S_i(t) - S_j(t) (da with the
-  // pair's nearest image at lo).
-  struct Pair {
-    int i, j;
-    Vec<D> da, du;
-    double lo;
-  };
   Vec<D> relative_at_vertex(const Pair& p, int k) const {
     return p.da + p.du * vt_[k] + (s_[row(k, p.i)] - s_[row(k, p.j)]);
   }
@@ -556,21 +531,18 @@ class NoisePathEngine : PathWindow<NoisePathEngine<D>, D> {
   EngineConfig cfg_;
   CollisionPolicy<D>* policy_;
   int n_;
-  double box_, inv_box_;
   int block_kicks_;
   double dt_ = 0.0, amplitude_ = 0.0;
   double base_skin_ = 0.5, max_skin_ = 0.0;
   // Between windows: the state.
   std::vector<Vec<D>> x_, v_;
   // In a window: the paths, the kicks' rows and records.
-  std::vector<Vec<D>> u_;
   std::vector<Vec<D>> w_, s_;
   std::vector<double> dev_;
   std::vector<double> kick_energy_;
   std::vector<Vec<D>> kick_momentum_;
   std::vector<RandomStream::State> stream_state_;  // before kick k of the window
   std::vector<Vec<D>> kick_buffer_;
-  int levels_ = 0;
   int window_kicks_ = 0;            // the next window's first try (a snapshot keeps it)
   double longest_excursion_ = 0.0;  // this window's, over all particles
   bool left_reach_ = false;

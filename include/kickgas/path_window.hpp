@@ -1,14 +1,16 @@
 #pragma once
 // What the two kick-path engines share (noise_path_engine.hpp: the kicks drawn; bridge_engine.hpp:
 // the paths drawn by block summaries): per particle the path's offset and chord and its next
-// collision, the window's kick times, the Verlet list as neighbour rows, and the prediction of a
-// particle's next collision from its pair tests (the engine's earliest_contact).
+// collision, the window's kick times, the Verlet list as neighbour rows, the window-start sweep
+// and the prediction of a particle's next collision from its pair tests (the engine's
+// chord_test, search and earliest_contact).
 #include <algorithm>
 #include <cstdint>
 #include <vector>
 
 #include "kickgas/calendar_queue.hpp"
 #include "kickgas/collision.hpp"  // kNever
+#include "kickgas/kinematics.hpp"
 #include "kickgas/pair_list.hpp"
 #include "kickgas/vec.hpp"
 
@@ -17,6 +19,20 @@ namespace kickgas {
 template <class Engine, int D>
 class PathWindow {
  protected:
+  explicit PathWindow(double box) : box_(box), inv_box_(1.0 / box) {}
+
+  // Contact distances get this margin in the block tests, so that round-off in the chords
+  // (positions of order L, compared to 1e-16 L) can never hide a contact that the exact leaf
+  // test would find.
+  static constexpr double kMargin = 1e-9;
+
+  // A pair's relative path from time lo on: r(t) = da + du t + S_i(t) - S_j(t) (da with the
+  // pair's nearest image at lo).
+  struct Pair {
+    int i, j;
+    Vec<D> da, du;
+    double lo;
+  };
   // Per particle, what the pair tests read: the path's offset a (x = a + u t + S(t)), the chord
   // velocity over the window, (x(T) - x(0)) / T, and the bound on the distance from the chord
   // over the whole window; and its next collision (partner and the partner's counter then).
@@ -37,6 +53,25 @@ class PathWindow {
     neighbour_.resize(first_[n]);
     fill_.assign(first_.begin(), first_.end() - 1);
     for (const auto& [i, j] : pair_list_.pairs()) neighbour_[fill_[i]++] = j, neighbour_[fill_[j]++] = i;
+  }
+
+  // Every listed pair from the window start: the whole-window chord test (the contact distance
+  // widened by both paths' bounds), refined where it fails.
+  void sweep() {
+    Engine& engine = static_cast<Engine&>(*this);
+    for (const auto& [first, second] : pair_list_.pairs()) {
+      const int i = std::min(first, second), j = std::max(first, second);  // (see earliest_contact)
+      const Body& p = body_[i];
+      const Body& q = body_[j];
+      const Vec<D> r0 = minimum_image<D>(p.a - q.a, box_, inv_box_);
+      const double reach = 1.0 + p.root_dev + q.root_dev + kMargin;
+      if (!engine.chord_test(r0, p.chord_velocity - q.chord_velocity, end_time_, reach, levels_)) continue;
+      const double t = engine.search(Pair{i, j, r0, u_[i] - u_[j], 0.0}, levels_, 0);
+      if (t < end_time_) {
+        offer_collision(i, j, t);
+        offer_collision(j, i, t);
+      }
+    }
   }
 
   void offer_collision(int i, int j, double t) {
@@ -77,7 +112,10 @@ class PathWindow {
     queue_.update(i, b.coll_time, end_time_);
   }
 
+  double box_, inv_box_;
   std::vector<Body> body_;
+  std::vector<Vec<D>> u_;      // the paths' velocities: x = a + u t + S(t)
+  int levels_ = 0;             // the window has 2^levels_ kick intervals
   std::vector<double> clock_;  // time of the particle's last collision in the window (0: none)
   // Kick k of the window comes at vt_[k + 1]; segment k is [vt_[k], vt_[k + 1]] (vt_ of the
   // window's kicks + 1 is kNever: no kick after the last).
