@@ -1,5 +1,5 @@
-// Verdicts on the averages of 1/|v12.n| from the collisional density of |v12.n| near 0
-// (heavy_tails.hpp; docs/observables.md, "Heavy tails").
+// Verdicts on the averages of 1/|v12.n| from the collisional density of |v12.n| near 0, and on
+// those of 1/v12 from the density of v12 (heavy_tails.hpp; docs/observables.md, "Heavy tails").
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -129,22 +129,22 @@ namespace {
 
 std::string shortest(double v) { return format_number("%g", v); }
 
-// The verdict on an average of 1/|v12.n| from the fitted exponent (docs/observables.md, "Heavy
+// The verdict on an average of 1/x (x = |v12.n| or v12) from the fitted exponent (docs/observables.md, "Heavy
 // tails"): undetermined with fewer than kMinFitCounts collisions below 0.1 v_E or an error of beta
 // above kMaxBetaStderr; converged if beta > 0 by more than 2 SE; divergent otherwise (at beta = 0
 // the average diverges logarithmically, so a beta not shown to be positive is not a converged
 // one). The error bar of a converged average is meaningful when beta >= 1 within 2 SE (the
 // variance of 1/x is then finite, or log-divergent as under molecular chaos); below that the
 // variance is infinite.
-Verdict judge(const SmallSpeedExponent& f) {
+Verdict judge(const SmallSpeedExponent& f, const std::string& x) {
   const double z = kVerdictStandardErrors;
   if (!f.fitted)
     return {"undetermined",
             "only " + std::to_string(f.fit_counts) + " of " + std::to_string(f.total) +
-                " collisions have |v12.n| < 0.1 v_E (need " + std::to_string(kMinFitCounts) +
+                " collisions have " + x + " < 0.1 v_E (need " + std::to_string(kMinFitCounts) +
                 ") to find the density near 0 that decides whether the average exists",
             false};
-  const std::string fit = "density of |v12.n| ~ |v12.n|^beta near 0, beta = " + format_fixed(f.beta, 3) + " +- " +
+  const std::string fit = "density of " + x + " ~ " + x + "^beta near 0, beta = " + format_fixed(f.beta, 3) + " +- " +
                           format_fixed(f.beta_stderr, 3) + " (fit below " + shortest(f.x_fit) + " v_E, " +
                           std::to_string(f.fit_counts) + " of " + std::to_string(f.total) + " collisions)";
   if (f.beta_stderr > kMaxBetaStderr)
@@ -152,24 +152,50 @@ Verdict judge(const SmallSpeedExponent& f) {
   if (f.beta - z * f.beta_stderr > 0.0) {
     if (f.beta + z * f.beta_stderr >= 1.0)
       return {"converged",
-              fit + ": the average exists (beta > 0 by more than 2 SE) and 1/|v12.n| has at most a log-divergent "
+              fit + ": the average exists (beta > 0 by more than 2 SE) and 1/" + x + " has at most a log-divergent "
                     "variance (beta >= 1 within 2 SE), so the batch error bar stands",
               true};
     return {"infinite variance",
-            fit + ": the average exists (beta > 0 by more than 2 SE) but 1/|v12.n| has an infinite variance "
+            fit + ": the average exists (beta > 0 by more than 2 SE) but 1/" + x + " has an infinite variance "
                   "(beta < 1 by more than 2 SE): the plain mean converges slowly and its batch error bar is not "
                   "a standard error",
             false};
   }
   return {"divergent",
           fit + ": the average diverges (beta is not above 0 by 2 SE); the plain mean grows with the run length "
-                "and its error bar is not one; the _cut values are finite but depend on the cutoff",
+                "and its error bar is not one" +
+              std::string(x == "|v12.n|" ? "; the _cut values are finite but depend on the cutoff" : ""),
           false};
 }
 
 }  // namespace
 
+namespace {
+
+// The averages of |cos|^{m-1} / v12 (B_0_m, b_0_m, m >= 1) from the density of v12 near 0: the
+// same thresholds, since |cos| <= 1 makes 1/v12's conditions sufficient (and for m = 1 exact).
+// Under molecular chaos the density vanishes as v12^d (beta = d); where clusters make collisions
+// at tiny relative speed common it can fall below 1, and the batch error bar then understates the
+// scatter of the runs.
+void diagnose_inverse_speed(const PointResult& point, Verdicts& out) {
+  std::vector<std::string> averages;
+  for (int m = 1; m < 5; ++m)
+    for (const char* B : {"B_0_", "b_0_"}) averages.push_back(B + std::to_string(m));
+  std::erase_if(averages, [&](const std::string& n) { return !has_series(point, n); });
+  const auto h = point.merged.histograms.find("P_log10_g");
+  if (averages.empty() || h == point.merged.histograms.end()) return;  // (files from before it)
+  // Only a tail shown to be heavy takes the error bar away: under molecular chaos few collisions
+  // come below 0.1 v_E (a fraction 3e-4 in 2D), too few to fit, and that scarcity is itself the
+  // thin tail (unlike |v12.n|, whose chaos density, beta = 1, sits on the threshold).
+  const Verdict v = judge(fit_small_speed_exponent(h->second), "v12");
+  if (v.stderr_meaningful || v.status == "undetermined") return;
+  for (const auto& name : averages) add_verdict(out, name, v);
+}
+
+}  // namespace
+
 void diagnose_heavy_tails(const PointResult& point, Verdicts& out) {
+  diagnose_inverse_speed(point, out);
   std::vector<std::string> averages;  // the averages of 1/|v12.n| that the point has
   for (int n = 0; n < 5; ++n)
     for (const char* B : {"B_", "b_"}) averages.push_back(B + std::to_string(n) + "_0");
@@ -188,7 +214,7 @@ void diagnose_heavy_tails(const PointResult& point, Verdicts& out) {
     return;
   }
   const SmallSpeedExponent fit = fit_small_speed_exponent(h->second);
-  const Verdict v = judge(fit);
+  const Verdict v = judge(fit, "|v12.n|");
   for (const auto& name : averages) add_verdict(out, name, v);
   if (v.status != "divergent" && v.status != "infinite variance") return;
   // The replacement 2/x_c below x_c is exact for a density linear near 0 (beta = 1) only.

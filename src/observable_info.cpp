@@ -81,6 +81,7 @@ const std::map<std::string, ObservableInfo>& exact_table() {
       {"pex_over_pexE", {"excess pressure over its Enskog value at T_E (= B_2_2 exactly)", "1", eqs({"B22"})}},
       // moments
       {"P_log10_gn", {"histogram of log10(|v12.n|/v_E) over collisions", "1", eqs({"eq:collav"})}},
+      {"P_log10_g", {"histogram of log10(v12/v_E) over collisions", "1", eqs({"eq:collav"})}},
       // collisional
       {"g2_coll", {"collisional average <g^2> of the reduced relative velocity", "1", eqs({"eq:averages"})}},
       {"G2_coll", {"collisional average <G^2> of the reduced centre-of-mass velocity", "1", eqs({"eq:averages"})}},
@@ -428,6 +429,7 @@ const std::vector<TheoryHistogram>& theory_histograms() {
       {"P_g", 0.0, 6.0, true},          {"P_G", 0.0, 3.0, true},     {"P_v", 0.0, 5.0, false},
       {"P_b", 0.0, 1.0, false},         {"P_cos_psi12", -1.0, 1.0, false}, {"P_c1c2", -3.0, 3.0, false},
       {"f_c", 0.0, 8.0, true},          {"P_log10_gn", -7.0, 1.0, false},
+      {"P_log10_g", -7.0, 1.0, false},
   };
   return list;
 }
@@ -471,6 +473,11 @@ std::optional<std::pair<std::function<double(double)>, DensityDef>> density_of(c
   if (name == "P_log10_gn")
     return std::pair{F([](double y) { return th::P_log10_normal_speed(y); }),
                      DensityDef{"Enskog at T = T_E: ln(10) x^2 exp(-x^2/2), x = |v12.n|/v_E",
+                                eqs({"eq:collav", "eq:T-Ensk"})}};
+  if (name == "P_log10_g")
+    return std::pair{F([=](double y) { return th::P_log10_relative_speed(y, d); }),
+                     DensityDef{"Enskog at T = T_E: ln(10) u^(d+1) exp(-u^2/2) / c_d, u = v12/v_E, "
+                                "c_d = 2^((d-1)/2) Gamma((d+1)/2)",
                                 eqs({"eq:collav", "eq:T-Ensk"})}};
   return std::nullopt;
 }

@@ -323,6 +323,13 @@ double P_log10_normal_speed(double y) {
   return std::numbers::ln10 * x * x * std::exp(-0.5 * x * x);
 }
 
+double P_log10_relative_speed(double y, int d) {
+  const double u = std::pow(10.0, y);
+  if (!(u < 40.0)) return 0.0;
+  const double c = std::pow(2.0, 0.5 * (d - 1)) * std::tgamma(0.5 * (d + 1));
+  return std::numbers::ln10 * std::pow(u, d + 1) * std::exp(-0.5 * u * u) / c;
+}
+
 double fraction_normal_speed_below(double x) { return x <= 0.0 ? 0.0 : -std::expm1(-0.5 * x * x); }
 
 }  // namespace kickgas::theory

@@ -48,8 +48,9 @@ struct Plan {
 struct EngineMeasurement {
   Measured measured;
   // Statistics whose error bar the verdicts call not meaningful for a reason other than
-  // correlated batches (which the factor below handles): heavy tails (1/v12 and 1/|g.n| moments
-  // at small alpha), no contact plateau. They cannot be compared by their error bars.
+  // correlated batches (which the factor below handles): heavy tails (the 1/|g.n| moments, and the
+  // 1/v12 moments B_0_m where clusters at small alpha fill the density of v12 near 0), no contact
+  // plateau. They cannot be compared by their error bars.
   std::map<std::string, std::string> unreliable;
 };
 
@@ -78,14 +79,6 @@ inline EngineMeasurement measure(EngineKind engine, const ModelParams& m, const 
       if (part != "correlated") result.unreliable[name] = v.status;
     }
   }
-  // The 1/v12 moments B_0_m, b_0_m are heavy-tailed where clusters make collisions at tiny
-  // relative speed common (alpha < 0.1: between independent runs of one engine they differ by
-  // several of their error bars); the verdicts test the tail of |g.n| only, so they are set
-  // aside here by name.
-  if (m.alpha < 0.1)
-    for (const auto& [name, e] : result.measured.est)
-      if (name.rfind("B_0_", 0) == 0 || name.rfind("b_0_", 0) == 0)
-        result.unreliable.emplace(name, "1/v12 moment at alpha < 0.1: heavy-tailed");
   Measured& out = result.measured;
   for (auto& [name, e] : out.est) {
     const auto s = p.statistics.find(name);
@@ -99,44 +92,80 @@ inline EngineMeasurement measure(EngineKind engine, const ModelParams& m, const 
   return result;
 }
 
-// Every batch series of the two engines (apart from the machine's figures and those whose error
-// bar either engine's verdicts call not meaningful, see EngineMeasurement) agrees within n_se
-// combined standard errors (seeds 11 and 12); the main ones with a cap on the error bar, so that
-// the comparison can fail.
-inline void expect_same_statistics(EngineKind reference, EngineKind tested, const char* tested_name,
-                                   const ModelParams& m, const Plan& plan, double n_se) {
-  const EngineMeasurement ma = measure(reference, m, plan, 11);
-  const EngineMeasurement mb = measure(tested, m, plan, 12);
-  const Measured& a = ma.measured;
-  const Measured& b = mb.measured;
-  std::printf("  alpha=%.2f phi=%.2f K=%g d=%d N=%d\n", m.alpha, m.phi, m.kicks_per_collision, m.dim, m.N);
+// The statistics of a and b that differ by more than n_se combined standard errors, among
+// `names` (all of a's when empty), skipping the machine's figures and those whose error bar either
+// side's verdicts call not meaningful (see EngineMeasurement). Prints each comparison.
+struct Comparison {
   int compared = 0;
-  for (const auto& [name, e] : a.est) {
+  std::vector<std::string> differing;
+};
+inline Comparison compare(const EngineMeasurement& ma, const EngineMeasurement& mb, const char* tested_name,
+                          double n_se, const std::set<std::string>& names = {}) {
+  Comparison out;
+  for (const auto& [name, e] : ma.measured.est) {
     if (name == "collisions_per_second" || name == "ns_per_particle_kick") continue;
+    if (!names.empty() && !names.count(name)) continue;
     if (ma.unreliable.count(name) || mb.unreliable.count(name)) {
       std::printf("    %-28s not compared: %s\n", name.c_str(),
                   (ma.unreliable.count(name) ? ma.unreliable.at(name) : mb.unreliable.at(name)).c_str());
       continue;
     }
-    const auto it = b.est.find(name);
-    ASSERT_TRUE(it != b.est.end()) << name;
+    const auto it = mb.measured.est.find(name);
+    EXPECT_TRUE(it != mb.measured.est.end()) << name;
+    if (it == mb.measured.est.end()) continue;
     const Estimate& n = it->second;
     if (!std::isfinite(e.stderr_of_mean) || !std::isfinite(n.stderr_of_mean)) continue;
     const double se = std::hypot(e.stderr_of_mean, n.stderr_of_mean);
+    ++out.compared;
     if (se == 0.0) {
-      EXPECT_EQ(e.mean, n.mean) << name;
+      if (e.mean != n.mean) out.differing.push_back(name);
       continue;
     }
     std::printf("    %-28s explicit %11.6f  %s %11.6f  (%+.1f SE)\n", name.c_str(), e.mean, tested_name, n.mean,
                 (n.mean - e.mean) / se);
-    EXPECT_LE(std::abs(n.mean - e.mean), n_se * se) << name;
-    ++compared;
+    if (std::abs(n.mean - e.mean) > n_se * se) out.differing.push_back(name);
   }
-  EXPECT_GT(compared, 5);
+  return out;
+}
+
+// Every batch series of the two engines agrees within n_se combined standard errors, in two
+// stages. Stage 1 compares all of them (seeds 11 and 12, plan.replicas each). A point has some
+// 80 statistics, so identical engines would put about 0.2 of them beyond 3 SE (0.27 % each;
+// their correlation does not change that expectation), and a grid of 12 points two or three:
+// a single stage cannot hold its false-alarm rate. So each statistic beyond n_se in stage 1 is
+// measured again from fresh seeds (13 and 14) with twice the replicas, and fails only if it is
+// beyond n_se there too. For identical engines and exact error bars that happens with
+// probability 0.27 %^2 per statistic (1e-5 per point); a real difference of 3 stage-1 standard
+// errors is 4.2 of stage 2's and fails it 9 times in 10. (With 8 replicas, stage 1 is beyond
+// 3 SE more often than 0.27 %, in clumps: one replica's excursion moves every statistic that
+// follows the collision frequency; docs/performance.md, "The grids".) The main statistics also have a cap on their error bar, so that the
+// comparison can fail.
+inline void expect_same_statistics(EngineKind reference, EngineKind tested, const char* tested_name,
+                                   const ModelParams& m, const Plan& plan, double n_se) {
+  const EngineMeasurement ma = measure(reference, m, plan, 11);
+  const EngineMeasurement mb = measure(tested, m, plan, 12);
+  std::printf("  alpha=%.2f phi=%.2f K=%g d=%d N=%d, stage 1: %d replicas each\n", m.alpha, m.phi,
+              m.kicks_per_collision, m.dim, m.N, plan.replicas);
+  const Comparison first = compare(ma, mb, tested_name, n_se);
+  EXPECT_GT(first.compared, 5);
   for (const char* name : {"T", "omega", "Z", "energy_balance", "R1"}) {
-    const double se = std::hypot(a.est.at(name).stderr_of_mean, b.est.at(name).stderr_of_mean);
-    EXPECT_LT(se, 0.05 * std::max(1.0, std::abs(a.est.at(name).mean))) << name;
+    const double se = std::hypot(ma.measured.est.at(name).stderr_of_mean, mb.measured.est.at(name).stderr_of_mean);
+    EXPECT_LT(se, 0.05 * std::max(1.0, std::abs(ma.measured.est.at(name).mean))) << name;
   }
+  if (first.differing.empty()) return;
+  Plan again = plan;
+  again.replicas = 2 * plan.replicas;
+  std::printf("  stage 2 (%zu beyond %.0f SE in stage 1): %d replicas each, seeds 13 and 14\n",
+              first.differing.size(), n_se, again.replicas);
+  const std::set<std::string> suspects(first.differing.begin(), first.differing.end());
+  const EngineMeasurement ra = measure(reference, m, again, 13);
+  const EngineMeasurement rb = measure(tested, m, again, 14);
+  const Comparison second = compare(ra, rb, tested_name, n_se, suspects);
+  // A suspect that stage 2's verdicts, from twice the data, call not meaningful (a 1/|g.n| average
+  // whose density near 0 is then shown to fall below linear, say) had no standard error in stage 1
+  // either: it is set aside as stage 1 would have done (printed as "not compared" above).
+  for (const std::string& name : second.differing)
+    ADD_FAILURE() << name << ": beyond " << n_se << " combined SE in both stages";
 }
 
 }  // namespace kickgas::engine_comparison

@@ -409,6 +409,11 @@ TEST(Moments, ReducedMomentsByHand) {
   const Histogram& h = r.histograms.at("P_log10_gn");
   EXPECT_EQ(h.total(), 2u);
   EXPECT_EQ(h.counts.at(136), 2u);
+  // P_log10_g: v12 = 1 in bin 136 and v12 = 2 at log10(2 / v_E) = +0.1505, bin 7.1505 * 20 = 143.
+  const Histogram& hg = r.histograms.at("P_log10_g");
+  EXPECT_EQ(hg.total(), 2u);
+  EXPECT_EQ(hg.counts.at(136), 1u);
+  EXPECT_EQ(hg.counts.at(143), 1u);
 }
 
 // b_nm = (T_E/T)^{n/2} B_nm at a known constant temperature (elastic: nothing dissipated).
@@ -1148,6 +1153,15 @@ Histogram synthetic_log10_gn(double gamma, int n, std::uint64_t seed) {
   return h;
 }
 
+// A point with the 1/v12 moments and P_log10_g = h (P_log10_gn linear near 0, so that the
+// 1/|v12.n| verdicts stay out of the way).
+PointResult point_with_g(const Histogram& h) {
+  PointResult p;
+  for (const char* name : {"B_0_1", "b_0_1", "B_0_4", "B_1_1", "B_0_0"}) p.merged.series[name] = {1.0, 2.0};
+  p.merged.histograms["P_log10_g"] = h;
+  return p;
+}
+
 PointResult point_with(const Histogram& h) {
   PointResult p;
   for (const char* name : {"B_0_0", "b_0_0", "B_0_0_cut0p01", "chi_minus", "c1c2_dyn", "B_1_1"})
@@ -1217,6 +1231,23 @@ TEST(HeavyTails, VerdictsOnSyntheticDensities) {
   const std::size_t line = table.find("\n  B_0_0");
   ASSERT_NE(line, std::string::npos) << table;
   EXPECT_NE(table.substr(line, table.find('\n', line + 1) - line).find(": divergent ("), std::string::npos) << table;
+}
+
+// The 1/v12 moments B_0_m, b_0_m (m >= 1) lose their error bar only when the density of v12 near 0
+// is shown to be heavy (beta < 1 by 2 SE): a density ~ v12^0.5 gives "infinite variance", a flat
+// one "divergent"; the chaos density (~ v12^2 in 2D), or too few counts to fit, gives no verdict.
+TEST(HeavyTails, InverseRelativeSpeedVerdicts) {
+  const Verdicts half = diagnose(point_with_g(synthetic_log10_gn(1.5, 200000, 9)));
+  for (const char* name : {"B_0_1", "b_0_1", "B_0_4"}) {
+    ASSERT_TRUE(half.contains(name)) << name;
+    EXPECT_TRUE(has_status(half.at(name), "infinite variance")) << name;
+    EXPECT_FALSE(half.at(name).stderr_meaningful) << name;
+    EXPECT_NE(half.at(name).reason.find("density of v12 ~"), std::string::npos) << name;
+  }
+  EXPECT_FALSE(half.contains("B_1_1"));
+  EXPECT_TRUE(has_status(diagnose(point_with_g(synthetic_log10_gn(1.0, 200000, 9))).at("B_0_1"), "divergent"));
+  EXPECT_FALSE(diagnose(point_with_g(synthetic_log10_gn(3.0, 200000, 9))).contains("B_0_1"));
+  EXPECT_FALSE(diagnose(point_with_g(synthetic_log10_gn(1.5, 2000, 9))).contains("B_0_1"));  // ~63 below 0.1
 }
 
 // The histogram merges exactly, so the verdict of a point does not depend on how its collisions

@@ -640,6 +640,19 @@ TEST(TheoryDistributions, NormalisationAndMoments) {
   EXPECT_NEAR(th::P_colliding_speed(v, 2) / (2.0 * std::sqrt(2.0 / pi) * v * v * std::exp(-v * v)), 1.0, 2e-3);
 }
 
+// The density of log10(v12/v_E) is that of the flux-weighted reduced speed, P_r(u) at a2 = 0, in
+// the variable y = log10 u: ln(10) u P_r(u), normalised over y (the histogram P_log10_g's theory).
+TEST(TheoryDistributions, LogRelativeSpeedIsTheRelativeSpeedDensityInLog10) {
+  for (int d : {2, 3}) {
+    SCOPED_TRACE(d);
+    for (double y : {-3.0, -0.5, 0.0, 0.4})
+      EXPECT_NEAR(th::P_log10_relative_speed(y, d),
+                  std::numbers::ln10 * std::pow(10.0, y) * th::P_relative_speed(std::pow(10.0, y), 0.0, d),
+                  1e-13 * std::max(1.0, th::P_log10_relative_speed(y, d)));
+    EXPECT_NEAR(integrate_panels([&](double y) { return th::P_log10_relative_speed(y, d); }, -7.0, 1.5), 1.0, 1e-10);
+  }
+}
+
 TEST(TheoryDistributions, SoninePartsMatchQuadratureMoments) {
   // The a2 polynomials of P_r (degree 4 in g) and P_CM (degree 4 in G) are fixed by normalisation and by
   // the a2 slopes of their second and fourth moments, here computed from the definition.

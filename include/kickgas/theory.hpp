@@ -136,6 +136,10 @@ double P_c1_dot_c2(double y, int d);
 // component x = |g.n| (reduced at T_E) has density x e^{-x^2/2}, so P(y) = ln(10) x^2 e^{-x^2/2},
 // x = 10^y; its distribution function is 1 - e^{-x^2/2}.
 double P_log10_normal_speed(double y);
+// Density of y = log10(v12/v_E) over collisions under Enskog at T = T_E: the flux-weighted speed
+// u = v12/v_E has density u^d e^{-u^2/2} / c_d, c_d = 2^{(d-1)/2} Gamma((d+1)/2), so
+// P(y) = ln(10) u^{d+1} e^{-u^2/2} / c_d, u = 10^y.
+double P_log10_relative_speed(double y, int d);
 // Fraction of collisions with |v12.n| < x v_E under Enskog at T_E: 1 - e^{-x^2/2}.
 double fraction_normal_speed_below(double x);
 

@@ -17,7 +17,9 @@
 // B_n_0 is the plain mean; B_n_0_cut0p1 ... B_n_0_cut0p003 replace 1/|v12.n| below x_c v_E by
 // 2/(x_c v_E) (obs::InverseSpeedScan), frac_gn_below_0p1 ... the fractions below each x_c, and
 // the histogram P_log10_gn of log10(x) gives the density near 0 from which the verdicts
-// (diagnose_heavy_tails) tell converged from divergent.
+// (diagnose_heavy_tails) tell converged from divergent. The n = 0, m >= 1 moments average
+// |cos|^{m-1} / v12 and need the density of v12 near 0 in the same way: P_log10_g (under
+// molecular chaos it vanishes as v12^d, but clusters of nearly equal velocities fill it).
 #include <array>
 #include <cmath>
 #include <memory>
@@ -36,11 +38,11 @@ class MomentsObserver : public SeriesObserver<D, MomentsObserver<D>> {
   static constexpr int kOrders = 5;  // n, m = 0 .. 4
   // P_log10_gn: log10(|v12.n| / v_E) on [-7, 1), 20 bins per decade.
   static constexpr double kLogLo = -7.0, kLogHi = 1.0;
-  static constexpr int kLogBins = 160;
+  static constexpr int kLogBins = 160;  // (P_log10_g: the same bins, of log10(v12 / v_E))
 
   explicit MomentsObserver(const ObserverContext& ctx)
       : ctx_(ctx), tracker_(ctx.model.N), vE_(obs::reference_thermal_speed()), scan_(vE_),
-        log_gn_(kLogLo, kLogHi, kLogBins) {
+        log_gn_(kLogLo, kLogHi, kLogBins), log_g_(kLogLo, kLogHi, kLogBins) {
     for (int n = 0; n < kOrders; ++n)
       for (int m = 0; m < kOrders; ++m) {
         const std::string nm = std::to_string(n) + "_" + std::to_string(m);
@@ -61,6 +63,8 @@ class MomentsObserver : public SeriesObserver<D, MomentsObserver<D>> {
       frac_name_[j] = std::string("frac_gn_below_") + obs::kCutoffLabels[static_cast<std::size_t>(j)];
     this->results_.notes["P_log10_gn"] =
         "counts of log10(|v12.n| / v_E) per collision, 20 bins per decade on [-7, 1); |v12.n| = 0 in the underflow";
+    this->results_.notes["P_log10_g"] =
+        "counts of log10(v12 / v_E) per collision, 20 bins per decade on [-7, 1); v12 = 0 in the underflow";
   }
   std::string name() const override { return "moments"; }
   std::unique_ptr<Observer<D>> clone_empty() const override { return std::make_unique<MomentsObserver<D>>(ctx_); }
@@ -82,6 +86,7 @@ class MomentsObserver : public SeriesObserver<D, MomentsObserver<D>> {
       for (int m = 1; m < kOrders; ++m) sums_[n][m] += gp[n] * cp[m];
     scan_.add(gn, {1.0, g, g2, g2 * g, g2 * g2});  // v12^n / |v12.n|: the m = 0 moments
     log_gn_.add(std::log10(gn / vE_));
+    log_g_.add(std::log10(g / vE_));
     ++collisions_;
     tracker_.collision(c);
   }
@@ -108,26 +113,33 @@ class MomentsObserver : public SeriesObserver<D, MomentsObserver<D>> {
   void report(Report& out) const override {
     Report r = this->results_;
     r.histograms["P_log10_gn"] = log_gn_;
+    r.histograms["P_log10_g"] = log_g_;
     out.merge(r);
   }
   void merge(const Observer<D>& other) override {
     Base::merge(other);
-    log_gn_.merge(static_cast<const MomentsObserver<D>&>(other).log_gn_);  // kind checked by the base
+    const auto& o = static_cast<const MomentsObserver<D>&>(other);  // kind checked by the base
+    log_gn_.merge(o.log_gn_);
+    log_g_.merge(o.log_g_);
   }
-  // The histogram accumulates over batches, so a checkpoint carries it.
+  // The histograms accumulate over batches, so a checkpoint carries them.
   void save_state(ByteWriter& out) const override {
     Base::save_state(out);
-    out.put_vector(log_gn_.counts);
-    out.put(log_gn_.underflow);
-    out.put(log_gn_.overflow);
+    for (const Histogram* h : {&log_gn_, &log_g_}) {
+      out.put_vector(h->counts);
+      out.put(h->underflow);
+      out.put(h->overflow);
+    }
   }
   void load_state(ByteReader& in) override {
     Base::load_state(in);
-    auto counts = in.get_vector<std::uint64_t>();
-    if (counts.size() != log_gn_.counts.size()) throw std::runtime_error("moments: checkpoint histogram size");
-    log_gn_.counts = std::move(counts);
-    log_gn_.underflow = in.get<std::uint64_t>();
-    log_gn_.overflow = in.get<std::uint64_t>();
+    for (Histogram* h : {&log_gn_, &log_g_}) {
+      auto counts = in.get_vector<std::uint64_t>();
+      if (counts.size() != h->counts.size()) throw std::runtime_error("moments: checkpoint histogram size");
+      h->counts = std::move(counts);
+      h->underflow = in.get<std::uint64_t>();
+      h->overflow = in.get<std::uint64_t>();
+    }
   }
 
  private:
@@ -139,6 +151,7 @@ class MomentsObserver : public SeriesObserver<D, MomentsObserver<D>> {
   double vE_;
   Scan scan_;                // sum v12^n / |v12.n| and its regularised variants (m = 0)
   Histogram log_gn_;         // P_log10_gn, over all batches
+  Histogram log_g_;          // P_log10_g, over all batches
   std::array<std::array<std::string, kOrders>, kOrders> B_name_, b_name_;
   std::array<std::array<std::string, obs::kCutoffs>, kOrders> cut_name_;
   std::array<std::string, obs::kCutoffs> frac_name_;
