@@ -276,3 +276,11 @@ TEST_P(BridgePhysics, SameStatisticsAsExplicit) {
 INSTANTIATE_TEST_SUITE_P(Grid, BridgePhysics,
                          ::testing::Combine(::testing::Values(0.0, 0.5, 0.9), ::testing::Values(0.05, 0.2),
                                             ::testing::Values(100.0, 1000.0)));
+
+// Spheres: alpha in {0, 0.5, 0.9} at phi = 0.2, K = 1000, N = 1000, the same two-stage comparison.
+class BridgePhysics3D : public ::testing::TestWithParam<double> {};
+TEST_P(BridgePhysics3D, SameStatisticsAsExplicit) {
+  engine_comparison::expect_same_statistics(EngineKind::Explicit, EngineKind::Bridge, "bridge",
+                                            model(3, 1000, 0.2, GetParam(), 1000.0), bridge_plan(25.0), 3.0);
+}
+INSTANTIATE_TEST_SUITE_P(Grid, BridgePhysics3D, ::testing::Values(0.0, 0.5, 0.9));
