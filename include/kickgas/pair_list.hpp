@@ -71,7 +71,8 @@ class PairList {
         for (int j = i + 1; j < n; ++j) close(i, j);
       return;
     }
-    // Counting sort of the particles by cell, then each pair of adjacent cells once.
+    // Counting sort of the particles by cell (their positions copied in that order), then each
+    // pair of adjacent cells once.
     int cells = 1;
     for (int k = 0; k < D; ++k) cells *= per_side;
     const double inv_side = per_side / box;
@@ -86,39 +87,68 @@ class PairList {
     }
     for (int c = 0; c < cells; ++c) start_[c + 1] += start_[c];
     order_.resize(n);
+    sorted_.resize(n);
     fill_.assign(start_.begin(), start_.end() - 1);
-    for (int i = 0; i < n; ++i) order_[fill_[cell_[i]]++] = i;
+    for (int i = 0; i < n; ++i) {
+      const int a = fill_[cell_[i]]++;
+      order_[a] = i;
+      sorted_[a] = origins_[i];
+    }
+    // The forward half of the stencil (offsets whose last non-zero component is +1), found per
+    // occupied cell with the shift to the partner's image where it wraps. In a cell at least
+    // 1 + skin wide and at least 3 cells a side, a pair closer than 1 + skin in that image is
+    // closer in no other, and the sum d + shift is the one minimum_image gives, to the bit.
+    static constexpr int kForward = (kPow3 - 1) / 2;
+    std::array<int, kForward> other{};
+    std::array<Vec<D>, kForward> shift{};
     std::array<int, D> home{};
     for (int c = 0; c < cells; ++c) {
-      for (int k = 0, rest = c; k < D; ++k, rest /= per_side) home[k] = rest % per_side;
-      for (int a = start_[c]; a < start_[c + 1]; ++a) {
-        for (int b = a + 1; b < start_[c + 1]; ++b) close(order_[a], order_[b]);
-        // The forward half of the stencil: offsets whose last non-zero component is +1.
-        std::array<int, D> off;
-        off.fill(-1);
-        while (true) {
-          int last = 0;
-          for (int k = D - 1; k >= 0; --k)
-            if (off[k] != 0) { last = off[k]; break; }
-          if (last > 0) {
-            int other = 0;
-            for (int k = D - 1; k >= 0; --k) other = other * per_side + (home[k] + off[k] + per_side) % per_side;
-            for (int b = start_[other]; b < start_[other + 1]; ++b) close(order_[a], order_[b]);
-          }
-          int k = 0;
-          while (k < D && off[k] == 1) off[k++] = -1;
-          if (k == D) break;
-          ++off[k];
+      if (c > 0)
+        for (int k = 0; k < D && ++home[k] == per_side; ++k) home[k] = 0;
+      if (start_[c] == start_[c + 1]) continue;
+      for (int s = 0; s < kForward; ++s) {
+        int index = 0;
+        for (int k = D - 1; k >= 0; --k) {
+          int h = home[k] + kStencil[s][k];
+          shift[s][k] = 0.0;
+          if (h < 0) h += per_side, shift[s][k] = box;
+          else if (h == per_side) h = 0, shift[s][k] = -box;
+          index = index * per_side + h;
         }
+        other[s] = index;
+      }
+      for (int a = start_[c]; a < start_[c + 1]; ++a) {
+        const Vec<D> xa = sorted_[a];
+        for (int b = a + 1; b < start_[c + 1]; ++b)
+          if ((xa - sorted_[b]).squaredNorm() < reach2) pairs_.push_back({order_[a], order_[b]});
+        for (int s = 0; s < kForward; ++s)
+          for (int b = start_[other[s]]; b < start_[other[s] + 1]; ++b)
+            if (((xa - sorted_[b]) + shift[s]).squaredNorm() < reach2) pairs_.push_back({order_[a], order_[b]});
       }
     }
   }
 
+  static constexpr int kPow3 = D == 2 ? 9 : 27;
+  // The forward offsets in the order of an odometer over {-1, 0, 1}^D, first component fastest.
+  static constexpr std::array<std::array<int, D>, (kPow3 - 1) / 2> kStencil = [] {
+    std::array<std::array<int, D>, (kPow3 - 1) / 2> out{};
+    int m = 0;
+    for (int code = 0; code < kPow3; ++code) {
+      std::array<int, D> off{};
+      for (int k = 0, rest = code; k < D; ++k, rest /= 3) off[k] = rest % 3 - 1;
+      int last = 0;
+      for (int k = D - 1; k >= 0; --k)
+        if (off[k] != 0) { last = off[k]; break; }
+      if (last > 0) out[m++] = off;
+    }
+    return out;
+  }();
 
  public:
   std::size_t memory_bytes() const {
     return origins_.capacity() * sizeof(Vec<D>) + pairs_.capacity() * sizeof(std::array<int, 2>) +
-           (cell_.capacity() + start_.capacity() + order_.capacity() + fill_.capacity()) * sizeof(int);
+           (cell_.capacity() + start_.capacity() + order_.capacity() + fill_.capacity()) * sizeof(int) +
+           sorted_.capacity() * sizeof(Vec<D>);
   }
 
  private:
@@ -126,6 +156,7 @@ class PairList {
   std::vector<Vec<D>> origins_;
   std::vector<std::array<int, 2>> pairs_;
   std::vector<int> cell_, start_, order_, fill_;  // scratch of build()
+  std::vector<Vec<D>> sorted_;
   std::uint64_t builds_ = 0;
 };
 
