@@ -102,6 +102,7 @@ class PairList {
     std::array<int, kForward> other{};
     std::array<Vec<D>, kForward> shift{};
     std::array<int, D> home{};
+    std::size_t found = 0;
     for (int c = 0; c < cells; ++c) {
       if (c > 0)
         for (int k = 0; k < D && ++home[k] == per_side; ++k) home[k] = 0;
@@ -117,15 +118,29 @@ class PairList {
         }
         other[s] = index;
       }
+      // Every candidate is written and kept if close (no branch on the test, which a third of
+      // the candidates pass): room for all of them first.
+      const int here = start_[c + 1] - start_[c];
+      int candidates = here;
+      for (int s = 0; s < kForward; ++s) candidates += start_[other[s] + 1] - start_[other[s]];
+      const std::size_t needed = found + static_cast<std::size_t>(here) * candidates;
+      if (needed > pairs_.size()) pairs_.resize(std::max(needed, 2 * pairs_.size()));
+      std::array<int, 2>* out = pairs_.data();
       for (int a = start_[c]; a < start_[c + 1]; ++a) {
         const Vec<D> xa = sorted_[a];
-        for (int b = a + 1; b < start_[c + 1]; ++b)
-          if ((xa - sorted_[b]).squaredNorm() < reach2) pairs_.push_back({order_[a], order_[b]});
+        const int ia = order_[a];
+        for (int b = a + 1; b < start_[c + 1]; ++b) {
+          out[found] = {ia, order_[b]};
+          found += (xa - sorted_[b]).squaredNorm() < reach2;
+        }
         for (int s = 0; s < kForward; ++s)
-          for (int b = start_[other[s]]; b < start_[other[s] + 1]; ++b)
-            if (((xa - sorted_[b]) + shift[s]).squaredNorm() < reach2) pairs_.push_back({order_[a], order_[b]});
+          for (int b = start_[other[s]]; b < start_[other[s] + 1]; ++b) {
+            out[found] = {ia, order_[b]};
+            found += ((xa - sorted_[b]) + shift[s]).squaredNorm() < reach2;
+          }
       }
     }
+    pairs_.resize(found);
   }
 
   static constexpr int kPow3 = D == 2 ? 9 : 27;
