@@ -85,6 +85,12 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     if (!(base_skin_ > 0.05))
       throw std::invalid_argument("box side L = " + std::to_string(box_) +
                                   " sigma is too small for the bridge engine (need L > 4.2 sigma): raise N or lower phi");
+    // A window's longest excursion is held below half of max(skin, 1 sigma) at volume fractions
+    // of 0.2 and above, and below that in proportion to 0.2 / phi: the list's partners per
+    // particle fall with the density, so longer windows (fewer per collision, each costing
+    // O(N)) pay (docs/performance.md, "Bridge engine").
+    const double volume_fraction = n_ * (D == 2 ? M_PI / 4.0 : M_PI / 6.0) / std::pow(box_, D);
+    excursion_limit_ = 0.5 * std::max(base_skin_, 1.0) * std::max(1.0, 0.2 / volume_fraction);
     dt_ = cfg_.kick_interval;
     sigma_ = std::sqrt(cfg_.noise_strength_sq * cfg_.kick_interval);
     levels_table_ = bridge_levels(kMaxLevel, sigma_, dt_, D, 0.5 * cfg_.bridge_epsilon / kMaxWindowKicks);
@@ -321,9 +327,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     set_window(kicks, aligned);
     // Excursions too long for the list (or for the box): the window's first half now, the
     // second kept. The path is the same; only the windows are shorter.
-    const double own_limit = 0.5 * std::max(base_skin_, 1.0);
     bool split = false;
-    while (kicks_in_window_ > 1 && (longest_excursion_ > own_limit || 2.0 * longest_excursion_ > max_skin_)) {
+    while (kicks_in_window_ > 1 && (longest_excursion_ > excursion_limit_ || 2.0 * longest_excursion_ > max_skin_)) {
       split_window();
       split = true;
     }
@@ -333,7 +338,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     // The next fresh window's length, from what this one's excursions were.
     if (aligned) {
       if (split) window_kicks_ = kicks_in_window_;
-      else if (kicks_in_window_ == window_kicks_ && window_kicks_ < kMaxWindowKicks && longest_excursion_ < 0.2 * own_limit)
+      else if (kicks_in_window_ == window_kicks_ && window_kicks_ < kMaxWindowKicks && longest_excursion_ < 0.2 * excursion_limit_)
         window_kicks_ *= 2;
     }
     fit_pair_list();
@@ -712,7 +717,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   CollisionPolicy<D>* policy_;
   int n_;
   double dt_ = 0.0, sigma_ = 0.0, kick_energy_ = 0.0;
-  double base_skin_ = 0.5, max_skin_ = 0.0;
+  double base_skin_ = 0.5, max_skin_ = 0.0, excursion_limit_ = 0.5;
   std::vector<BridgeLevel> levels_table_;
   std::vector<Vec<D>> x_, v_;  // between windows
   StreamKey key_;
