@@ -133,7 +133,7 @@ void check_bound_failures(int level) {
     }
     double dev = 0.0;
     for (int m = 0; m <= n; ++m) dev = std::max(dev, (s[m] - s[0] - (m / double(n)) * (s[n] - s[0])).norm());
-    const double bound = bridge_bound(levels[level], dt, w[0], s[0], w[n], s[n]);
+    const double bound = bridge_bound(levels[level], w[0], s[0], w[n], s[n]);
     failures += dev > bound;
     worst_ratio = std::max(worst_ratio, dev / bound);
   }

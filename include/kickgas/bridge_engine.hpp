@@ -478,7 +478,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
 
   // The bound on an undrawn block's distance from its chord, from its ends (bridge_law.hpp).
   double block_bound(int l, const Vec<D>& wa, const Vec<D>& sa, const Vec<D>& wb, const Vec<D>& sb) const {
-    return bridge_bound(levels_table_[l], dt_, wa, sa, wb, sb);
+    return bridge_bound(levels_table_[l], wa, sa, wb, sb);
   }
 
   // ---- Pair tests --------------------------------------------------------------------------

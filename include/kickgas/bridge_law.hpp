@@ -23,6 +23,9 @@
 #include <cmath>
 #include <stdexcept>
 #include <vector>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 namespace kickgas {
 
@@ -35,6 +38,9 @@ struct BridgeLevel {
   double mean_one = 0.0;              // max_m |g_m . 1| = n^2 / 8
   double mean_trend = 0.0;            // max_m |g_m . w~|
   double spread = 0.0;                // r: the fluctuation radius at the level's failure probability
+  // The bound's factors, with dt in them: 1 / dt, dt max|g.1| / n (of |A|) and
+  // dt max|g.w~| / S_ww (of |B - wbar A|).
+  double inv_dt = 0.0, bound_one = 0.0, bound_trend = 0.0;
 };
 
 namespace bridge_detail {
@@ -68,6 +74,16 @@ inline double chi_square_quantile(int dim, double p) {
     (tail(mid) > p ? lo : hi) = mid;
   }
   return hi;
+}
+
+// Both square roots in one instruction where there is one (the same correctly rounded values).
+inline std::array<double, 2> square_roots(double x, double y) {
+#ifdef __SSE2__
+  const __m128d r = _mm_sqrt_pd(_mm_set_pd(y, x));
+  return {_mm_cvtsd_f64(r), _mm_cvtsd_f64(_mm_unpackhi_pd(r, r))};
+#else
+  return {std::sqrt(x), std::sqrt(y)};
+#endif
 }
 
 }  // namespace bridge_detail
@@ -121,6 +137,9 @@ inline std::vector<BridgeLevel> bridge_levels(int max_level, double sigma, doubl
     }
     const double q = b.n > 2 ? chi_square_quantile(dim, block_failure / (b.n - 1.0)) : 0.0;
     b.spread = b.n > 2 ? dt * sigma * std::sqrt(std::max(worst_var, 0.0) * q) : 0.0;
+    b.inv_dt = 1.0 / dt;
+    b.bound_one = dt * b.mean_one / n;
+    b.bound_trend = dt * b.mean_trend / b.sww;
   }
   return levels;
 }
@@ -139,15 +158,15 @@ inline std::array<double, 2> bridge_midpoint(const BridgeLevel& level, double dt
 }
 
 // The bound on an undrawn block's distance from its chord, from its ends (vectors of D
-// components; the header's formula).
+// components; the header's formula, with the dt of the level's table).
 template <class V>
-double bridge_bound(const BridgeLevel& level, double dt, const V& wa, const V& sa, const V& wb, const V& sb) {
+double bridge_bound(const BridgeLevel& level, const V& wa, const V& sa, const V& wb, const V& sb) {
   if (level.n == 1) return 0.0;
-  const double n = level.n;
   const V A = wb - wa;
-  const V B = (sb - sa) / dt - n * wa;
-  const V mu = (B - level.wbar * A) / level.sww;
-  return dt * ((A / n).norm() * level.mean_one + mu.norm() * level.mean_trend) + level.spread;
+  const V B = (sb - sa) * level.inv_dt - static_cast<double>(level.n) * wa;
+  const V trend = B - level.wbar * A;
+  const auto [a, t] = bridge_detail::square_roots(A.squaredNorm(), trend.squaredNorm());
+  return a * level.bound_one + t * level.bound_trend + level.spread;
 }
 
 }  // namespace kickgas
