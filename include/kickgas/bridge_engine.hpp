@@ -492,13 +492,15 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
 
   void fit_pair_list() {
     if (pair_list_.built()) {
-      double reach = 0.0;
-      for (int i = 0; i < n_; ++i) {
+      const double half_skin = 0.5 * pair_list_.skin();
+      int i = 0;
+      for (; i < n_; ++i) {  // up to the first particle that may leave its reach
         const Vec<D> from = minimum_image<D>(x_[i] - pair_list_.origins()[i], box_, inv_box_);
         const Vec<D> displacement = u_[i] * end_time_ + s_end_[i];
-        reach = std::max(reach, std::max(from.norm(), (from + displacement).norm()) + body_[i].root_dev);
+        const auto [now, later] = bridge_detail::square_roots(from.squaredNorm(), (from + displacement).squaredNorm());
+        if (std::max(now, later) + body_[i].root_dev > half_skin) break;
       }
-      if (reach <= 0.5 * pair_list_.skin()) return;
+      if (i == n_) return;
     }
     pair_list_.set_skin(std::min(std::max(base_skin_, 6.0 * longest_excursion_), max_skin_));
     pair_list_.build(x_, box_);
