@@ -467,12 +467,12 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     return stored;
   }
 
-  // The bound of particle i's block of level l that starts at vertex va (drawn midpoint or not).
-  double node_bound(int i, int l, int va) {
+  // The bound of particle i's block of level l that starts at vertex va (drawn midpoint or not),
+  // given the block's ends lo and hi.
+  double node_bound(int i, int l, int va, const VertexValue& lo, const VertexValue& hi) {
     if (l == 0) return 0.0;
     const int vm = va + (1 << (l - 1));
     if (const Vertex* x = store_.find(vertex_key(i, vm))) return x->dev;
-    const VertexValue lo = value(i, va), hi = value(i, va + (1 << l));
     return block_bound(l, lo.w, lo.s, hi.w, hi.s);
   }
 
@@ -508,8 +508,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   }
 
 
-  Vec<D> relative_at_vertex(const Pair& p, int k) {
-    return p.da + p.du * vt_[k] + (value(p.i, k).s - value(p.j, k).s);
+  Vec<D> relative_at_vertex(const Pair& p, int k, const VertexValue& xi, const VertexValue& xj) const {
+    return p.da + p.du * vt_[k] + (xi.s - xj.s);
   }
   // The earliest contact in block b of level l (whose chord test has passed), or kNever.
   double search(const Pair& p, int l, int b) {
@@ -523,19 +523,25 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       const double t = approaching_contact<D>(dr, dv, horizon);
       return t < horizon ? start + t : kNever;
     }
-    // The two halves share their middle vertex: its relative position is looked up once.
+    // The two halves share their middle vertex: it is looked up once, and each half's ends
+    // serve both its chord and its bounds.
+    VertexValue middle_i, middle_j;
     Vec<D> middle;
     bool have_middle = false;
     for (int c = 2 * b; c <= 2 * b + 1; ++c) {
       const int span = 1 << (l - 1), va = c * span, vb = va + span;
       if (vt_[vb] <= p.lo) continue;
-      const Vec<D> ra = have_middle ? middle : relative_at_vertex(p, va);
-      const Vec<D> rb = relative_at_vertex(p, vb);
+      const VertexValue ia = have_middle ? middle_i : value(p.i, va), ja = have_middle ? middle_j : value(p.j, va);
+      const VertexValue ib = value(p.i, vb), jb = value(p.j, vb);
+      const Vec<D> ra = have_middle ? middle : relative_at_vertex(p, va, ia, ja);
+      const Vec<D> rb = relative_at_vertex(p, vb, ib, jb);
       middle = rb;
+      middle_i = ib;
+      middle_j = jb;
       have_middle = true;
       const Vec<D> w = (rb - ra) / (vt_[vb] - vt_[va]);
       const double start = std::max(vt_[va], p.lo);
-      const double reach = 1.0 + kMargin + node_bound(p.i, l - 1, va) + node_bound(p.j, l - 1, va);
+      const double reach = 1.0 + kMargin + node_bound(p.i, l - 1, va, ia, ib) + node_bound(p.j, l - 1, va, ja, jb);
       if (!chord_test(ra + w * (start - vt_[va]), w, vt_[vb] - start, reach, l - 1)) continue;
       const double t = search(p, l - 1, c);
       if (t < kNever) return t;
