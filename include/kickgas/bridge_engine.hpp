@@ -85,6 +85,12 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     if (!(base_skin_ > 0.05))
       throw std::invalid_argument("box side L = " + std::to_string(box_) +
                                   " sigma is too small for the bridge engine (need L > 4.2 sigma): raise N or lower phi");
+    // A window's longest excursion is held below half of max(skin, 1 sigma) at volume fractions
+    // of 0.2 and above, and below that in proportion to 0.2 / phi: the list's partners per
+    // particle fall with the density, so longer windows (fewer per collision, each costing
+    // O(N)) pay (docs/performance.md, "Bridge engine").
+    const double volume_fraction = n_ * (D == 2 ? M_PI / 4.0 : M_PI / 6.0) / std::pow(box_, D);
+    excursion_limit_ = 0.5 * std::max(base_skin_, 1.0) * std::max(1.0, 0.2 / volume_fraction);
     dt_ = cfg_.kick_interval;
     sigma_ = std::sqrt(cfg_.noise_strength_sq * cfg_.kick_interval);
     levels_table_ = bridge_levels(kMaxLevel, sigma_, dt_, D, 0.5 * cfg_.bridge_epsilon / kMaxWindowKicks);
@@ -321,9 +327,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     set_window(kicks, aligned);
     // Excursions too long for the list (or for the box): the window's first half now, the
     // second kept. The path is the same; only the windows are shorter.
-    const double own_limit = 0.5 * std::max(base_skin_, 1.0);
     bool split = false;
-    while (kicks_in_window_ > 1 && (longest_excursion_ > own_limit || 2.0 * longest_excursion_ > max_skin_)) {
+    while (kicks_in_window_ > 1 && (longest_excursion_ > excursion_limit_ || 2.0 * longest_excursion_ > max_skin_)) {
       split_window();
       split = true;
     }
@@ -333,7 +338,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     // The next fresh window's length, from what this one's excursions were.
     if (aligned) {
       if (split) window_kicks_ = kicks_in_window_;
-      else if (kicks_in_window_ == window_kicks_ && window_kicks_ < kMaxWindowKicks && longest_excursion_ < 0.2 * own_limit)
+      else if (kicks_in_window_ == window_kicks_ && window_kicks_ < kMaxWindowKicks && longest_excursion_ < 0.2 * excursion_limit_)
         window_kicks_ *= 2;
     }
     fit_pair_list();
@@ -462,18 +467,18 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     return stored;
   }
 
-  // The bound of particle i's block of level l that starts at vertex va (drawn midpoint or not).
-  double node_bound(int i, int l, int va) {
+  // The bound of particle i's block of level l that starts at vertex va (drawn midpoint or not),
+  // given the block's ends lo and hi.
+  double node_bound(int i, int l, int va, const VertexValue& lo, const VertexValue& hi) {
     if (l == 0) return 0.0;
     const int vm = va + (1 << (l - 1));
     if (const Vertex* x = store_.find(vertex_key(i, vm))) return x->dev;
-    const VertexValue lo = value(i, va), hi = value(i, va + (1 << l));
     return block_bound(l, lo.w, lo.s, hi.w, hi.s);
   }
 
   // The bound on an undrawn block's distance from its chord, from its ends (bridge_law.hpp).
   double block_bound(int l, const Vec<D>& wa, const Vec<D>& sa, const Vec<D>& wb, const Vec<D>& sb) const {
-    return bridge_bound(levels_table_[l], dt_, wa, sa, wb, sb);
+    return bridge_bound(levels_table_[l], wa, sa, wb, sb);
   }
 
   // ---- Pair tests --------------------------------------------------------------------------
@@ -487,13 +492,15 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
 
   void fit_pair_list() {
     if (pair_list_.built()) {
-      double reach = 0.0;
-      for (int i = 0; i < n_; ++i) {
+      const double half_skin = 0.5 * pair_list_.skin();
+      int i = 0;
+      for (; i < n_; ++i) {  // up to the first particle that may leave its reach
         const Vec<D> from = minimum_image<D>(x_[i] - pair_list_.origins()[i], box_, inv_box_);
         const Vec<D> displacement = u_[i] * end_time_ + s_end_[i];
-        reach = std::max(reach, std::max(from.norm(), (from + displacement).norm()) + body_[i].root_dev);
+        const auto [now, later] = bridge_detail::square_roots(from.squaredNorm(), (from + displacement).squaredNorm());
+        if (std::max(now, later) + body_[i].root_dev > half_skin) break;
       }
-      if (reach <= 0.5 * pair_list_.skin()) return;
+      if (i == n_) return;
     }
     pair_list_.set_skin(std::min(std::max(base_skin_, 6.0 * longest_excursion_), max_skin_));
     pair_list_.build(x_, box_);
@@ -501,8 +508,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   }
 
 
-  Vec<D> relative_at_vertex(const Pair& p, int k) {
-    return p.da + p.du * vt_[k] + (value(p.i, k).s - value(p.j, k).s);
+  Vec<D> relative_at_vertex(const Pair& p, int k, const VertexValue& xi, const VertexValue& xj) const {
+    return p.da + p.du * vt_[k] + (xi.s - xj.s);
   }
   // The earliest contact in block b of level l (whose chord test has passed), or kNever.
   double search(const Pair& p, int l, int b) {
@@ -516,19 +523,25 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       const double t = approaching_contact<D>(dr, dv, horizon);
       return t < horizon ? start + t : kNever;
     }
-    // The two halves share their middle vertex: its relative position is looked up once.
+    // The two halves share their middle vertex: it is looked up once, and each half's ends
+    // serve both its chord and its bounds.
+    VertexValue middle_i, middle_j;
     Vec<D> middle;
     bool have_middle = false;
     for (int c = 2 * b; c <= 2 * b + 1; ++c) {
       const int span = 1 << (l - 1), va = c * span, vb = va + span;
       if (vt_[vb] <= p.lo) continue;
-      const Vec<D> ra = have_middle ? middle : relative_at_vertex(p, va);
-      const Vec<D> rb = relative_at_vertex(p, vb);
+      const VertexValue ia = have_middle ? middle_i : value(p.i, va), ja = have_middle ? middle_j : value(p.j, va);
+      const VertexValue ib = value(p.i, vb), jb = value(p.j, vb);
+      const Vec<D> ra = have_middle ? middle : relative_at_vertex(p, va, ia, ja);
+      const Vec<D> rb = relative_at_vertex(p, vb, ib, jb);
       middle = rb;
+      middle_i = ib;
+      middle_j = jb;
       have_middle = true;
       const Vec<D> w = (rb - ra) / (vt_[vb] - vt_[va]);
       const double start = std::max(vt_[va], p.lo);
-      const double reach = 1.0 + kMargin + node_bound(p.i, l - 1, va) + node_bound(p.j, l - 1, va);
+      const double reach = 1.0 + kMargin + node_bound(p.i, l - 1, va, ia, ib) + node_bound(p.j, l - 1, va, ja, jb);
       if (!chord_test(ra + w * (start - vt_[va]), w, vt_[vb] - start, reach, l - 1)) continue;
       const double t = search(p, l - 1, c);
       if (t < kNever) return t;
@@ -712,7 +725,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   CollisionPolicy<D>* policy_;
   int n_;
   double dt_ = 0.0, sigma_ = 0.0, kick_energy_ = 0.0;
-  double base_skin_ = 0.5, max_skin_ = 0.0;
+  double base_skin_ = 0.5, max_skin_ = 0.0, excursion_limit_ = 0.5;
   std::vector<BridgeLevel> levels_table_;
   std::vector<Vec<D>> x_, v_;  // between windows
   StreamKey key_;
