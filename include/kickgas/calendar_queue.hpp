@@ -18,6 +18,7 @@
 #include <bit>
 #include <cassert>
 #include <cstdint>
+#include <cstdlib>
 #include <limits>
 #include <vector>
 
@@ -25,7 +26,7 @@
 
 namespace kickgas {
 
-class CalendarQueue {
+class FlatCalendarQueue {
  public:
   void reset(int n) {
     n_ = n;
@@ -173,7 +174,8 @@ class CalendarQueue {
   // The smallest (key, index) of today's entries; days without entries are skipped, and after
   // a full turn of empty buckets the next day is found directly.
   void find_min() {
-    stale_min_ = false;
+    // (An empty queue keeps its minimum stale: the next insertion, on any day, sets it.)
+    stale_min_ = size_ == 0;
     if (size_ == 0) return;
     for (std::uint32_t turned = 0;; ++today_, ++turned) {
       if (turned > mask_) {  // a whole turn without an entry for the day: jump to the next one
@@ -213,6 +215,366 @@ class CalendarQueue {
   int min_ = -1;
   bool stale_min_ = true;
   const int* rank_ = nullptr;       // the tie order (see rebuild)
+};
+
+
+class LadderQueue {
+ public:
+  void reset(int n) {
+    n_ = n;
+    stamp_.assign(static_cast<std::size_t>(n), 0);
+    clear(0, 1.0, 1, 1);
+    stale_min_ = true;
+  }
+
+  template <class Key>
+  void rebuild(int n, Key&& key, double limit, const int* rank = nullptr) {
+    rank_ = rank;
+    clear(0, 1.0, 1, 1);
+    // Every particle's entry goes, branch-free, to the far run (its slot is reused when the key
+    // is outside the window); the levels are sized from the count and mean and the run spread.
+    double sum = 0.0;
+    int queued = 0;
+    for (int i = 0; i < n; ++i) {
+      const double k = key(i);
+      const bool in_window = k < limit;
+      const std::uint32_t s = ((stamp_[i] + 1) & kCounter) | (in_window ? kQueued : 0u);
+      stamp_[i] = s;
+      if (far_.fill == kChunk) extend(far_);
+      chunk_[static_cast<std::size_t>(far_.tail) * kChunk + far_.fill] = Entry{k, i, s};
+      far_.fill += static_cast<int>(in_window);
+      queued += static_cast<int>(in_window);
+      sum += in_window ? k : 0.0;
+    }
+    for (int i = n; i < n_; ++i) stamp_[i] = (stamp_[i] + 1) & kCounter;
+    size_ = queued;
+    settle(queued, sum, limit);
+  }
+
+  template <class Key>
+  void rebuild_listed(const int* list, int count, Key&& key, double limit, const int* rank = nullptr) {
+    assert(size_ == 0);
+    rank_ = rank;
+    clear(0, 1.0, 1, 1);
+    double sum = 0.0;
+    int queued = 0;
+    for (int a = 0; a < count; ++a) {
+      const int i = list[a];
+      if (stamp_[i] & kQueued) continue;  // listed before
+      const double k = key(i);
+      const bool in_window = k < limit;
+      const std::uint32_t s = ((stamp_[i] + 1) & kCounter) | (in_window ? kQueued : 0u);
+      stamp_[i] = s;
+      if (far_.fill == kChunk) extend(far_);
+      chunk_[static_cast<std::size_t>(far_.tail) * kChunk + far_.fill] = Entry{k, i, s};
+      far_.fill += static_cast<int>(in_window);
+      queued += static_cast<int>(in_window);
+      sum += in_window ? k : 0.0;
+    }
+    size_ = queued;
+    settle(queued, sum, limit);
+  }
+
+  void update(int i, double key, double limit) {
+    std::uint32_t s = stamp_[i];
+    size_ -= static_cast<int>(s >> 31);
+    s = (s + 1) & kCounter;
+    stale_min_ = stale_min_ | (i == min_);
+    if (key < limit) {
+      s |= kQueued;
+      ++size_;
+      place(Entry{key, i, s});
+    }
+    stamp_[i] = s;
+  }
+
+  bool empty() const { return size_ == 0; }
+  int top() {
+    if (stale_min_) find_min();
+    return min_;
+  }
+  double top_key() {
+    if (stale_min_) find_min();
+    return size_ == 0 ? kNone : min_key_;
+  }
+
+  std::size_t memory_bytes() const {
+    return stamp_.capacity() * sizeof(std::uint32_t) + chunk_.capacity() * sizeof(Entry) +
+           chunk_next_.capacity() * sizeof(int) + node_.capacity() * sizeof(Node) +
+           fine_head_.capacity() * sizeof(int) + coarse_.capacity() * sizeof(Run);
+  }
+  std::size_t chunks_in_use() const { return static_cast<std::size_t>(chunks_used_); }
+
+ private:
+  static constexpr std::uint32_t kQueued = 0x80000000u;
+  static constexpr std::uint32_t kCounter = 0x7fffffffu;
+  static constexpr double kLastDay = 0x1p50;
+  static constexpr double kNone = std::numeric_limits<double>::infinity();
+  static constexpr int kChunk = 32;
+  static constexpr int kMaxFineShift = 10;
+
+  struct Entry {
+    double key;
+    int particle;
+    std::uint32_t stamp;  // the particle's stamp when queued: the entry is live while they agree
+  };
+  struct Node {
+    double key;
+    int particle;
+    std::uint32_t stamp;
+    int next;
+  };
+  struct Run {  // a coarse bucket: a list of chunks, all full but the last
+    int head = -1, tail = -1, fill = kChunk;
+  };
+
+  void clear(int shift, double inv_width, int coarse, int) {
+    shift_ = shift;
+    inv_width_ = inv_width;
+    fine_head_.assign(std::size_t{1} << shift, -1);
+    node_.clear();
+    free_node_ = -1;
+    coarse_.assign(static_cast<std::size_t>(coarse), Run{});
+    far_ = Run{};
+    chunks_used_ = 0;
+    free_chunk_ = -1;
+    cur_cd_ = coarse_base_ = fine_base_ = today_ = 0;
+    size_ = 0;
+    min_ = -1;
+    stale_min_ = true;
+  }
+
+  // After a rebuild's first pass: sizes the levels and spreads the far run over them.
+  void settle(int queued, double sum, double limit) {
+    const double mean = queued > 0 ? sum / queued : 1.0;
+    double inv_width = queued > 0 && mean > 0.0 ? queued / (2.0 * mean) : 1.0;
+    if (!(inv_width < 1e12)) inv_width = 1e12;
+    const int shift = std::min(kMaxFineShift, static_cast<int>(std::bit_width(static_cast<std::uint32_t>(2 * queued + 1))));
+    const double days = limit * inv_width / static_cast<double>(1 << shift);
+    const double cap = std::max(16.0, 8.0 * queued / static_cast<double>(1 << shift));
+    const int coarse = days < cap ? static_cast<int>(days) + 2 : static_cast<int>(cap);
+    shift_ = shift;
+    inv_width_ = inv_width;
+    fine_head_.assign(std::size_t{1} << shift, -1);
+    coarse_.assign(static_cast<std::size_t>(coarse), Run{});
+    const Run run = far_;
+    far_ = Run{};
+    for_each_then_free(run, [&](const Entry& e) { place(e); });
+    stale_min_ = true;
+  }
+
+  std::int64_t fine_day(double key) const {
+    return static_cast<std::int64_t>(std::min(key * inv_width_, kLastDay));
+  }
+  void place(const Entry& e) {
+    std::int64_t fd = fine_day(e.key);
+    const std::int64_t cd = fd >> shift_;
+    if (cd <= cur_cd_) {
+      fd = fd < today_ ? today_ : fd;
+      push_fine(static_cast<int>(fd - fine_base_), e);
+      stale_min_ = stale_min_ | (fd == today_);
+    } else if (cd - coarse_base_ < static_cast<std::int64_t>(coarse_.size())) {
+      append(coarse_[static_cast<std::size_t>(cd - coarse_base_)], e);
+    } else {
+      append(far_, e);
+    }
+  }
+  void push_fine(int b, const Entry& e) {
+    int k = free_node_;
+    if (k >= 0) {
+      free_node_ = node_[static_cast<std::size_t>(k)].next;
+    } else {
+      k = static_cast<int>(node_.size());
+      node_.emplace_back();
+    }
+    node_[static_cast<std::size_t>(k)] = Node{e.key, e.particle, e.stamp, fine_head_[static_cast<std::size_t>(b)]};
+    fine_head_[static_cast<std::size_t>(b)] = k;
+  }
+  void append(Run& r, const Entry& e) {
+    if (r.fill == kChunk) extend(r);
+    chunk_[static_cast<std::size_t>(r.tail) * kChunk + r.fill++] = e;
+  }
+  void extend(Run& r) {
+    int c = free_chunk_;
+    if (c >= 0) {
+      free_chunk_ = chunk_next_[static_cast<std::size_t>(c)];
+    } else {
+      c = chunks_used_++;
+      if (static_cast<std::size_t>(chunks_used_) > chunk_next_.size()) {
+        const std::size_t grown = std::max<std::size_t>(64, 2 * chunk_next_.size());
+        chunk_next_.resize(grown);
+        chunk_.resize(grown * kChunk);
+      }
+    }
+    chunk_next_[static_cast<std::size_t>(c)] = -1;
+    if (r.tail >= 0) chunk_next_[static_cast<std::size_t>(r.tail)] = c;
+    else r.head = c;
+    r.tail = c;
+    r.fill = 0;
+  }
+  // Visits the entries of run r (live or not), freeing each chunk once read; f may append.
+  template <class F>
+  void for_each_then_free(const Run& r, F&& f) {
+    for (int c = r.head; c >= 0;) {
+      const int next = chunk_next_[static_cast<std::size_t>(c)];
+      const int count = c == r.tail ? r.fill : kChunk;
+      // (An entry is read before f can append over it: the chunk is freed after the loop.)
+      for (int a = 0; a < count; ++a) {
+        const Entry e = chunk_[static_cast<std::size_t>(c) * kChunk + a];
+        f(e);
+      }
+      chunk_next_[static_cast<std::size_t>(c)] = free_chunk_;
+      free_chunk_ = c;
+      c = next;
+    }
+  }
+  bool live(int particle, std::uint32_t stamp) const { return stamp_[static_cast<std::size_t>(particle)] == stamp; }
+
+  int rank_of(int i) const { return rank_ ? rank_[i] : i; }
+  [[gnu::noinline]] bool ranks_before(int i, int j) const { return rank_of(i) < rank_of(j); }
+
+  void find_min() {
+    // (An empty queue keeps its minimum stale: the next insertion, on any day, sets it.)
+    stale_min_ = size_ == 0;
+    if (size_ == 0) return;
+    for (;;) {
+      int* link = &fine_head_[static_cast<std::size_t>(today_ - fine_base_)];
+      int best = -1;
+      for (int k = *link; k >= 0;) {
+        Node& nd = node_[static_cast<std::size_t>(k)];
+        const int next = nd.next;
+        if (!live(nd.particle, nd.stamp)) {
+          *link = next;
+          nd.next = free_node_;
+          free_node_ = k;
+        } else {
+          if (best < 0) {
+            best = k;
+          } else {
+            const Node& b = node_[static_cast<std::size_t>(best)];
+            if (nd.key < b.key || (nd.key == b.key && ranks_before(nd.particle, b.particle))) best = k;
+          }
+          link = &nd.next;
+        }
+        k = next;
+      }
+      if (best >= 0) {
+        min_ = node_[static_cast<std::size_t>(best)].particle;
+        min_key_ = node_[static_cast<std::size_t>(best)].key;
+        return;
+      }
+      if (++today_ - fine_base_ == static_cast<std::int64_t>(fine_head_.size())) next_coarse();
+    }
+  }
+
+  // The fine level is empty: spreads the next coarse bucket with a live entry into it.
+  void next_coarse() {
+    for (;;) {
+      ++cur_cd_;
+      if (cur_cd_ - coarse_base_ >= static_cast<std::int64_t>(coarse_.size())) rebase();
+      fine_base_ = cur_cd_ << shift_;
+      today_ = fine_base_;
+      Run& slot = coarse_[static_cast<std::size_t>(cur_cd_ - coarse_base_)];
+      if (slot.head < 0) continue;
+      const Run run = slot;
+      slot = Run{};
+      node_.clear();
+      free_node_ = -1;
+      int spread = 0;
+      for (int c = run.head; c >= 0;) {
+        const int next = chunk_next_[static_cast<std::size_t>(c)];
+        // The stamps of the next chunk's particles are read ahead: those loads do not depend
+        // on each other, so their misses overlap.
+        if (next >= 0)
+          for (int a = 0; a < kChunk; ++a)
+            __builtin_prefetch(&stamp_[static_cast<std::size_t>(chunk_[static_cast<std::size_t>(next) * kChunk + a].particle)]);
+        const int count = c == run.tail ? run.fill : kChunk;
+        for (int a = 0; a < count; ++a) {
+          const Entry& e = chunk_[static_cast<std::size_t>(c) * kChunk + a];
+          if (!live(e.particle, e.stamp)) continue;
+          push_fine(static_cast<int>(fine_day(e.key) - fine_base_), e);
+          ++spread;
+        }
+        chunk_next_[static_cast<std::size_t>(c)] = free_chunk_;
+        free_chunk_ = c;
+        c = next;
+      }
+      if (spread > 0) return;
+    }
+  }
+
+  // The coarse level is used up: it starts again at the earliest live day of the far run.
+  void rebase() {
+    std::int64_t first = std::numeric_limits<std::int64_t>::max();
+    for (int c = far_.head; c >= 0; c = chunk_next_[static_cast<std::size_t>(c)]) {
+      const int count = c == far_.tail ? far_.fill : kChunk;
+      for (int a = 0; a < count; ++a) {
+        const Entry& e = chunk_[static_cast<std::size_t>(c) * kChunk + a];
+        if (live(e.particle, e.stamp)) first = std::min(first, fine_day(e.key) >> shift_);
+      }
+    }
+    assert(first != std::numeric_limits<std::int64_t>::max());
+    coarse_base_ = first;
+    cur_cd_ = first - 1;  // (every coarse day from here on is > cur_cd_ while placing)
+    const Run run = far_;
+    far_ = Run{};
+    for_each_then_free(run, [&](const Entry& e) {
+      if (live(e.particle, e.stamp)) place(e);
+    });
+    cur_cd_ = first;
+  }
+
+  BigVector<std::uint32_t> stamp_;  // per particle: kQueued if queued, and a count of updates
+  BigVector<Entry> chunk_;          // the coarse buckets' and the far run's entries, kChunk per chunk
+  std::vector<int> chunk_next_;     // the next chunk of a run, or of the free list
+  std::vector<Node> node_;          // the fine level's entries
+  std::vector<int> fine_head_;      // the first node of each fine bucket
+  std::vector<Run> coarse_;
+  Run far_;
+  int chunks_used_ = 0, free_chunk_ = -1, free_node_ = -1;
+  int n_ = 0;
+  int shift_ = 0;                   // log2 of the fine buckets per coarse bucket
+  double inv_width_ = 1.0;          // 1 / the fine bucket width
+  std::int64_t cur_cd_ = 0;         // the coarse day spread over the fine level
+  std::int64_t coarse_base_ = 0;    // the coarse day of coarse_[0]
+  std::int64_t fine_base_ = 0;      // the first fine day of cur_cd_
+  std::int64_t today_ = 0;          // the fine day of the next event
+  int size_ = 0;
+  int min_ = -1;
+  double min_key_ = 0.0;
+  bool stale_min_ = true;
+  const int* rank_ = nullptr;
+};
+
+// The queue the engines use: the flat calendar for small systems, the ladder for large ones.
+class CalendarQueue {
+ public:
+  void reset(int n) {
+    const char* env = std::getenv("KICKGAS_LADDER_FROM");
+    ladder_ = n >= (env ? std::atoi(env) : kLadderFrom);
+    if (ladder_) ladder_q_.reset(n); else flat_.reset(n);
+  }
+  template <class Key>
+  void rebuild(int n, Key&& key, double limit, const int* rank = nullptr) {
+    if (ladder_) ladder_q_.rebuild(n, key, limit, rank); else flat_.rebuild(n, key, limit, rank);
+  }
+  template <class Key>
+  void rebuild_listed(const int* list, int count, Key&& key, double limit, const int* rank = nullptr) {
+    if (ladder_) ladder_q_.rebuild_listed(list, count, key, limit, rank); else flat_.rebuild_listed(list, count, key, limit, rank);
+  }
+  void update(int i, double key, double limit) {
+    if (ladder_) ladder_q_.update(i, key, limit); else flat_.update(i, key, limit);
+  }
+  bool empty() const { return ladder_ ? ladder_q_.empty() : flat_.empty(); }
+  int top() { return ladder_ ? ladder_q_.top() : flat_.top(); }
+  double top_key() { return ladder_ ? ladder_q_.top_key() : flat_.top_key(); }
+  std::size_t memory_bytes() const { return ladder_ ? ladder_q_.memory_bytes() : flat_.memory_bytes(); }
+
+ private:
+  static constexpr int kLadderFrom = 16384;
+  bool ladder_ = false;
+  FlatCalendarQueue flat_;
+  LadderQueue ladder_q_;
 };
 
 }  // namespace kickgas
