@@ -1,11 +1,18 @@
 #pragma once
-// The event queue: a calendar queue (Brown 1988) with one entry per particle, keyed by the
-// time of the particle's next event in the current window.
+// The event queue: one entry per particle, keyed by the time of the particle's next event in
+// the current window. Two implementations with the same interface and the same order, and
+// CalendarQueue (at the bottom), which the engines hold and which picks one by size:
 //
-// Time is cut into buckets of width `width`; an entry with key t lives in bucket floor(t /
-// width) modulo the bucket count. The next event is the smallest (key, particle) among the
-// entries of the current bucket; buckets are visited in time order. Insertion and removal are
-// O(1) and branch-free (the lists are linked through one array, with a dummy entry), and the
+// - FlatCalendarQueue, a calendar queue (Brown 1988), for N < 16384: everything is in the
+//   caches there, and it is the faster one (the ladder measured 0.86-0.97 times its speed at
+//   N = 4096, docs/performance.md, "Large systems").
+// - LadderQueue, two levels, for large N: a fine calendar of the near future that stays in the
+//   caches, and coarse buckets of appended entries (see the class).
+//
+// Flat calendar: time is cut into buckets of width `width`; an entry with key t lives in bucket
+// floor(t / width) modulo the bucket count. The next event is the smallest (key, particle) among
+// the entries of the current bucket; buckets are visited in time order. Insertion and removal
+// are O(1) and branch-free (the lists are linked through one array, with a dummy entry), and the
 // buckets hold about two entries each, so an update costs a few dozen instructions instead of
 // the log2 N sift of a binary heap, which after every event sinks the particle's new, later key
 // through every level with two unpredictable compares.
@@ -13,12 +20,12 @@
 // The order is exactly that of a heap on (key, rank of the particle): key1 < key2 implies
 // floor(key1 / width) <= floor(key2 / width), and equal keys share a bucket, where the lower
 // rank wins (the engine's ranks are the particles' labels, which do not change when it
-// renumbers them in memory). Trajectories do not depend on the bucket width.
+// renumbers them in memory). Trajectories do not depend on the bucket width, nor on which
+// implementation runs.
 #include <algorithm>
 #include <bit>
 #include <cassert>
 #include <cstdint>
-#include <cstdlib>
 #include <limits>
 #include <vector>
 
@@ -218,19 +225,42 @@ class FlatCalendarQueue {
 };
 
 
+// The ladder for large systems. In the flat calendar at N = 10^6 an update misses on the head of
+// the new day's bucket (a random line among about 2N) and the search on the other entries of
+// today's bucket, one miss after the other. Here:
+//
+// - the fine level is a calendar over one coarse day, 2^12 buckets at most, of nodes that hold
+//   their key and particle (a few thousand nodes, in the level-2 cache);
+// - later entries are appended to the coarse bucket of their day (a list of chunks of 32
+//   entries), beyond the coarse level to the far run; appending writes at a few hundred places
+//   that stay in the caches;
+// - when the fine level is used up, the next coarse bucket is spread over it; when the coarse
+//   level is, it starts again at the far run's earliest day;
+// - removal is lazy: each particle has a stamp, raised by every update, and an entry whose stamp
+//   is not its particle's is dropped where it is met (spreading reads the stamps of a whole
+//   chunk ahead, so their misses overlap; the fine search reads those of today's nodes).
+//
+// The fine day of key t is floor(t / width) (capped at 2^50) and its coarse day the fine day
+// shifted right by the fine level's log2 size, both monotonic in t, so the order is that of the
+// flat calendar: (key, rank) within a fine day, the days in turn. Keys earlier than today (a
+// contact predicted at once from an older clock) go to today's fine bucket, where they are the
+// smallest. Memory: a stamp per particle and 16 bytes per entry, live or stale (about 36 bytes
+// per particle at N = 10^6, against 32 for the flat calendar).
 class LadderQueue {
  public:
   void reset(int n) {
     n_ = n;
     stamp_.assign(static_cast<std::size_t>(n), 0);
-    clear(0, 1.0, 1, 1);
+    clear();
     stale_min_ = true;
   }
 
+  // As FlatCalendarQueue::rebuild and rebuild_listed (the same order, the same sizing of the
+  // fine width: about two entries per fine bucket near the start).
   template <class Key>
   void rebuild(int n, Key&& key, double limit, const int* rank = nullptr) {
     rank_ = rank;
-    clear(0, 1.0, 1, 1);
+    clear();
     // Every particle's entry goes, branch-free, to the far run (its slot is reused when the key
     // is outside the window); the levels are sized from the count and mean and the run spread.
     double sum = 0.0;
@@ -246,7 +276,7 @@ class LadderQueue {
       queued += static_cast<int>(in_window);
       sum += in_window ? k : 0.0;
     }
-    for (int i = n; i < n_; ++i) stamp_[i] = (stamp_[i] + 1) & kCounter;
+    for (int i = n; i < n_; ++i) stamp_[i] = (stamp_[i] + 1) & kCounter;  // (out of the queue)
     size_ = queued;
     settle(queued, sum, limit);
   }
@@ -255,7 +285,7 @@ class LadderQueue {
   void rebuild_listed(const int* list, int count, Key&& key, double limit, const int* rank = nullptr) {
     assert(size_ == 0);
     rank_ = rank;
-    clear(0, 1.0, 1, 1);
+    clear();
     double sum = 0.0;
     int queued = 0;
     for (int a = 0; a < count; ++a) {
@@ -275,6 +305,8 @@ class LadderQueue {
     settle(queued, sum, limit);
   }
 
+  // Sets particle i's key (keys at or beyond `limit` take it out): a new entry and a new stamp,
+  // which makes any older entry of i stale.
   void update(int i, double key, double limit) {
     std::uint32_t s = stamp_[i];
     size_ -= static_cast<int>(s >> 31);
@@ -303,7 +335,6 @@ class LadderQueue {
            chunk_next_.capacity() * sizeof(int) + node_.capacity() * sizeof(Node) +
            fine_head_.capacity() * sizeof(int) + coarse_.capacity() * sizeof(Run);
   }
-  std::size_t chunks_in_use() const { return static_cast<std::size_t>(chunks_used_); }
 
  private:
   static constexpr std::uint32_t kQueued = 0x80000000u;
@@ -311,7 +342,7 @@ class LadderQueue {
   static constexpr double kLastDay = 0x1p50;
   static constexpr double kNone = std::numeric_limits<double>::infinity();
   static constexpr int kChunk = 32;
-  static constexpr int kMaxFineShift = 10;
+  static constexpr int kMaxFineShift = 12;
 
   struct Entry {
     double key;
@@ -328,13 +359,14 @@ class LadderQueue {
     int head = -1, tail = -1, fill = kChunk;
   };
 
-  void clear(int shift, double inv_width, int coarse, int) {
-    shift_ = shift;
-    inv_width_ = inv_width;
-    fine_head_.assign(std::size_t{1} << shift, -1);
+  // Empties every level (one fine and one coarse bucket until settle sizes them).
+  void clear() {
+    shift_ = 0;
+    inv_width_ = 1.0;
+    fine_head_.assign(1, -1);
     node_.clear();
     free_node_ = -1;
-    coarse_.assign(static_cast<std::size_t>(coarse), Run{});
+    coarse_.assign(1, Run{});
     far_ = Run{};
     chunks_used_ = 0;
     free_chunk_ = -1;
@@ -483,11 +515,16 @@ class LadderQueue {
       int spread = 0;
       for (int c = run.head; c >= 0;) {
         const int next = chunk_next_[static_cast<std::size_t>(c)];
-        // The stamps of the next chunk's particles are read ahead: those loads do not depend
-        // on each other, so their misses overlap.
-        if (next >= 0)
+        // Read ahead: the chunk after next, and the stamps of the next chunk's particles (those
+        // loads do not depend on each other, so their misses overlap).
+        if (next >= 0) {
+          const int after = chunk_next_[static_cast<std::size_t>(next)];
+          if (after >= 0)
+            for (int line = 0; line < kChunk * static_cast<int>(sizeof(Entry)); line += 64)
+              __builtin_prefetch(reinterpret_cast<const char*>(&chunk_[static_cast<std::size_t>(after) * kChunk]) + line);
           for (int a = 0; a < kChunk; ++a)
             __builtin_prefetch(&stamp_[static_cast<std::size_t>(chunk_[static_cast<std::size_t>(next) * kChunk + a].particle)]);
+        }
         const int count = c == run.tail ? run.fill : kChunk;
         for (int a = 0; a < count; ++a) {
           const Entry& e = chunk_[static_cast<std::size_t>(c) * kChunk + a];
@@ -550,8 +587,7 @@ class LadderQueue {
 class CalendarQueue {
  public:
   void reset(int n) {
-    const char* env = std::getenv("KICKGAS_LADDER_FROM");
-    ladder_ = n >= (env ? std::atoi(env) : kLadderFrom);
+    ladder_ = n >= kLadderFrom;
     if (ladder_) ladder_q_.reset(n); else flat_.reset(n);
   }
   template <class Key>
@@ -571,7 +607,7 @@ class CalendarQueue {
   std::size_t memory_bytes() const { return ladder_ ? ladder_q_.memory_bytes() : flat_.memory_bytes(); }
 
  private:
-  static constexpr int kLadderFrom = 16384;
+  static constexpr int kLadderFrom = 16384;  // (below, everything is in the caches; measured: top of file)
   bool ladder_ = false;
   FlatCalendarQueue flat_;
   LadderQueue ladder_q_;
