@@ -433,8 +433,11 @@ class LadderQueue {
     } else {
       c = chunks_used_++;
       if (static_cast<std::size_t>(chunks_used_) > chunk_next_.size()) {
-        const std::size_t grown = std::max<std::size_t>(64, 2 * chunk_next_.size());
+        // (By a quarter: the pool's spare capacity counts in the engine's bytes per particle.)
+        const std::size_t grown = std::max<std::size_t>(64, chunk_next_.size() + chunk_next_.size() / 4);
+        chunk_next_.reserve(grown);  // (resize alone would double the capacity)
         chunk_next_.resize(grown);
+        chunk_.reserve(grown * kChunk);
         chunk_.resize(grown * kChunk);
       }
     }
