@@ -43,6 +43,7 @@ add_library(kickgas_physics
   src/diagnose_contact.cpp
   src/diagnose_batches.cpp
   src/pair_scene.cpp
+  src/bulk_normals.cpp
 )
 target_include_directories(kickgas_physics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(kickgas_physics SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR})

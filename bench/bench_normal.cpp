@@ -1,29 +1,38 @@
-// Nanoseconds per normal deviate: kickgas's ziggurat on xoshiro256++ blocks (RandomStream::
-// fill_normal, what the kicks use) against the libraries' own paths, Random123's Philox4x64-10
-// with r123::boxmuller and std::normal_distribution over r123::Engine<Philox4x64>
-// (docs/architecture.md, "Dependencies and why"). Three trials of 2000 fills of 10082 deviates.
+// Nanoseconds per normal deviate: the kicks' BulkNormalStream (each of its kernels this
+// processor runs) and RandomStream's scalar ziggurat on xoshiro256++ blocks against the
+// libraries' own paths, Random123's Philox4x64-10 with r123::boxmuller and
+// std::normal_distribution over r123::Engine<Philox4x64> (docs/architecture.md, "Dependencies
+// and why"). CPU time of three trials of 2000 fills of 10082 deviates (the kicks of N = 5041 disks).
 #include <Random123/boxmuller.hpp>
 #include <Random123/conventional/Engine.hpp>
 #include <Random123/philox.h>
 
-#include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <random>
+#include <utility>
 #include <vector>
 
+#include "kickgas/bulk_normals.hpp"
 #include "kickgas/rng.hpp"
 
 namespace {
 
+// CPU time of this thread (the machine is often shared: wall time would count the others).
+double thread_cpu_ns() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e9 * static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_nsec);
+}
+
 template <class Fill>
 double ns_per_deviate(std::vector<double>& buf, int reps, double& sink, Fill fill) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = thread_cpu_ns();
   for (int r = 0; r < reps; ++r) {
     fill(buf);
     sink += buf[static_cast<std::size_t>(r) % buf.size()];
   }
-  const auto t1 = std::chrono::steady_clock::now();
-  return std::chrono::duration<double, std::nano>(t1 - t0).count() / (static_cast<double>(buf.size()) * reps);
+  return (thread_cpu_ns() - t0) / (static_cast<double>(buf.size()) * reps);
 }
 
 }  // namespace
@@ -38,7 +47,16 @@ int main() {
   r123::Philox4x64 philox;
   const r123::Philox4x64::key_type key = {{1, 2}};
   r123::Philox4x64::ctr_type ctr = {{0, 0, 0, 0}};
+  using Kernel = kickgas::BulkNormalStream::Kernel;
+  const std::pair<Kernel, const char*> kernels[] = {{Kernel::Portable, "portable"}, {Kernel::Avx2, "AVX2"}, {Kernel::Avx512, "AVX-512"}};
   for (int trial = 0; trial < 3; ++trial) {
+    std::printf("ns per deviate: bulk");
+    for (const auto& [kernel, name] : kernels) {
+      if (!kickgas::BulkNormalStream::kernel_available(kernel)) continue;
+      kickgas::BulkNormalStream bulk(kickgas::StreamKey{1, 0, 0}, kickgas::StreamPurpose::SynchronousKicks, kernel);
+      std::printf(" %s %.2f", name, ns_per_deviate(buf, reps, sink, [&](auto& b) { bulk.fill_normal(b.data(), b.size(), 1.0); }));
+    }
+    std::printf("; ");
     const double zig = ns_per_deviate(buf, reps, sink, [&](auto& b) { stream.fill_normal(b.data(), b.size(), 1.0); });
     const double bm = ns_per_deviate(buf, reps, sink, [&](auto& b) {
       for (std::size_t i = 0; i + 4 <= b.size(); i += 4) {
@@ -54,7 +72,7 @@ int main() {
     const double std_nd = ns_per_deviate(buf, reps, sink, [&](auto& b) {
       for (auto& x : b) x = normal(engine);
     });
-    std::printf("ns per deviate: ziggurat on xoshiro blocks %.2f, Philox4x64-10 + r123::boxmuller %.2f, "
+    std::printf("scalar ziggurat on xoshiro blocks %.2f, Philox4x64-10 + r123::boxmuller %.2f, "
                 "std::normal_distribution on r123::Engine<Philox4x64> %.2f\n", zig, bm, std_nd);
   }
   return sink == 0.125 ? 1 : 0;  // keeps the fills from being optimised away

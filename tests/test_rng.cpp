@@ -6,6 +6,7 @@
 #include <set>
 #include <vector>
 
+#include "kickgas/bulk_normals.hpp"
 #include "kickgas/rng.hpp"
 
 using namespace kickgas;
@@ -95,4 +96,128 @@ TEST(RandomStream, UniformChiSquareAndIndependentReplicas) {
   EXPECT_LT(chi2(cab), 157.0);
   // correlation coefficient: standard error 1/sqrt(n), 5 of them allowed
   EXPECT_LT(std::abs(cross / n * 12.0), 5.0 / std::sqrt(n));
+}
+
+// BulkNormalStream, the kicks' generator: every kernel this processor runs gives the portable
+// kernel's numbers, in pieces of any size (whole chunks go straight to the output, the rest
+// through the buffer), through block reseeds (every 8192 deviates) and the rare paths (0.43 %
+// of deviates, so ~260 here).
+TEST(BulkNormalStream, KernelsAndPiecesGiveTheSameNumbers) {
+  using Kernel = BulkNormalStream::Kernel;
+  const StreamKey key{9, 2, 1};
+  BulkNormalStream reference(key, StreamPurpose::SynchronousKicks, Kernel::Portable);
+  std::vector<double> expected(60000);
+  reference.fill_normal(expected.data(), expected.size(), 0.5);
+  int kernels = 0;
+  for (Kernel kernel : {Kernel::Portable, Kernel::Avx2, Kernel::Avx512}) {
+    if (!BulkNormalStream::kernel_available(kernel)) continue;
+    ++kernels;
+    BulkNormalStream s(key, StreamPurpose::SynchronousKicks, kernel);
+    std::vector<double> bulk(expected.size());
+    std::size_t done = 0, piece = 1;
+    while (done < bulk.size()) {  // pieces of 1, 2, 3, ... deviates, every 16th ~1500 more
+      const std::size_t n = std::min(piece % 16 == 0 ? piece + 1500 : piece, bulk.size() - done);
+      ++piece;
+      s.fill_normal(bulk.data() + done, n, 0.5);
+      done += n;
+    }
+    for (std::size_t k = 0; k < bulk.size(); ++k)
+      ASSERT_EQ(bulk[k], expected[k]) << "kernel " << static_cast<int>(kernel) << ", deviate " << k;
+    EXPECT_EQ(s.state().counter, reference.state().counter);
+    EXPECT_EQ(s.state().used, reference.state().used);
+  }
+  EXPECT_GE(kernels, 1);
+  EXPECT_EQ(BulkNormalStream::kernel_available(BulkNormalStream::best_kernel()), true);
+}
+
+// A restored state continues the sequence exactly: inside a chunk, at a chunk boundary (512),
+// at a block boundary (8192) and in a later block; the restored stream's own state matches.
+TEST(BulkNormalStream, RestoredStateContinuesTheSequence) {
+  const StreamKey key{3, 0, 0};
+  for (std::size_t used : {0u, 1u, 511u, 512u, 1000u, 8191u, 8192u, 8193u, 20000u}) {
+    BulkNormalStream a(key, StreamPurpose::SynchronousKicks);
+    std::vector<double> skipped(used + 1);
+    a.fill_normal(skipped.data(), used, 1.0);
+    const auto st = a.state();
+    std::vector<double> expected(5000);
+    a.fill_normal(expected.data(), expected.size(), 1.0);
+    BulkNormalStream b(key, StreamPurpose::SynchronousKicks);
+    b.normal();  // some other state, overwritten by restore
+    b.restore(st);
+    EXPECT_EQ(b.state().counter, st.counter);
+    EXPECT_EQ(b.state().used, st.used);
+    for (std::size_t k = 0; k < expected.size(); ++k) ASSERT_EQ(b.normal(), expected[k]) << "after " << used << ", deviate " << k;
+  }
+}
+
+TEST(BulkNormalStream, KeysGiveDistinctStreams) {
+  std::set<double> firsts;
+  for (std::uint64_t seed : {1u, 2u})
+    for (std::uint32_t point : {0u, 1u})
+      for (std::uint32_t replica : {0u, 1u, 7u})
+        for (auto purpose : {StreamPurpose::SynchronousKicks, StreamPurpose::PoissonKickValues}) {
+          BulkNormalStream s({seed, point, replica}, purpose);
+          firsts.insert(s.normal());
+        }
+  EXPECT_EQ(firsts.size(), 24u);
+}
+
+// The law of 2e7 deviates. Tolerances: 5 standard errors of each estimator (moment m_k of a
+// standard normal: SE = sqrt((E x^2k - (E x^k)^2) / n)); the counts beyond 3.65, 4.0 (the
+// outermost layers' wedges) and 4.5 (the tail beyond R = 4.039), 5 Poisson SE; the chi-square of 1000 bins of equal
+// probability (999 degrees of freedom, 0.9999 quantile 1173.9); the largest gap between the
+// binned empirical distribution function and Phi at the bin edges (a lower bound on the KS
+// statistic, so at least as lenient: sqrt(n) D < 2.23 is the 0.9999 quantile); the correlation
+// of deviates 1 apart (lanes) and 8 apart (steps of one lane), 5 SE = 5 / sqrt(n).
+TEST(BulkNormalStream, Law) {
+  const std::size_t n = 20000000, bins = 1000;
+  BulkNormalStream s({11, 0, 0}, StreamPurpose::SynchronousKicks);
+  const auto Phi = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+  std::vector<double> edges(bins - 1);  // Phi(edges[j]) = (j + 1) / bins, by bisection
+  for (std::size_t j = 0; j < edges.size(); ++j) {
+    double lo = -8.0, hi = 8.0;
+    const double p = static_cast<double>(j + 1) / bins;
+    for (int it = 0; it < 60; ++it) (Phi(0.5 * (lo + hi)) < p ? lo : hi) = 0.5 * (lo + hi);
+    edges[j] = 0.5 * (lo + hi);
+  }
+  std::vector<double> count(bins, 0.0), x(4096);
+  double m1 = 0, m2 = 0, m3 = 0, m4 = 0, m6 = 0, lag1 = 0, lag8 = 0, previous[8] = {};
+  double tail365 = 0, tail40 = 0, tail45 = 0, tail_positive = 0;
+  for (std::size_t done = 0; done < n; done += x.size()) {
+    s.fill_normal(x.data(), x.size(), 1.0);
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      const double v = x[k], v2 = v * v;
+      m1 += v; m2 += v2; m3 += v2 * v; m4 += v2 * v2; m6 += v2 * v2 * v2;
+      lag1 += v * previous[(k + 7) % 8];
+      lag8 += v * previous[k % 8];
+      previous[k % 8] = v;
+      if (std::abs(v) > 3.65) ++tail365, tail_positive += v > 0 ? 1.0 : 0.0;
+      if (std::abs(v) > 4.0) ++tail40;
+      if (std::abs(v) > 4.5) ++tail45;
+      count[std::upper_bound(edges.begin(), edges.end(), v) - edges.begin()] += 1;
+    }
+  }
+  const double nd = static_cast<double>(n);
+  EXPECT_NEAR(m1 / nd, 0.0, 5.0 * std::sqrt(1.0 / nd));
+  EXPECT_NEAR(m2 / nd, 1.0, 5.0 * std::sqrt(2.0 / nd));
+  EXPECT_NEAR(m3 / nd, 0.0, 5.0 * std::sqrt(15.0 / nd));
+  EXPECT_NEAR(m4 / nd, 3.0, 5.0 * std::sqrt(96.0 / nd));
+  EXPECT_NEAR(m6 / nd, 15.0, 5.0 * std::sqrt(10170.0 / nd));
+  EXPECT_NEAR(lag1 / nd, 0.0, 5.0 / std::sqrt(nd));
+  EXPECT_NEAR(lag8 / nd, 0.0, 5.0 / std::sqrt(nd));
+  const double p365 = std::erfc(3.65 / std::sqrt(2.0)), p40 = std::erfc(4.0 / std::sqrt(2.0)),
+               p45 = std::erfc(4.5 / std::sqrt(2.0));
+  EXPECT_NEAR(tail365, nd * p365, 5.0 * std::sqrt(nd * p365));  // ~5240 +- 72
+  EXPECT_NEAR(tail40, nd * p40, 5.0 * std::sqrt(nd * p40));     // ~1270 +- 36
+  EXPECT_NEAR(tail45, nd * p45, 5.0 * std::sqrt(nd * p45));     // ~136 +- 12
+  EXPECT_NEAR(tail_positive, 0.5 * tail365, 5.0 * 0.5 * std::sqrt(tail365));
+  double chi2 = 0.0, cumulative = 0.0, ks = 0.0;
+  const double expected = nd / bins;
+  for (std::size_t j = 0; j < bins; ++j) {
+    chi2 += (count[j] - expected) * (count[j] - expected) / expected;
+    cumulative += count[j];
+    ks = std::max(ks, std::abs(cumulative / nd - static_cast<double>(j + 1) / bins));
+  }
+  EXPECT_LT(chi2, 1173.9);
+  EXPECT_LT(std::sqrt(nd) * ks, 2.23);
 }

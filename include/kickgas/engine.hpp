@@ -43,6 +43,7 @@
 #include "kickgas/kinematics.hpp"
 #include "kickgas/observer.hpp"
 #include "kickgas/pair_list.hpp"
+#include "kickgas/bulk_normals.hpp"
 #include "kickgas/rng.hpp"
 #include "kickgas/vec.hpp"
 
@@ -261,7 +262,8 @@ class Engine {
     std::uint64_t collisions, kicks, poisson_kicks, windows, crossings;
     int burst_count;
     std::vector<int> burst_particles;
-    RandomStream::State kick_stream, poisson_time_stream, poisson_value_stream;
+    BulkNormalStream::State kick_stream;
+    RandomStream::State poisson_time_stream, poisson_value_stream;
     std::vector<Vec<D>> pair_list_origins;  // empty: no pair list built
     std::vector<int> slot_labels;           // label_ (empty: identity)
     std::uint64_t sorted_at = 0;            // collisions at the last renumbering
@@ -1037,7 +1039,8 @@ class Engine {
   std::uint64_t sort_every_ = 0;    // collisions between renumberings (0: never)
   std::uint64_t sorted_at_ = 0;     // collisions at the last renumbering
   std::uint64_t renumberings_ = 0;
-  RandomStream kick_stream_, poisson_time_stream_, poisson_value_stream_;
+  BulkNormalStream kick_stream_;  // the synchronous kicks: N * D deviates at a time
+  RandomStream poisson_time_stream_, poisson_value_stream_;
 };
 
 }  // namespace kickgas

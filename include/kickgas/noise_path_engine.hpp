@@ -42,6 +42,7 @@
 #include "kickgas/observer.hpp"
 #include "kickgas/pair_list.hpp"
 #include "kickgas/path_window.hpp"
+#include "kickgas/bulk_normals.hpp"
 #include "kickgas/rng.hpp"
 #include "kickgas/vec.hpp"
 
@@ -166,7 +167,7 @@ class NoisePathEngine : PathWindow<NoisePathEngine<D>, D> {
     std::uint64_t collisions, kicks, windows, early_ends;
     int burst_count, window_kicks;
     std::vector<int> burst_particles;
-    RandomStream::State kick_stream;
+    BulkNormalStream::State kick_stream;
     std::vector<Vec<D>> pair_list_origins;  // empty: no pair list built
     double pair_list_skin;
     // Every field once, in the order checkpoints store them (write_snapshot in serialize.hpp).
@@ -541,7 +542,7 @@ class NoisePathEngine : PathWindow<NoisePathEngine<D>, D> {
   std::vector<double> dev_;
   std::vector<double> kick_energy_;
   std::vector<Vec<D>> kick_momentum_;
-  std::vector<RandomStream::State> stream_state_;  // before kick k of the window
+  std::vector<BulkNormalStream::State> stream_state_;  // before kick k of the window
   std::vector<Vec<D>> kick_buffer_;
   int window_kicks_ = 0;            // the next window's first try (a snapshot keeps it)
   double longest_excursion_ = 0.0;  // this window's, over all particles
@@ -552,7 +553,7 @@ class NoisePathEngine : PathWindow<NoisePathEngine<D>, D> {
   double elapsed_ = 0.0, clock_error_ = 0.0;
   std::uint64_t collisions_ = 0, kicks_ = 0, windows_ = 0, early_ends_ = 0;
   BurstWatch burst_;
-  RandomStream kick_stream_;
+  BulkNormalStream kick_stream_;  // the explicit engine's kicks (same seed: same kicks)
 };
 
 }  // namespace kickgas

@@ -36,6 +36,12 @@ struct StreamKey {
   std::uint32_t replica = 0;  // replica number within the point
 };
 
+// The Philox key of the stream (seed, point, replica, purpose).
+inline r123::Philox4x64::key_type philox_key(const StreamKey& key, StreamPurpose purpose) {
+  return {{key.seed, (std::uint64_t{static_cast<std::uint8_t>(purpose)} << 56) |
+                         (std::uint64_t{key.point & 0xffffffu} << 32) | key.replica}};
+}
+
 class RandomStream {
  public:
   using Philox = r123::Philox4x64;
@@ -43,9 +49,8 @@ class RandomStream {
 
   RandomStream() = default;
   RandomStream(const StreamKey& key, StreamPurpose purpose) {
-    key_[0] = key.seed;
-    key_[1] = (std::uint64_t{static_cast<std::uint8_t>(purpose)} << 56) |
-              (std::uint64_t{key.point & 0xffffffu} << 32) | key.replica;
+    const Philox::key_type k = philox_key(key, purpose);
+    key_ = {k[0], k[1]};
   }
 
   // Uniform in the open interval (0, 1): 53 random bits, never exactly 0 or 1.
