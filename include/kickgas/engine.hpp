@@ -250,7 +250,8 @@ class Engine {
     return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + sizeof(std::uint32_t) + 2 * sizeof(int) + sizeof(double)) +
            kick_buffer_.capacity() * sizeof(Vec<D>) + queue_.memory_bytes() + grid_.memory_bytes() +
            pair_list_.memory_bytes() + (outliers_.capacity() + candidates_.capacity()) * sizeof(int) +
-           (outlier_budget_.capacity() + cross_budget_.capacity() + pair_budget_.capacity()) * sizeof(double);
+           (outlier_budget_.capacity() + cross_budget_.capacity() + pair_budget_.capacity()) * sizeof(double) +
+           due_.capacity() * sizeof(int);
   }
 
   // Everything needed to continue the run exactly, taken between windows (all clocks are 0).
@@ -460,10 +461,8 @@ class Engine {
       // bound_then + (|dr| - 1) / 2.
       const double bound = moved_bound_, bound_next = next_bound_;
       double* const budget = pair_budget_.data();
-      for (std::size_t p = 0; p < pairs.size(); ++p) {
-        if (bound_next < budget[p]) [[likely]] continue;
+      for (const int p : due_tests(budget, pairs.size(), bound_next))
         budget[p] = bound + 0.5 * (test(pairs[p][0], pairs[p][1]).norm() - 1.0) - kBudgetMargin;
-      }
     } else {
       for (const auto& [i, j] : pairs) test(i, j);
     }
@@ -828,8 +827,7 @@ class Engine {
       const double half_skin = 0.5 * pair_list_.skin(), far2 = box * box / 16.0;  // (far2: see sweep_pair_list)
       double* const outlier_budget = outlier_budget_.data();
       double* const cross_budget = cross_budget_.data();
-      for (int i = 0; i < n; ++i) {
-        if (bound_next < outlier_budget[i]) [[likely]] continue;
+      for (const int i : due_tests(outlier_budget, static_cast<std::size_t>(n), bound_next)) {
         // reach = |d| + |v| w >= skin / 2; later reaches are at most |d| + bound_next' - bound.
         const Vec<D> d = minimum_image<D>(particle[i].x - origin[i], box, inv_box);
         const double moved = d.norm();
@@ -840,8 +838,7 @@ class Engine {
         }
       }
       const double side = grid_.side();
-      for (int i = 0; i < n; ++i) {
-        if (bound_next < cross_budget[i]) [[likely]] continue;
+      for (const int i : due_tests(cross_budget, static_cast<std::size_t>(n), bound_next)) {
         find_crossing(i);
         // The distance to the nearest wall of the cell: none is reached while the bound
         // grows by less.
@@ -1027,6 +1024,20 @@ class Engine {
   bool budgets_valid_ = false;
   BigVector<double> outlier_budget_, cross_budget_;  // per slot
   std::vector<double> pair_budget_;                  // per listed pair
+  std::vector<int> due_;                             // due_tests' indices
+  // The indices k < n whose budget bound_next has reached (!(bound_next < budget[k])), ascending,
+  // collected without a branch: at K = 1000 a few per cent are due, at random, and a branch on
+  // each index mispredicted on most of them.
+  std::span<const int> due_tests(const double* budget, std::size_t n, double bound_next) {
+    if (due_.size() < n) due_.resize(n);
+    int* const due = due_.data();
+    std::size_t m = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      due[m] = static_cast<int>(k);
+      m += !(bound_next < budget[k]);
+    }
+    return {due, m};
+  }
   double box_, inv_box_;
   bool small_box_ = false;
   bool poisson_ = false;  // Poisson kicks: next_kick_ is read
