@@ -1,8 +1,9 @@
 #pragma once
 // Normal deviates in bulk, for the synchronous kicks (N * D deviates per kick, the hottest
 // loop of the explicit engine at high K): 32 xoshiro256++ lanes advanced together, and the
-// ziggurat's fast path done lane-wise with table gathers (AVX-512 or AVX2 when the processor
-// has them, chosen at run time; a portable kernel otherwise, giving the same numbers). The
+// ziggurat's fast path done lane-wise, its table entries read with scalar loads (AVX-512 or
+// AVX2 when the processor has them, chosen at run time; a portable kernel otherwise, giving the
+// same numbers). The
 // ziggurat has 1024 layers, so the rare path (0.43 % of deviates: the tail and the wedges) is
 // rare indeed; it is finished one deviate at a time from a scalar side lane.
 //

@@ -35,6 +35,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "kickgas/bulk_normals.hpp"
 #include "kickgas/cell_grid.hpp"
 #include "kickgas/collision.hpp"
 #include "kickgas/collision_policy.hpp"
@@ -43,7 +44,6 @@
 #include "kickgas/kinematics.hpp"
 #include "kickgas/observer.hpp"
 #include "kickgas/pair_list.hpp"
-#include "kickgas/bulk_normals.hpp"
 #include "kickgas/rng.hpp"
 #include "kickgas/vec.hpp"
 

@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "kickgas/bulk_normals.hpp"
 #include "kickgas/calendar_queue.hpp"
 #include "kickgas/collision.hpp"
 #include "kickgas/collision_policy.hpp"
@@ -42,7 +43,6 @@
 #include "kickgas/observer.hpp"
 #include "kickgas/pair_list.hpp"
 #include "kickgas/path_window.hpp"
-#include "kickgas/bulk_normals.hpp"
 #include "kickgas/rng.hpp"
 #include "kickgas/vec.hpp"
 

@@ -21,7 +21,7 @@ namespace kickgas {
 enum class StreamPurpose : std::uint8_t {
   InitialPositions = 1,
   InitialVelocities = 2,
-  SynchronousKicks = 3,
+  SynchronousKicks = 3,  // drawn by BulkNormalStream (bulk_normals.hpp), not RandomStream
   PoissonKickTimes = 4,
   PoissonKickValues = 5,
   CollapseGuard = 6,
