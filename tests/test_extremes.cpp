@@ -168,11 +168,11 @@ TEST(FastExtremes, RareAndVeryFrequentKicks) {
 // The energy balance of the extreme driven cases (exactly 1 in the steady state) within 3 standard
 // errors of the 10 batch means, each SE capped (seed 5): measured 0.9964 +- 0.0080 at K = 0.1 and
 // 0.9944 +- 0.0208 at K = 1000 (30 collisions per particle: the kicks dominate the cost). The SE
-// of 10 batches scatters by 1/sqrt(18) = 24 %: K = 1000's cap, 0.03, is the 0.999 quantile of that
-// estimate (sqrt(chi^2_9 / 9) < 1.76) for a true SE of 0.017 (the K = 1000 values measured with
-// this seed and the two kick generators, 0.0154 and 0.0208).
+// of 10 batches scatters by 1/sqrt(18) = 24 %, so each cap is the 0.999 quantile of that
+// estimate (sqrt(chi^2_9 / 9) < 1.76) for the SE measured with this seed and the two kick
+// generators: 0.0069 and 0.0080 at K = 0.1 (cap 0.014), 0.0154 and 0.0208 at K = 1000 (0.03).
 TEST(FastExtremes, EnergyBalanceAtExtremeKickRates) {
-  for (const auto& [K, production, max_se] : {std::tuple{0.1, 600.0, 0.01}, std::tuple{1000.0, 30.0, 0.03}}) {
+  for (const auto& [K, production, max_se] : {std::tuple{0.1, 600.0, 0.014}, std::tuple{1000.0, 30.0, 0.03}}) {
     ModelParams m;
     m.N = 300;
     m.phi = 0.2;
