@@ -289,16 +289,7 @@ double BulkNormalStream::finish_rare(std::uint64_t word) {
     const auto b = static_cast<std::int64_t>(word >> 12);
     const double x = static_cast<double>(b) * z.layer[layer].width;
     if (b < z.layer[layer].inside) return sign * x;  // (a side-lane word on the fast path)
-    if (layer == 0) {
-      double a, e;
-      do {
-        a = -std::log(side_uniform()) / z.x[1];
-        e = -std::log(side_uniform());
-      } while (2.0 * e < a * a);
-      return sign * (z.x[1] + a);
-    }
-    const double y = z.f[layer] + side_uniform() * (z.f[layer + 1] - z.f[layer]);
-    if (y < std::exp(-0.5 * x * x)) return sign * x;
+    if (const double r = ziggurat_rare_path(z.x, z.f, layer, sign, x, [this] { return side_uniform(); }); r == r) return r;
     word = side_next();
   }
 }

@@ -267,14 +267,7 @@ class LadderQueue {
     int queued = 0;
     for (int i = 0; i < n; ++i) {
       const double k = key(i);
-      const bool in_window = k < limit;
-      const std::uint32_t s = ((stamp_[i] + 1) & kCounter) | (in_window ? kQueued : 0u);
-      stamp_[i] = s;
-      if (far_.fill == kChunk) extend(far_);
-      chunk_[static_cast<std::size_t>(far_.tail) * kChunk + far_.fill] = Entry{k, i, s};
-      far_.fill += static_cast<int>(in_window);
-      queued += static_cast<int>(in_window);
-      sum += in_window ? k : 0.0;
+      stage(i, k, limit, queued, sum);
     }
     for (int i = n; i < n_; ++i) stamp_[i] = (stamp_[i] + 1) & kCounter;  // (out of the queue)
     size_ = queued;
@@ -292,14 +285,7 @@ class LadderQueue {
       const int i = list[a];
       if (stamp_[i] & kQueued) continue;  // listed before
       const double k = key(i);
-      const bool in_window = k < limit;
-      const std::uint32_t s = ((stamp_[i] + 1) & kCounter) | (in_window ? kQueued : 0u);
-      stamp_[i] = s;
-      if (far_.fill == kChunk) extend(far_);
-      chunk_[static_cast<std::size_t>(far_.tail) * kChunk + far_.fill] = Entry{k, i, s};
-      far_.fill += static_cast<int>(in_window);
-      queued += static_cast<int>(in_window);
-      sum += in_window ? k : 0.0;
+      stage(i, k, limit, queued, sum);
     }
     size_ = queued;
     settle(queued, sum, limit);
@@ -337,6 +323,18 @@ class LadderQueue {
   }
 
  private:
+  // rebuild: particle i with key k goes, branch-free, to the far run, whose slot is reused when
+  // k is outside the window (the next particle overwrites it).
+  void stage(int i, double k, double limit, int& queued, double& sum) {
+    const bool in_window = k < limit;
+    const std::uint32_t s = ((stamp_[i] + 1) & kCounter) | (in_window ? kQueued : 0u);
+    stamp_[i] = s;
+    if (far_.fill == kChunk) extend(far_);
+    chunk_[static_cast<std::size_t>(far_.tail) * kChunk + far_.fill] = Entry{k, i, s};
+    far_.fill += static_cast<int>(in_window);
+    queued += static_cast<int>(in_window);
+    sum += in_window ? k : 0.0;
+  }
   static constexpr std::uint32_t kQueued = 0x80000000u;
   static constexpr std::uint32_t kCounter = 0x7fffffffu;
   static constexpr double kLastDay = 0x1p50;

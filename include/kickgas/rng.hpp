@@ -42,6 +42,25 @@ inline r123::Philox4x64::key_type philox_key(const StreamKey& key, StreamPurpose
                          (std::uint64_t{key.point & 0xffffffu} << 32) | key.replica}};
 }
 
+// A ziggurat's rare path (RandomStream's and BulkNormalStream's), for a word that fell outside
+// the rectangle of its layer, which spans heights f[layer]..f[layer + 1] with width x[layer]:
+// layer 0 is the tail beyond R = x[1], drawn by Marsaglia's exponential method; any other layer
+// accepts x under the density's wedge. The deviate, or NaN if rejected (a new word is needed).
+template <class Table, class Uniform>
+double ziggurat_rare_path(const Table& x_of, const Table& f, std::size_t layer, double sign, double x, Uniform&& uniform) {
+  if (layer == 0) {
+    double a, e;
+    do {
+      a = -std::log(uniform()) / x_of[1];
+      e = -std::log(uniform());
+    } while (2.0 * e < a * a);
+    return sign * (x_of[1] + a);
+  }
+  const double y = f[layer] + uniform() * (f[layer + 1] - f[layer]);
+  if (y < std::exp(-0.5 * x * x)) return sign * x;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 class RandomStream {
  public:
   using Philox = r123::Philox4x64;
@@ -176,18 +195,7 @@ class RandomStream {
   // The ziggurat's rare path for the word that gave (layer, sign, x): the deviate, or NaN if
   // it is rejected and a new word must be drawn.
   double rare_normal(int layer, double sign, double x) {
-    const ZigguratTables& z = *tables_;
-    if (layer == 0) {  // the tail beyond R, by Marsaglia's exponential method
-      double a, b;
-      do {
-        a = -std::log(uniform()) / z.x[1];
-        b = -std::log(uniform());
-      } while (2.0 * b < a * a);
-      return sign * (z.x[1] + a);
-    }
-    const double y = z.f[layer] + uniform() * (z.f[layer + 1] - z.f[layer]);
-    if (y < std::exp(-0.5 * x * x)) return sign * x;
-    return std::numeric_limits<double>::quiet_NaN();
+    return ziggurat_rare_path(tables_->x, tables_->f, static_cast<std::size_t>(layer), sign, x, [this] { return uniform(); });
   }
   // Completes a deviate whose first word fell on the rare path, exactly as normal() does.
   double finish_normal(std::uint64_t u, double sign, double x) {
