@@ -67,15 +67,7 @@ void chunk_portable(Lanes& s, double* out, RareMask& rare, const Ziggurat& z, do
   rare.fill(0);
   for (int step = 0; step < BulkNormalStream::kChunkSteps; ++step)
     for (int l = 0; l < BulkNormalStream::kLanes; ++l) {
-      std::uint64_t &s0 = s[0][l], &s1 = s[1][l], &s2 = s[2][l], &s3 = s[3][l];
-      const std::uint64_t u = std::rotl(s0 + s3, 23) + s0;
-      const std::uint64_t t = s1 << 17;
-      s2 ^= s0;
-      s3 ^= s1;
-      s1 ^= s2;
-      s0 ^= s3;
-      s2 ^= t;
-      s3 = std::rotl(s3, 45);
+      const std::uint64_t u = xoshiro256pp_step(s[0][l], s[1][l], s[2][l], s[3][l]);
       const int k = step * BulkNormalStream::kLanes + l;
       const auto b = static_cast<std::int64_t>(u >> 12);
       const Ziggurat::Layer& e = z.layer[u & kLayerMask];
@@ -299,17 +291,6 @@ double BulkNormalStream::side_uniform() {
   return (static_cast<double>(bits) + 0.5) * 0x1.0p-53;
 }
 
-std::uint64_t BulkNormalStream::side_next() {
-  std::array<std::uint64_t, 4>& s = side_;
-  const std::uint64_t result = std::rotl(s[0] + s[3], 23) + s[0];
-  const std::uint64_t t = s[1] << 17;
-  s[2] ^= s[0];
-  s[3] ^= s[1];
-  s[1] ^= s[2];
-  s[0] ^= s[3];
-  s[2] ^= t;
-  s[3] = std::rotl(s[3], 45);
-  return result;
-}
+std::uint64_t BulkNormalStream::side_next() { return xoshiro256pp_step(side_[0], side_[1], side_[2], side_[3]); }
 
 }  // namespace kickgas

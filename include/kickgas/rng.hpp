@@ -42,6 +42,20 @@ inline r123::Philox4x64::key_type philox_key(const StreamKey& key, StreamPurpose
                          (std::uint64_t{key.point & 0xffffffu} << 32) | key.replica}};
 }
 
+// One step of xoshiro256++ (Blackman & Vigna) on the state (s0, s1, s2, s3): the output word.
+// Separate references, so that a caller can keep the state in registers or in SIMD lanes.
+inline std::uint64_t xoshiro256pp_step(std::uint64_t& s0, std::uint64_t& s1, std::uint64_t& s2, std::uint64_t& s3) {
+  const std::uint64_t result = std::rotl(s0 + s3, 23) + s0;
+  const std::uint64_t t = s1 << 17;
+  s2 ^= s0;
+  s3 ^= s1;
+  s1 ^= s2;
+  s0 ^= s3;
+  s2 ^= t;
+  s3 = std::rotl(s3, 45);
+  return result;
+}
+
 // A ziggurat's rare path (RandomStream's and BulkNormalStream's), for a word that fell outside
 // the rectangle of its layer, which spans heights f[layer]..f[layer + 1] with width x[layer]:
 // layer 0 is the tail beyond R = x[1], drawn by Marsaglia's exponential method; any other layer
@@ -114,14 +128,7 @@ class RandomStream {
         used = word_index_;
         continue;
       }
-      const std::uint64_t u = std::rotl(s0 + s3, 23) + s0;
-      const std::uint64_t t = s1 << 17;
-      s2 ^= s0;
-      s3 ^= s1;
-      s1 ^= s2;
-      s0 ^= s3;
-      s2 ^= t;
-      s3 = std::rotl(s3, 45);
+      const std::uint64_t u = xoshiro256pp_step(s0, s1, s2, s3);
       ++used;
       const std::uint64_t bits = u >> 11;  // as in normal()
       const int layer = static_cast<int>(u & 0xff);
@@ -220,18 +227,7 @@ class RandomStream {
     if ((block_[0] | block_[1] | block_[2] | block_[3]) == 0) block_[0] = 1;  // never all zero
   }
   // xoshiro256++ (Blackman & Vigna); block_ is its state.
-  std::uint64_t xoshiro_next() {
-    auto rotl = [](std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); };
-    const std::uint64_t result = rotl(block_[0] + block_[3], 23) + block_[0];
-    const std::uint64_t t = block_[1] << 17;
-    block_[2] ^= block_[0];
-    block_[3] ^= block_[1];
-    block_[1] ^= block_[2];
-    block_[0] ^= block_[3];
-    block_[2] ^= t;
-    block_[3] = rotl(block_[3], 45);
-    return result;
-  }
+  std::uint64_t xoshiro_next() { return xoshiro256pp_step(block_[0], block_[1], block_[2], block_[3]); }
 
   const ZigguratTables* tables_ = &ziggurat_tables();
   std::array<std::uint64_t, 2> key_{};
