@@ -25,13 +25,21 @@ wait_for_checkpoint() {
   kill -0 "$1" 2> /dev/null || { echo "FAIL: the run ended before it could be interrupted"; exit 1; }
 }
 
+# Runs kickgas with the arguments after $1 and $2 in the background, sends SIGTERM once it has
+# written a checkpoint for the output $2, and checks the exit status 5 ($1 names the case).
+terminate_after_checkpoint() {
+  local what=$1 output=$2 pid status=0
+  shift 2
+  "$kickgas" "$@" --output "$output" --checkpoint-interval 0.1 > /dev/null &
+  pid=$!
+  wait_for_checkpoint "$pid" "$output.ckpt"
+  kill -TERM "$pid"
+  wait "$pid" || status=$?
+  [ "$status" -eq 5 ] || { echo "FAIL: ${what}SIGTERM exit status $status, expected 5"; exit 1; }
+}
+
 # 1. SIGTERM in the middle: exit status 5, checkpoints left, no result file.
-"$kickgas" "${args[@]}" --output "$work/term.h5" --checkpoint-interval 0.1 > /dev/null &
-pid=$!
-wait_for_checkpoint "$pid" "$work/term.h5.ckpt"
-kill -TERM "$pid"
-status=0; wait "$pid" || status=$?
-[ "$status" -eq 5 ] || { echo "FAIL: SIGTERM exit status $status, expected 5"; exit 1; }
+terminate_after_checkpoint "" "$work/term.h5" "${args[@]}"
 [ ! -e "$work/term.h5" ] || { echo "FAIL: a result file exists after SIGTERM"; exit 1; }
 ls "$work/term.h5.ckpt"/task_* > /dev/null
 "$kickgas" "${args[@]}" --output "$work/term.h5" --resume > /dev/null
@@ -65,12 +73,7 @@ for engine in noise-path bridge; do
          --quiet --progress-interval 0.05 --seed 19 --engine $engine --kicks-per-collision 200)
   "$kickgas" "${noise[@]}" --output "$work/noise_ref.h5" --overwrite > /dev/null
   rm -f "$work/noise.h5"
-  "$kickgas" "${noise[@]}" --output "$work/noise.h5" --checkpoint-interval 0.1 > /dev/null &
-  pid=$!
-  wait_for_checkpoint "$pid" "$work/noise.h5.ckpt"
-  kill -TERM "$pid"
-  status=0; wait "$pid" || status=$?
-  [ "$status" -eq 5 ] || { echo "FAIL: $engine SIGTERM exit status $status, expected 5"; exit 1; }
+  terminate_after_checkpoint "$engine " "$work/noise.h5" "${noise[@]}"
   "$kickgas" "${noise[@]}" --output "$work/noise.h5" --resume > /dev/null
   /usr/bin/python3 "$here/compare_results.py" "$work/noise_ref.h5" "$work/noise.h5"
 done

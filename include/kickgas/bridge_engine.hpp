@@ -226,13 +226,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     pending_kicks_ = s.pending_kicks;
     pending_w_ = s.pending_w;
     pending_s_ = s.pending_s;
-    if (s.pair_list_origins.empty()) {
-      pair_list_.clear();
-    } else {
-      pair_list_.set_skin(s.pair_list_skin);
-      pair_list_.build(s.pair_list_origins, box_);
-      this->build_neighbours(n_);
-    }
+    this->restore_pair_list(s.pair_list_origins, s.pair_list_skin, n_);
     track_exact_energy();
   }
 

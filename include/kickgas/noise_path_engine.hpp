@@ -201,13 +201,7 @@ class NoisePathEngine : PathWindow<NoisePathEngine<D>, D> {
     window_kicks_ = std::min(s.window_kicks, block_kicks_);
     burst_.particles = s.burst_particles;
     kick_stream_.restore(s.kick_stream);
-    if (s.pair_list_origins.empty()) {
-      pair_list_.clear();
-    } else {
-      pair_list_.set_skin(s.pair_list_skin);
-      pair_list_.build(s.pair_list_origins, box_);
-      this->build_neighbours(n_);
-    }
+    this->restore_pair_list(s.pair_list_origins, s.pair_list_skin, n_);
   }
 
  private:

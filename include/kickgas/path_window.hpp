@@ -45,6 +45,17 @@ class PathWindow {
     std::uint32_t partner_count = 0;
   };
 
+  // A snapshot's pair list (empty origins: none built) and the neighbour lists from it.
+  void restore_pair_list(const std::vector<Vec<D>>& origins, double skin, int n) {
+    if (origins.empty()) {
+      pair_list_.clear();
+      return;
+    }
+    pair_list_.set_skin(skin);
+    pair_list_.build(origins, box_);
+    build_neighbours(n);
+  }
+
   // Per-particle neighbour lists (compressed rows) from the pair list.
   void build_neighbours(int n) {
     first_.assign(n + 1, 0);
