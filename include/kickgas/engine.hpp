@@ -24,6 +24,7 @@
 #include <array>
 #include <cassert>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <span>
@@ -39,6 +40,7 @@
 #include "kickgas/cell_grid.hpp"
 #include "kickgas/collision.hpp"
 #include "kickgas/collision_policy.hpp"
+#include "kickgas/drift_kick.hpp"
 #include "kickgas/huge_pages.hpp"
 #include "kickgas/calendar_queue.hpp"
 #include "kickgas/kinematics.hpp"
@@ -658,7 +660,7 @@ class Engine {
     // particle's addition went through memory, a store-to-load chain that set the loop's pace.
     KickSums sums;
     Vec<D> mean_kick = Vec<D>::Zero();
-    if (kick_in_drift) mean_kick = draw_kicks();
+    if (kick_in_drift) mean_kick = draw_kicks(!vector_kicks());
     // With the kick in the pass and prepared windows in use (prepare_windows_), the pass also
     // prepares the next window (drift_pass, begin_window): its outliers and cell crossings. The
     // queue must be empty (the window was not cut short by a batch end), and no renumbering due.
@@ -739,15 +741,16 @@ class Engine {
 
   // The synchronous kick: every particle gets xi0 sqrt(dt) eta per component, by default with
   // the mean kick removed so the total momentum stays zero. draw_kicks fills kick_buffer_ and
-  // returns the mean to subtract (zero if it is kept); particle p gets kick_buffer_[p], whatever
+  // returns the mean to subtract (zero if it is kept, and without with_mean: the vector pass
+  // sums it, see drift_kick_disks); particle p gets kick_buffer_[p], whatever
   // its slot. apply_kick adds one particle's kick and
   // its energy and momentum to the sums.
-  Vec<D> draw_kicks() {
+  Vec<D> draw_kicks(bool with_mean = true) {
     const double amplitude = std::sqrt(cfg_.noise_strength_sq * cfg_.kick_interval);
     static_assert(sizeof(Vec<D>) == D * sizeof(double), "kick_buffer_ is read as N * D doubles");
     kick_stream_.fill_normal(kick_buffer_.data()->data(), kick_buffer_.size() * D, amplitude);
     Vec<D> mean = Vec<D>::Zero();
-    if (!cfg_.subtract_mean_kick) return mean;
+    if (!cfg_.subtract_mean_kick || !with_mean) return mean;
     for (const auto& dv : kick_buffer_) mean += dv;
     return mean / size();
   }
@@ -792,19 +795,16 @@ class Engine {
         budgets_valid_ = true;
       }
     }
-    for (int i = 0; i < n; ++i) {
+    const bool vector = Kick && vector_kicks();
+    if (vector) drift_kick_disks<Prepare>(end, sums, speed2);
+    for (int i = 0; i < (vector ? 0 : n); ++i) {
       Particle& p = particle[i];
       p.x += p.v * (end - p.clock);
       p.clock = 0.0;
       p.coll_time = kNever;  // for the next window (saves begin_window a pass)
       for (int k = 0; k < D; ++k) {
-        double& x = p.x[k];
-        if (x >= 0.0 && x < box) [[likely]] continue;
-        const double images = std::floor(x * inv_box);
-        x -= images * box;
-        if (x >= box) x -= box;  // round-off can leave x == L
-        grid_.rebase(i, k, -static_cast<int>(images));
-        if constexpr (Prepare) cross_budget_[i] = -kNever;
+        if (p.x[k] >= 0.0 && p.x[k] < box) [[likely]] continue;
+        wrap<Prepare>(i, k);
       }
       if constexpr (Kick) {
         // (The kicks are in label order: a gather once renumbered, prefetched ahead.)
@@ -854,6 +854,51 @@ class Engine {
     }
     far_outlier_ = far;
     kick_sums = sums;
+  }
+  // Wraps coordinate k of particle i into the box, and rebases its cell.
+  template <bool Prepare>
+  void wrap(int i, int k) {
+    double& x = particles_[i].x[k];
+    const double images = std::floor(x * inv_box_);
+    x -= images * box_;
+    if (x >= box_) x -= box_;  // round-off can leave x == L
+    grid_.rebase(i, k, -static_cast<int>(images));
+    if constexpr (Prepare) cross_budget_[i] = -kNever;
+  }
+  // The drift-and-kick pass vectorised across particles (drift_kick.hpp), for disks on a
+  // processor with AVX-512: the same numbers.
+  static bool vector_kicks() { return D == 2 && DriftKickDisks::best_kernel() == DriftKickDisks::Kernel::Avx512; }
+  // The loop of drift_pass with the kick, by DriftKickDisks (which also sums the mean kick:
+  // draw_kicks leaves it out), then the wraps of the particles that left the box.
+  template <bool Prepare>
+  void drift_kick_disks(double end, KickSums& sums, double& speed2) {
+    if constexpr (D == 2) {
+      static_assert(offsetof(Particle, v) == DriftKickDisks::kV * sizeof(double) &&
+                    offsetof(Particle, clock) == DriftKickDisks::kClock * sizeof(double) &&
+                    offsetof(Particle, coll_time) == DriftKickDisks::kCollTime * sizeof(double) &&
+                    offsetof(Particle, cross_time) == DriftKickDisks::kCrossTime * sizeof(double) &&
+                    sizeof(Particle) == DriftKickDisks::kStride * sizeof(double));
+      const auto n = static_cast<std::size_t>(size());
+      if (due_.size() < n) due_.resize(n);  // (free until the due tests after the pass)
+      DriftKickDisks pass;
+      pass.records = particles_.data()->x.data();
+      pass.n = n;
+      pass.end = end, pass.box = box_, pass.never = kNever;
+      pass.kicks = kick_buffer_.data()->data();
+      pass.label = label_.data();
+      pass.subtract_mean = cfg_.subtract_mean_kick;
+      pass.clear_cross = Prepare;
+      pass.outside = due_.data();
+      pass.run();
+      for (std::size_t w = 0; w < pass.outside_count; ++w) {
+        const int i = pass.outside[w];
+        for (int k = 0; k < D; ++k)
+          if (!(particles_[i].x[k] >= 0.0 && particles_[i].x[k] < box_)) wrap<Prepare>(i, k);
+      }
+      sums.energy = pass.energy;
+      sums.momentum = Vec<D>(pass.momentum[0], pass.momentum[1]);
+      speed2 = pass.speed2;
+    }
   }
 
   void poisson_kick(int i, double t) {

@@ -1,0 +1,50 @@
+#pragma once
+// The explicit engine's drift-and-kick pass for disks (Engine<2>::drift_pass with a synchronous
+// kick), vectorised across particles: four 64-byte particle records at a time in AVX-512
+// registers (chosen at run time; the engine runs its own loop elsewhere). The arithmetic is the
+// engine's, operation for operation and without fused multiply-adds (this file is built with
+// -ffp-contract=off), and the sums are added in the engine's order, so trajectories and kick
+// records are the same to the bit:
+//
+//   pass 1, slot i:  x += v (end - clock); clock = 0; coll_time = kNever;
+//                    the mean kick's sum += kicks[i] (label order, as Engine::draw_kicks);
+//   pass 2, slot i:  dv = kicks[label[i]] - mean; energy += v.dv + dv.dv / 2; momentum += dv;
+//                    v += dv; speed2 = max(speed2, v.v); cross_time = kNever (if asked).
+//
+// The mean's chain of additions runs in the first pass, beside the drift; the energy's and the
+// momentum's in the second (each addition waits for the one before: a latency of 2 cycles per
+// particle here, which sets the pace of both passes). Wrapping into the box is left to the
+// engine (it rebases the cell grid): `outside` gets the slots with a coordinate outside [0, L),
+// ascending; the kick does not read the position, so wrapping after it changes nothing.
+#include <cstddef>
+
+namespace kickgas {
+
+struct DriftKickDisks {
+  enum class Kernel { Portable, Avx512 };
+  static bool kernel_available(Kernel kernel);
+  static Kernel best_kernel();  // the fastest this processor runs
+
+  // The record layout (Engine<2>::Particle, asserted there): x[2], v[2], clock, coll_time,
+  // cross_time at these doubles, then the partner and its counter (not touched).
+  static constexpr int kStride = 8, kX = 0, kV = 2, kClock = 4, kCollTime = 5, kCrossTime = 6;
+
+  // In.
+  double* records = nullptr;     // n records of kStride doubles
+  std::size_t n = 0;
+  double end = 0.0, box = 0.0;   // the window's end; the box side
+  double never = 0.0;            // the value of "no event" (kNever)
+  const double* kicks = nullptr;  // 2 n deviates, in label order
+  const int* label = nullptr;     // slot -> label, n + 1 entries (label[n] = n)
+  bool subtract_mean = true;      // dv = kicks - their mean (else dv = kicks - 0)
+  bool clear_cross = false;       // set cross_time = never
+  int* outside = nullptr;         // room for n slots
+  // Out.
+  double mean[2] = {0.0, 0.0};
+  double energy = 0.0, momentum[2] = {0.0, 0.0}, speed2 = 0.0;
+  std::size_t outside_count = 0;
+
+  void run(Kernel kernel = best_kernel());
+};
+
+}  // namespace kickgas
