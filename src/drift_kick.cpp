@@ -10,7 +10,7 @@
 namespace kickgas {
 namespace {
 
-// Pass 1 for one slot (the kernels' tails and the portable kernel).
+// The drift of one slot (the portable kernel, the AVX-512 kernel's tail).
 inline void drift_one(DriftKickDisks& p, std::size_t i) {
   double* const r = p.records + i * DriftKickDisks::kStride;
   const double dt = p.end - r[DriftKickDisks::kClock];
@@ -25,7 +25,7 @@ inline void drift_one(DriftKickDisks& p, std::size_t i) {
   if (!inside) p.outside[p.outside_count++] = static_cast<int>(i);
 }
 
-// Pass 2 for one slot: the kick of Engine::apply_kick, with the sums in (e, m0, m1).
+// The kick of one slot (Engine::apply_kick), with the sums in (e, m0, m1).
 inline void kick_one(const DriftKickDisks& p, std::size_t i, double& e, double& m0, double& m1, double& speed2) {
   double* const r = p.records + i * DriftKickDisks::kStride;
   const double* const k = p.kicks + 2 * static_cast<std::size_t>(p.label[i]);
@@ -51,14 +51,16 @@ void mean_of_kicks(DriftKickDisks& p, double s0, double s1) {
 
 void run_portable(DriftKickDisks& p) {
   double s0 = 0.0, s1 = 0.0;
-  for (std::size_t i = 0; i < p.n; ++i) {
-    drift_one(p, i);
+  for (std::size_t i = 0; i < p.n && p.subtract_mean; ++i) {
     s0 += p.kicks[2 * i];
     s1 += p.kicks[2 * i + 1];
   }
   mean_of_kicks(p, s0, s1);
   double e = 0.0, m0 = 0.0, m1 = 0.0, speed2 = 0.0;
-  for (std::size_t i = 0; i < p.n; ++i) kick_one(p, i, e, m0, m1, speed2);
+  for (std::size_t i = 0; i < p.n; ++i) {
+    drift_one(p, i);
+    kick_one(p, i, e, m0, m1, speed2);
+  }
   p.energy = e, p.momentum[0] = m0, p.momentum[1] = m1, p.speed2 = speed2;
 }
 
@@ -80,98 +82,137 @@ template <int j>
 }
 
 // Four particles per step. Registers hold one quantity of four particles, both components:
-// X = (x_a, x_b, x_c, x_d), each x a pair; the scalars duplicated in their pair.
+// x = (x_a, x_b, x_c, x_d), each x a pair; the scalars duplicated in their pair. After the
+// mean's chain, one pass over the records: each loaded and stored whole, once (two passes, the
+// drift beside the mean's chain and then the kick, moved every record twice between the caches:
+// 1.2 times slower).
 [[KICKGAS_AVX512]] void run_avx512(DriftKickDisks& p) {
   constexpr int S = DriftKickDisks::kStride;
   const std::size_t blocks = p.n / 4 * 4;
+  double* const records = p.records;
+  const double* const kicks_in = p.kicks;
+  const int* const label = p.label;
+  const std::size_t n = p.n;
+  // The mean: its chain of additions alone (each waits for the one before).
+  if (p.subtract_mean) {
+    __m128d sum = _mm_setzero_pd();
+    for (std::size_t i = 0; i < blocks; i += 4) {
+      const __m512d k = _mm512_loadu_pd(kicks_in + 2 * i);
+      sum = _mm_add_pd(sum, lane<0>(k));
+      sum = _mm_add_pd(sum, lane<1>(k));
+      sum = _mm_add_pd(sum, lane<2>(k));
+      sum = _mm_add_pd(sum, lane<3>(k));
+    }
+    double s0 = _mm_cvtsd_f64(sum), s1 = _mm_cvtsd_f64(_mm_unpackhi_pd(sum, sum));
+    for (std::size_t i = blocks; i < n; ++i) {
+      s0 += kicks_in[2 * i];
+      s1 += kicks_in[2 * i + 1];
+    }
+    mean_of_kicks(p, s0, s1);
+  }
   const __m512d end = _mm512_set1_pd(p.end), box = _mm512_set1_pd(p.box), zero = _mm512_setzero_pd();
-  const __m128d rebased = _mm_set_pd(p.never, 0.0);  // (clock, coll_time)
-  // Pass 1: drift, and the sum of the kicks.
-  __m128d sum = _mm_setzero_pd();
+  const __m512d mean = _mm512_broadcast_f64x2(_mm_loadu_pd(p.mean)), half = _mm512_set1_pd(0.5);
+  // (clock, coll_time, cross_time) = (0, never, never): lanes 4-6 of a record
+  const __m512d rebased = _mm512_set_pd(0.0, p.never, p.never, 0.0, 0.0, 0.0, 0.0, 0.0);
+  const __mmask8 rebase_lanes = p.clear_cross ? 0x70 : 0x30;
+  const __m512i clocks = _mm512_set_epi64(12, 12, 4, 4, 12, 12, 4, 4);  // (two records' clocks, each twice)
+  const __m512i to_sums[4] = {_mm512_set_epi64(0, 0, 0, 0, 8, 8, 1, 0), _mm512_set_epi64(0, 0, 0, 0, 10, 10, 3, 2),
+                              _mm512_set_epi64(0, 0, 0, 0, 12, 12, 5, 4), _mm512_set_epi64(0, 0, 0, 0, 14, 14, 7, 6)};
+  __m512d sums = _mm512_setzero_pd(), speed2 = _mm512_setzero_pd();
+  int* const outside = p.outside;
+  std::size_t outside_count = 0;
   for (std::size_t i = 0; i < blocks; i += 4) {
-    double* const r = p.records + i * S;
+    double* const r = records + i * S;
     const __m512d ra = _mm512_loadu_pd(r), rb = _mm512_loadu_pd(r + S), rc = _mm512_loadu_pd(r + 2 * S),
                   rd = _mm512_loadu_pd(r + 3 * S);
     const __m512d ab = _mm512_shuffle_f64x2(ra, rb, _MM_SHUFFLE(1, 0, 1, 0));  // (x_a, v_a, x_b, v_b)
     const __m512d cd = _mm512_shuffle_f64x2(rc, rd, _MM_SHUFFLE(1, 0, 1, 0));
     const __m512d x = _mm512_shuffle_f64x2(ab, cd, _MM_SHUFFLE(2, 0, 2, 0));
-    const __m512d v = _mm512_shuffle_f64x2(ab, cd, _MM_SHUFFLE(3, 1, 3, 1));
-    const __m512d clock_ab = _mm512_shuffle_f64x2(ra, rb, _MM_SHUFFLE(2, 2, 2, 2));  // ((clock, coll_time) ...)
-    const __m512d clock_cd = _mm512_shuffle_f64x2(rc, rd, _MM_SHUFFLE(2, 2, 2, 2));
-    const __m512d clock = _mm512_movedup_pd(_mm512_shuffle_f64x2(clock_ab, clock_cd, _MM_SHUFFLE(2, 0, 2, 0)));
+    __m512d v = _mm512_shuffle_f64x2(ab, cd, _MM_SHUFFLE(3, 1, 3, 1));
+    const __m512d clock = _mm512_shuffle_f64x2(_mm512_permutex2var_pd(ra, clocks, rb), _mm512_permutex2var_pd(rc, clocks, rd),
+                                               _MM_SHUFFLE(1, 0, 1, 0));
     const __m512d drifted = _mm512_add_pd(x, _mm512_mul_pd(v, _mm512_sub_pd(end, clock)));
     const __mmask8 inside = _mm512_cmp_pd_mask(drifted, zero, _CMP_GE_OQ) & _mm512_cmp_pd_mask(drifted, box, _CMP_LT_OQ);
-    _mm_storeu_pd(r, lane<0>(drifted));
-    _mm_storeu_pd(r + S, lane<1>(drifted));
-    _mm_storeu_pd(r + 2 * S, lane<2>(drifted));
-    _mm_storeu_pd(r + 3 * S, lane<3>(drifted));
-    for (int j = 0; j < 4; ++j) _mm_storeu_pd(r + j * S + DriftKickDisks::kClock, rebased);
     if (inside != 0xFF) [[unlikely]] {
       for (int j = 0; j < 4; ++j)
-        if (((inside >> (2 * j)) & 3) != 3) p.outside[p.outside_count++] = static_cast<int>(i) + j;
+        if (((inside >> (2 * j)) & 3) != 3) outside[outside_count++] = static_cast<int>(i) + j;
     }
-    const __m512d kicks = _mm512_loadu_pd(p.kicks + 2 * i);
-    sum = _mm_add_pd(sum, lane<0>(kicks));
-    sum = _mm_add_pd(sum, lane<1>(kicks));
-    sum = _mm_add_pd(sum, lane<2>(kicks));
-    sum = _mm_add_pd(sum, lane<3>(kicks));
-  }
-  double s0 = _mm_cvtsd_f64(sum), s1 = _mm_cvtsd_f64(_mm_unpackhi_pd(sum, sum));
-  for (std::size_t i = blocks; i < p.n; ++i) {
-    drift_one(p, i);
-    s0 += p.kicks[2 * i];
-    s1 += p.kicks[2 * i + 1];
-  }
-  mean_of_kicks(p, s0, s1);
-  // Pass 2: the kick. The sums in one register, (momentum, energy, energy): each particle's
-  // terms are put there by one permutation and added by one addition.
-  const __m512d mean = _mm512_broadcast_f64x2(_mm_loadu_pd(p.mean)), half = _mm512_set1_pd(0.5);
-  const __m512i to_sums[4] = {_mm512_set_epi64(0, 0, 0, 0, 8, 8, 1, 0), _mm512_set_epi64(0, 0, 0, 0, 10, 10, 3, 2),
-                              _mm512_set_epi64(0, 0, 0, 0, 12, 12, 5, 4), _mm512_set_epi64(0, 0, 0, 0, 14, 14, 7, 6)};
-  __m512d sums = _mm512_setzero_pd(), speed2 = _mm512_setzero_pd();
-  const double never = p.never;
-  for (std::size_t i = 0; i < blocks; i += 4) {
-    double* const r = p.records + i * S;
-    __m512d v = _mm512_castpd128_pd512(_mm_loadu_pd(r + DriftKickDisks::kV));
-    v = _mm512_insertf64x2(v, _mm_loadu_pd(r + S + DriftKickDisks::kV), 1);
-    v = _mm512_insertf64x2(v, _mm_loadu_pd(r + 2 * S + DriftKickDisks::kV), 2);
-    v = _mm512_insertf64x2(v, _mm_loadu_pd(r + 3 * S + DriftKickDisks::kV), 3);
-    __m512d kicks;
-    const int* const l = p.label + i;
+    const int* const l = label + i;
     const __m128i slots = _mm_add_epi32(_mm_set1_epi32(static_cast<int>(i)), _mm_set_epi32(3, 2, 1, 0));
+    __m512d kicks;
     if (_mm_movemask_epi8(_mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(l)), slots)) == 0xFFFF) {
-      kicks = _mm512_loadu_pd(p.kicks + 2 * i);  // (labels in slot order, as before any renumbering)
+      kicks = _mm512_loadu_pd(kicks_in + 2 * i);  // (labels in slot order, as before any renumbering)
     } else {
       // (in label order once renumbered: a gather, prefetched ahead)
-      __builtin_prefetch(p.kicks + 2 * static_cast<std::size_t>(p.label[std::min(i + 16, p.n)]));
-      kicks = _mm512_castpd128_pd512(_mm_loadu_pd(p.kicks + 2 * static_cast<std::size_t>(l[0])));
-      kicks = _mm512_insertf64x2(kicks, _mm_loadu_pd(p.kicks + 2 * static_cast<std::size_t>(l[1])), 1);
-      kicks = _mm512_insertf64x2(kicks, _mm_loadu_pd(p.kicks + 2 * static_cast<std::size_t>(l[2])), 2);
-      kicks = _mm512_insertf64x2(kicks, _mm_loadu_pd(p.kicks + 2 * static_cast<std::size_t>(l[3])), 3);
+      __builtin_prefetch(kicks_in + 2 * static_cast<std::size_t>(label[std::min(i + 16, n)]));
+      kicks = _mm512_castpd128_pd512(_mm_loadu_pd(kicks_in + 2 * static_cast<std::size_t>(l[0])));
+      kicks = _mm512_insertf64x2(kicks, _mm_loadu_pd(kicks_in + 2 * static_cast<std::size_t>(l[1])), 1);
+      kicks = _mm512_insertf64x2(kicks, _mm_loadu_pd(kicks_in + 2 * static_cast<std::size_t>(l[2])), 2);
+      kicks = _mm512_insertf64x2(kicks, _mm_loadu_pd(kicks_in + 2 * static_cast<std::size_t>(l[3])), 3);
     }
     const __m512d dv = _mm512_sub_pd(kicks, mean);
     const __m512d energy = _mm512_add_pd(pair_sum(_mm512_mul_pd(v, dv)), _mm512_mul_pd(half, pair_sum(_mm512_mul_pd(dv, dv))));
     for (int j = 0; j < 4; ++j) sums = _mm512_add_pd(sums, _mm512_permutex2var_pd(dv, to_sums[j], energy));
     v = _mm512_add_pd(v, dv);
     speed2 = _mm512_max_pd(speed2, pair_sum(_mm512_mul_pd(v, v)));
-    _mm_storeu_pd(r + DriftKickDisks::kV, lane<0>(v));
-    _mm_storeu_pd(r + S + DriftKickDisks::kV, lane<1>(v));
-    _mm_storeu_pd(r + 2 * S + DriftKickDisks::kV, lane<2>(v));
-    _mm_storeu_pd(r + 3 * S + DriftKickDisks::kV, lane<3>(v));
-    if (p.clear_cross)
-      for (int j = 0; j < 4; ++j) r[j * S + DriftKickDisks::kCrossTime] = never;
+    // The records again: (x, v) from the registers, then the rebased times and the partner.
+    const __m512d xv_ab = _mm512_shuffle_f64x2(drifted, v, _MM_SHUFFLE(1, 0, 1, 0));  // (x_a, x_b, v_a, v_b)
+    const __m512d xv_cd = _mm512_shuffle_f64x2(drifted, v, _MM_SHUFFLE(3, 2, 3, 2));
+    _mm512_storeu_pd(r, _mm512_mask_shuffle_f64x2(_mm512_mask_mov_pd(ra, rebase_lanes, rebased), 0x0F, xv_ab, xv_ab, _MM_SHUFFLE(0, 0, 2, 0)));
+    _mm512_storeu_pd(r + S, _mm512_mask_shuffle_f64x2(_mm512_mask_mov_pd(rb, rebase_lanes, rebased), 0x0F, xv_ab, xv_ab, _MM_SHUFFLE(0, 0, 3, 1)));
+    _mm512_storeu_pd(r + 2 * S, _mm512_mask_shuffle_f64x2(_mm512_mask_mov_pd(rc, rebase_lanes, rebased), 0x0F, xv_cd, xv_cd, _MM_SHUFFLE(0, 0, 2, 0)));
+    _mm512_storeu_pd(r + 3 * S, _mm512_mask_shuffle_f64x2(_mm512_mask_mov_pd(rd, rebase_lanes, rebased), 0x0F, xv_cd, xv_cd, _MM_SHUFFLE(0, 0, 3, 1)));
   }
+  p.outside_count = outside_count;
   alignas(64) double out[8];
   _mm512_store_pd(out, sums);
   double e = out[2], m0 = out[0], m1 = out[1], s2 = _mm512_reduce_max_pd(speed2);
-  for (std::size_t i = blocks; i < p.n; ++i) kick_one(p, i, e, m0, m1, s2);
+  for (std::size_t i = blocks; i < n; ++i) {
+    drift_one(p, i);
+    kick_one(p, i, e, m0, m1, s2);
+  }
   p.energy = e, p.momentum[0] = m0, p.momentum[1] = m1, p.speed2 = s2;
+}
+
+// Sixteen budgets per step: the due indices compressed into a register and stored whole (the
+// next step's store overwrites what lies past the last due one).
+[[KICKGAS_AVX512]] std::size_t collect_due_avx512(const double* budget, std::size_t n, double bound, int* due) {
+  const __m512d b = _mm512_set1_pd(bound);
+  const __m512i sixteen = _mm512_set1_epi32(16);
+  __m512i index = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+  std::size_t m = 0, k = 0;
+  for (; k + 16 <= n; k += 16) {
+    const __mmask16 mask = static_cast<__mmask16>(
+        _mm512_cmp_pd_mask(b, _mm512_loadu_pd(budget + k), _CMP_NLT_UQ) |
+        (static_cast<unsigned>(_mm512_cmp_pd_mask(b, _mm512_loadu_pd(budget + k + 8), _CMP_NLT_UQ)) << 8));
+    _mm512_storeu_si512(due + m, _mm512_maskz_compress_epi32(mask, index));
+    m += static_cast<std::size_t>(__builtin_popcount(mask));
+    index = _mm512_add_epi32(index, sixteen);
+  }
+  for (; k < n; ++k) {
+    due[m] = static_cast<int>(k);
+    m += !(bound < budget[k]);
+  }
+  return m;
 }
 #undef KICKGAS_AVX512
 #pragma GCC diagnostic pop
 #endif
 
 }  // namespace
+
+std::size_t collect_due(const double* budget, std::size_t n, double bound, int* due, DriftKickDisks::Kernel kernel) {
+#if defined(__x86_64__)
+  if (kernel == DriftKickDisks::Kernel::Avx512) return collect_due_avx512(budget, n, bound, due);
+#endif
+  (void)kernel;
+  std::size_t m = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    due[m] = static_cast<int>(k);
+    m += !(bound < budget[k]);
+  }
+  return m;
+}
 
 bool DriftKickDisks::kernel_available(Kernel kernel) {
   switch (kernel) {

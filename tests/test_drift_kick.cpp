@@ -6,6 +6,7 @@
 #include <bit>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -149,4 +150,27 @@ TEST(DriftKickDisks, KernelsGiveTheEnginesBits) {
           }
   }
   EXPECT_GE(kernels_run, 1);
+}
+
+TEST(CollectDue, KernelsGiveTheIndicesInOrder) {
+  using Kernel = DriftKickDisks::Kernel;
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (std::size_t n : {0u, 1u, 15u, 16u, 17u, 31u, 33u, 100u, 5041u}) {
+    std::vector<double> budget(n);
+    for (auto& b : budget) {
+      const double u = unit(rng);
+      b = u < 0.1 ? -kNeverHere : u < 0.12 ? std::numeric_limits<double>::quiet_NaN() : unit(rng);
+    }
+    const double bound = 0.05;
+    std::vector<int> want;
+    for (std::size_t k = 0; k < n; ++k)
+      if (!(bound < budget[k])) want.push_back(static_cast<int>(k));
+    for (Kernel kernel : {Kernel::Portable, Kernel::Avx512}) {
+      if (!DriftKickDisks::kernel_available(kernel)) continue;
+      std::vector<int> due(n + 16, -1);
+      due.resize(collect_due(budget.data(), n, bound, due.data(), kernel));
+      EXPECT_EQ(due, want) << "kernel " << static_cast<int>(kernel) << " n " << n;
+    }
+  }
 }

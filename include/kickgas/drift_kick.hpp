@@ -6,16 +6,16 @@
 // -ffp-contract=off), and the sums are added in the engine's order, so trajectories and kick
 // records are the same to the bit:
 //
-//   pass 1, slot i:  x += v (end - clock); clock = 0; coll_time = kNever;
-//                    the mean kick's sum += kicks[i] (label order, as Engine::draw_kicks);
-//   pass 2, slot i:  dv = kicks[label[i]] - mean; energy += v.dv + dv.dv / 2; momentum += dv;
-//                    v += dv; speed2 = max(speed2, v.v); cross_time = kNever (if asked).
+//   the mean kick:  the sum of kicks[i] over i in label order, / n (as Engine::draw_kicks);
+//   then slot i:    x += v (end - clock); clock = 0; coll_time = kNever;
+//                   dv = kicks[label[i]] - mean; energy += v.dv + dv.dv / 2; momentum += dv;
+//                   v += dv; speed2 = max(speed2, v.v); cross_time = kNever (if asked).
 //
-// The mean's chain of additions runs in the first pass, beside the drift; the energy's and the
-// momentum's in the second (each addition waits for the one before: a latency of 2 cycles per
-// particle here, which sets the pace of both passes). Wrapping into the box is left to the
-// engine (it rebases the cell grid): `outside` gets the slots with a coordinate outside [0, L),
-// ascending; the kick does not read the position, so wrapping after it changes nothing.
+// The sums are chains of additions in that order, each waiting for the one before (2 cycles
+// per particle here): the mean's runs alone, the energy's and the momentum's beside the rest of
+// the work, which they pace. Wrapping into the box is left to the engine (it rebases the cell
+// grid): `outside` gets the slots with a coordinate outside [0, L) after the drift, ascending;
+// the kick does not read the position, so wrapping after it changes nothing.
 #include <cstddef>
 
 namespace kickgas {
@@ -46,5 +46,11 @@ struct DriftKickDisks {
 
   void run(Kernel kernel = best_kernel());
 };
+
+// The due tests of prepared windows (Engine::due_tests): the indices k < n whose budget the
+// bound has reached, !(bound < budget[k]), ascending, into `due` (room for n + 16); how many.
+// Collected without a branch (a few per cent are due, at random); AVX-512: sixteen at a time.
+std::size_t collect_due(const double* budget, std::size_t n, double bound, int* due,
+                        DriftKickDisks::Kernel kernel = DriftKickDisks::best_kernel());
 
 }  // namespace kickgas

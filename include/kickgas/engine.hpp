@@ -879,7 +879,7 @@ class Engine {
                     offsetof(Particle, cross_time) == DriftKickDisks::kCrossTime * sizeof(double) &&
                     sizeof(Particle) == DriftKickDisks::kStride * sizeof(double));
       const auto n = static_cast<std::size_t>(size());
-      if (due_.size() < n) due_.resize(n);  // (free until the due tests after the pass)
+      if (due_.size() < n + 16) due_.resize(n + 16);  // (free until the due tests after the pass)
       DriftKickDisks pass;
       pass.records = particles_.data()->x.data();
       pass.n = n;
@@ -1071,17 +1071,11 @@ class Engine {
   std::vector<double> pair_budget_;                  // per listed pair
   std::vector<int> due_;                             // due_tests' indices
   // The indices k < n whose budget bound_next has reached (!(bound_next < budget[k])), ascending,
-  // collected without a branch: at K = 1000 a few per cent are due, at random, and a branch on
-  // each index mispredicted on most of them.
+  // collected without a branch (collect_due, drift_kick.hpp): at K = 1000 a few per cent are
+  // due, at random, and a branch on each index mispredicted on most of them.
   std::span<const int> due_tests(const double* budget, std::size_t n, double bound_next) {
-    if (due_.size() < n) due_.resize(n);
-    int* const due = due_.data();
-    std::size_t m = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      due[m] = static_cast<int>(k);
-      m += !(bound_next < budget[k]);
-    }
-    return {due, m};
+    if (due_.size() < n + 16) due_.resize(n + 16);
+    return {due_.data(), collect_due(budget, n, bound_next, due_.data())};
   }
   double box_, inv_box_;
   bool small_box_ = false;
