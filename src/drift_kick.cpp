@@ -81,6 +81,15 @@ template <int j>
   return _mm512_add_pd(a, _mm512_permute_pd(a, 0x55));
 }
 
+// A record rebuilt: (x, v) of particle `which` (0 or 1) of xv = (x_a, x_b, v_a, v_b), then
+// the old record's lanes 4-7 with those of `rebase_lanes` from `rebased`.
+template <int which>
+[[KICKGAS_AVX512, gnu::always_inline]] inline __m512d record(__m512d old, __m512d xv, __mmask8 rebase_lanes,
+                                                              __m512d rebased) {
+  return _mm512_mask_shuffle_f64x2(_mm512_mask_mov_pd(old, rebase_lanes, rebased), 0x0F, xv, xv,
+                                   _MM_SHUFFLE(0, 0, 2 + which, which));
+}
+
 // Four particles per step. Registers hold one quantity of four particles, both components:
 // x = (x_a, x_b, x_c, x_d), each x a pair; the scalars duplicated in their pair. After the
 // mean's chain, one pass over the records: each loaded and stored whole, once (two passes, the
@@ -129,10 +138,11 @@ template <int j>
     const __m512d cd = _mm512_shuffle_f64x2(rc, rd, _MM_SHUFFLE(1, 0, 1, 0));
     const __m512d x = _mm512_shuffle_f64x2(ab, cd, _MM_SHUFFLE(2, 0, 2, 0));
     __m512d v = _mm512_shuffle_f64x2(ab, cd, _MM_SHUFFLE(3, 1, 3, 1));
-    const __m512d clock = _mm512_shuffle_f64x2(_mm512_permutex2var_pd(ra, clocks, rb), _mm512_permutex2var_pd(rc, clocks, rd),
-                                               _MM_SHUFFLE(1, 0, 1, 0));
+    const __m512d clock = _mm512_shuffle_f64x2(_mm512_permutex2var_pd(ra, clocks, rb),
+                                               _mm512_permutex2var_pd(rc, clocks, rd), _MM_SHUFFLE(1, 0, 1, 0));
     const __m512d drifted = _mm512_add_pd(x, _mm512_mul_pd(v, _mm512_sub_pd(end, clock)));
-    const __mmask8 inside = _mm512_cmp_pd_mask(drifted, zero, _CMP_GE_OQ) & _mm512_cmp_pd_mask(drifted, box, _CMP_LT_OQ);
+    const __mmask8 inside =
+        _mm512_cmp_pd_mask(drifted, zero, _CMP_GE_OQ) & _mm512_cmp_pd_mask(drifted, box, _CMP_LT_OQ);
     if (inside != 0xFF) [[unlikely]] {
       for (int j = 0; j < 4; ++j)
         if (((inside >> (2 * j)) & 3) != 3) outside[outside_count++] = static_cast<int>(i) + j;
@@ -151,17 +161,18 @@ template <int j>
       kicks = _mm512_insertf64x2(kicks, _mm_loadu_pd(kicks_in + 2 * static_cast<std::size_t>(l[3])), 3);
     }
     const __m512d dv = _mm512_sub_pd(kicks, mean);
-    const __m512d energy = _mm512_add_pd(pair_sum(_mm512_mul_pd(v, dv)), _mm512_mul_pd(half, pair_sum(_mm512_mul_pd(dv, dv))));
+    const __m512d energy =
+        _mm512_add_pd(pair_sum(_mm512_mul_pd(v, dv)), _mm512_mul_pd(half, pair_sum(_mm512_mul_pd(dv, dv))));
     for (int j = 0; j < 4; ++j) sums = _mm512_add_pd(sums, _mm512_permutex2var_pd(dv, to_sums[j], energy));
     v = _mm512_add_pd(v, dv);
     speed2 = _mm512_max_pd(speed2, pair_sum(_mm512_mul_pd(v, v)));
-    // The records again: (x, v) from the registers, then the rebased times and the partner.
+    // The records again: (x, v) from the registers, the rebased times, the old partner.
     const __m512d xv_ab = _mm512_shuffle_f64x2(drifted, v, _MM_SHUFFLE(1, 0, 1, 0));  // (x_a, x_b, v_a, v_b)
     const __m512d xv_cd = _mm512_shuffle_f64x2(drifted, v, _MM_SHUFFLE(3, 2, 3, 2));
-    _mm512_storeu_pd(r, _mm512_mask_shuffle_f64x2(_mm512_mask_mov_pd(ra, rebase_lanes, rebased), 0x0F, xv_ab, xv_ab, _MM_SHUFFLE(0, 0, 2, 0)));
-    _mm512_storeu_pd(r + S, _mm512_mask_shuffle_f64x2(_mm512_mask_mov_pd(rb, rebase_lanes, rebased), 0x0F, xv_ab, xv_ab, _MM_SHUFFLE(0, 0, 3, 1)));
-    _mm512_storeu_pd(r + 2 * S, _mm512_mask_shuffle_f64x2(_mm512_mask_mov_pd(rc, rebase_lanes, rebased), 0x0F, xv_cd, xv_cd, _MM_SHUFFLE(0, 0, 2, 0)));
-    _mm512_storeu_pd(r + 3 * S, _mm512_mask_shuffle_f64x2(_mm512_mask_mov_pd(rd, rebase_lanes, rebased), 0x0F, xv_cd, xv_cd, _MM_SHUFFLE(0, 0, 3, 1)));
+    _mm512_storeu_pd(r, record<0>(ra, xv_ab, rebase_lanes, rebased));
+    _mm512_storeu_pd(r + S, record<1>(rb, xv_ab, rebase_lanes, rebased));
+    _mm512_storeu_pd(r + 2 * S, record<0>(rc, xv_cd, rebase_lanes, rebased));
+    _mm512_storeu_pd(r + 3 * S, record<1>(rd, xv_cd, rebase_lanes, rebased));
   }
   p.outside_count = outside_count;
   alignas(64) double out[8];

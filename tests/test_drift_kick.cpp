@@ -88,7 +88,8 @@ Result engine_loop(Case c, bool subtract_mean, bool clear_cross) {
     p.x += p.v * (c.end - p.clock);
     p.clock = 0.0;
     p.coll_time = kNeverHere;
-    if (!(p.x[0] >= 0.0 && p.x[0] < c.box && p.x[1] >= 0.0 && p.x[1] < c.box)) out.outside.push_back(static_cast<int>(i));
+    const bool inside = p.x[0] >= 0.0 && p.x[0] < c.box && p.x[1] >= 0.0 && p.x[1] < c.box;
+    if (!inside) out.outside.push_back(static_cast<int>(i));
     const Vec<2> dv = c.kicks[c.label[i]] - mean;
     out.energy += p.v.dot(dv) + 0.5 * dv.squaredNorm();
     out.momentum += dv;
@@ -140,7 +141,8 @@ TEST(DriftKickDisks, KernelsGiveTheEnginesBits) {
         for (bool subtract_mean : {true, false})
           for (bool clear_cross : {false, true}) {
             SCOPED_TRACE(testing::Message() << "kernel " << static_cast<int>(kernel) << " n " << n << " permuted "
-                                            << permuted << " subtract_mean " << subtract_mean << " clear_cross " << clear_cross);
+                                            << permuted << " subtract_mean " << subtract_mean << " clear_cross "
+                                            << clear_cross);
             const Case c = make_case(n, permuted, 1000 + n);
             const Result want = engine_loop(c, subtract_mean, clear_cross);
             expect_same_bits(kernel_pass(c, subtract_mean, clear_cross, kernel), want);
