@@ -505,12 +505,28 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   Vec<D> relative_at_vertex(const Pair& p, int k, const VertexValue& xi, const VertexValue& xj) const {
     return p.da + p.du * vt_[k] + (xi.s - xj.s);
   }
-  // The earliest contact in block b of level l (whose chord test has passed), or kNever.
+  // A block's end vertices in a pair test: both particles' values there and the relative
+  // position (relative_at_vertex), handed down the search so that each is looked up once.
+  struct BlockEnds {
+    VertexValue ia, ja, ib, jb;
+    Vec<D> ra, rb;
+  };
+  // The earliest contact in the whole window's block (level l = levels_, b = 0), whose chord
+  // test has passed, or kNever.
   double search(const Pair& p, int l, int b) {
+    const int va = b << l, vb = va + (1 << l);
+    BlockEnds e{value(p.i, va), value(p.j, va), value(p.i, vb), value(p.j, vb), Vec<D>::Zero(), Vec<D>::Zero()};
+    e.ra = relative_at_vertex(p, va, e.ia, e.ja);
+    e.rb = relative_at_vertex(p, vb, e.ib, e.jb);
+    return search(p, l, b, e);
+  }
+  // The same in block b of level l, from its ends e.
+  double search(const Pair& p, int l, int b, const BlockEnds& e) {
     if (l == 0) {
       const int k = b;
       const double start = std::max(vt_[k], p.lo);
-      const VertexValue xi = value(p.i, k), xj = value(p.j, k);
+      const VertexValue& xi = e.ia;
+      const VertexValue& xj = e.ja;
       const Vec<D> dr = p.da + p.du * start + (xi.s - xj.s) + (xi.w - xj.w) * (start - vt_[k]);
       const Vec<D> dv = p.du + (xi.w - xj.w);
       const double horizon = vt_[k + 1] - start;
@@ -519,28 +535,27 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     }
     // The two halves share their middle vertex: it is looked up once, and each half's ends
     // serve both its chord and its bounds.
-    VertexValue middle_i, middle_j;
-    Vec<D> middle;
-    bool have_middle = false;
-    for (int c = 2 * b; c <= 2 * b + 1; ++c) {
-      const int span = 1 << (l - 1), va = c * span, vb = va + span;
-      if (vt_[vb] <= p.lo) continue;
-      const VertexValue ia = have_middle ? middle_i : value(p.i, va), ja = have_middle ? middle_j : value(p.j, va);
-      const VertexValue ib = value(p.i, vb), jb = value(p.j, vb);
-      const Vec<D> ra = have_middle ? middle : relative_at_vertex(p, va, ia, ja);
-      const Vec<D> rb = relative_at_vertex(p, vb, ib, jb);
-      middle = rb;
-      middle_i = ib;
-      middle_j = jb;
-      have_middle = true;
-      const Vec<D> w = (rb - ra) / (vt_[vb] - vt_[va]);
+    const int span = 1 << (l - 1), v0 = 2 * b * span, vm = v0 + span, v1 = vm + span;
+    const bool first = vt_[vm] > p.lo;
+    if (!first && !(vt_[v1] > p.lo)) return kNever;
+    BlockEnds half{e.ia, e.ja, value(p.i, vm), value(p.j, vm), e.ra, Vec<D>::Zero()};
+    half.rb = relative_at_vertex(p, vm, half.ib, half.jb);
+    // Half c (from va) of its ends h: whether its chord test passes.
+    const auto passes = [&](const BlockEnds& h, int va, int vb) {
+      const Vec<D> w = (h.rb - h.ra) / (vt_[vb] - vt_[va]);
       const double start = std::max(vt_[va], p.lo);
-      const double reach = 1.0 + kMargin + node_bound(p.i, l - 1, va, ia, ib) + node_bound(p.j, l - 1, va, ja, jb);
-      if (!chord_test(ra + w * (start - vt_[va]), w, vt_[vb] - start, reach, l - 1)) continue;
-      const double t = search(p, l - 1, c);
+      const double reach = 1.0 + kMargin + node_bound(p.i, l - 1, va, h.ia, h.ib) + node_bound(p.j, l - 1, va, h.ja, h.jb);
+      return chord_test(h.ra + w * (start - vt_[va]), w, vt_[vb] - start, reach, l - 1);
+    };
+    if (first && passes(half, v0, vm)) {
+      const double t = search(p, l - 1, 2 * b, half);
       if (t < kNever) return t;
     }
-    return kNever;
+    if (!(vt_[v1] > p.lo)) return kNever;
+    half.ia = half.ib, half.ja = half.jb, half.ra = half.rb;
+    half.ib = e.ib, half.jb = e.jb, half.rb = e.rb;
+    if (!passes(half, vm, v1)) return kNever;
+    return search(p, l - 1, 2 * b + 1, half);
   }
 
   Vec<D> s_at(int i, int k, double t) {
