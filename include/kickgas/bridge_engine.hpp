@@ -336,13 +336,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
         window_kicks_ *= 2;
     }
     fit_pair_list();
-    for (int i = 0; i < n_; ++i) {
-      Body& b = body_[i];
-      b.coll_time = kNever;
-      b.partner = -1;
-      clock_[i] = 0.0;
-    }
-    sweep();
+    sweep();  // (set_window has cleared every particle's prediction)
     queue_.rebuild(n_, [&](int i) { return body_[i].coll_time; }, end_time_);
     left_reach_ = false;
     ++windows_;
@@ -366,7 +360,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   }
 
   // The window of `kicks` intervals from the summaries in w_end_, s_end_: times, paths' offsets,
-  // root bounds and chords, and the longest excursion.
+  // root bounds and chords, and the longest excursion; every particle's prediction cleared.
   void set_window(int kicks, bool aligned) {
     kicks_in_window_ = kicks;
     levels_ = std::countr_zero(static_cast<unsigned>(kicks));
@@ -384,6 +378,9 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     for (int i = 0; i < n_; ++i) {
       Body& b = body_[i];
       b.a = x_[i];
+      b.coll_time = kNever;
+      b.partner = -1;
+      clock_[i] = 0.0;
       u_[i] = v_[i];
       b.root_dev = levels_ > 0 ? block_bound(levels_, Vec<D>::Zero(), Vec<D>::Zero(), w_end_[i], s_end_[i]) : 0.0;
       const Vec<D> displacement = u_[i] * end_time_ + s_end_[i];
@@ -673,7 +670,9 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // the exact values.
   void end_window(double end) {
     const int k = seg_;
-    state_at(end, x_, v_);
+    const double energy = tracked_energy_;
+    const Vec<D> momentum = tracked_momentum_;
+    state_at(end, x_, v_, &tracked_energy_, &tracked_momentum_);  // (as track_exact_energy)
     if (k < kicks_in_window_) {
       time_to_kick_ = vt_[k + 1] - end;
       pending_kicks_.clear();
@@ -683,9 +682,6 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     } else {
       time_to_kick_ = dt_;
     }
-    const double energy = tracked_energy_;
-    const Vec<D> momentum = tracked_momentum_;
-    track_exact_energy();
     const KickRecord<D> correction{elapsed_ + end, tracked_energy_ - energy, tracked_momentum_ - momentum};
     for (auto* o : observers_) o->on_kick(correction);
     time_to_sample_ -= end;
@@ -703,25 +699,39 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
 
   // Every particle at time t of the current segment (its path drawn there), with the mean kick's
   // common shift taken out and the positions wrapped into the box: the state at a window's end
-  // and at a static sample.
-  void state_at(double t, std::vector<Vec<D>>& x, std::vector<Vec<D>>& v) {
+  // and at a static sample; and if asked, the velocities' kinetic energy and momentum (summed
+  // as track_exact_energy sums them).
+  void state_at(double t, std::vector<Vec<D>>& x, std::vector<Vec<D>>& v, double* energy = nullptr,
+                Vec<D>* momentum = nullptr) {
     const int k = seg_;
     x.resize(n_);
     v.resize(n_);
     Vec<D> w_sum = Vec<D>::Zero(), s_sum = Vec<D>::Zero();
-    for (int i = 0; i < n_; ++i) {
-      const VertexValue p = value(i, k);
-      const Vec<D> s = p.s + p.w * (t - vt_[k]);
+    const auto move = [&](int i, const Vec<D>& w, const Vec<D>& s_k) {
+      const Vec<D> s = s_k + w * (t - vt_[k]);
       x[i] = body_[i].a + u_[i] * t + s;
-      v[i] = u_[i] + p.w;
-      w_sum += p.w;
+      v[i] = u_[i] + w;
+      w_sum += w;
       s_sum += s;
+    };
+    if (k == kicks_in_window_) {  // (the window's end: the summaries)
+      for (int i = 0; i < n_; ++i) move(i, w_end_[i], s_end_[i]);
+    } else {
+      for (int i = 0; i < n_; ++i) {
+        const VertexValue p = value(i, k);
+        move(i, p.w, p.s);
+      }
     }
-    if (cfg_.subtract_mean_kick) {
-      const Vec<D> w_mean = w_sum / n_, s_mean = s_sum / n_;
-      for (int i = 0; i < n_; ++i) x[i] -= s_mean, v[i] -= w_mean;
+    const bool shift = cfg_.subtract_mean_kick;
+    const Vec<D> w_mean = w_sum / n_, s_mean = s_sum / n_;
+    double e = 0.0;
+    Vec<D> m = Vec<D>::Zero();
+    for (int i = 0; i < n_; ++i) {
+      if (shift) x[i] -= s_mean, v[i] -= w_mean;
+      x[i] = wrapped_into_box<D>(x[i], box_, inv_box_);
+      if (energy) e += 0.5 * v[i].squaredNorm(), m += v[i];
     }
-    for (int i = 0; i < n_; ++i) x[i] = wrapped_into_box<D>(x[i], box_, inv_box_);
+    if (energy) *energy = e, *momentum = m;
   }
 
   [[gnu::noinline]] void sample_inside(double t) {
