@@ -360,7 +360,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   }
 
   // The window of `kicks` intervals from the summaries in w_end_, s_end_: times, paths' offsets,
-  // root bounds and chords, and the longest excursion; every particle's prediction cleared.
+  // root bounds and chords, the longest excursion, and whether every path stays in its reach
+  // of the pair list (fit_pair_list); every particle's prediction cleared.
   void set_window(int kicks, bool aligned) {
     kicks_in_window_ = kicks;
     levels_ = std::countr_zero(static_cast<unsigned>(kicks));
@@ -375,6 +376,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     end_time_ = vt_[kicks];
     Vec<D> w_sum = Vec<D>::Zero(), s_sum = Vec<D>::Zero();
     double own = 0.0;
+    bool in_reach = pair_list_.built();
+    const double half_skin = 0.5 * pair_list_.skin();
     for (int i = 0; i < n_; ++i) {
       Body& b = body_[i];
       b.a = x_[i];
@@ -388,8 +391,14 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       own = std::max(own, displacement.norm() + b.root_dev);
       w_sum += w_end_[i];
       s_sum += s_end_[i];
+      if (in_reach) {  // (up to the first particle that may leave its reach)
+        const Vec<D> from = minimum_image<D>(x_[i] - pair_list_.origins()[i], box_, inv_box_);
+        const auto [now, later] = bridge_detail::square_roots(from.squaredNorm(), (from + displacement).squaredNorm());
+        in_reach = std::max(now, later) + b.root_dev <= half_skin;
+      }
     }
     longest_excursion_ = own;
+    in_reach_ = in_reach;
     // The mean path's summary, for the conditional mean of the centre-of-mass drift.
     const double inv_n = 1.0 / n_;
     mean_a_ = w_sum * inv_n;
@@ -481,18 +490,9 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     return false;
   }
 
+  // The pair list for the window: built again unless every path stays in its reach (set_window).
   void fit_pair_list() {
-    if (pair_list_.built()) {
-      const double half_skin = 0.5 * pair_list_.skin();
-      int i = 0;
-      for (; i < n_; ++i) {  // up to the first particle that may leave its reach
-        const Vec<D> from = minimum_image<D>(x_[i] - pair_list_.origins()[i], box_, inv_box_);
-        const Vec<D> displacement = u_[i] * end_time_ + s_end_[i];
-        const auto [now, later] = bridge_detail::square_roots(from.squaredNorm(), (from + displacement).squaredNorm());
-        if (std::max(now, later) + body_[i].root_dev > half_skin) break;
-      }
-      if (i == n_) return;
-    }
+    if (in_reach_) return;
     pair_list_.set_skin(std::min(std::max(base_skin_, 6.0 * longest_excursion_), max_skin_));
     pair_list_.build(x_, box_);
     this->build_neighbours(n_);
@@ -756,7 +756,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   Vec<D> mean_a_ = Vec<D>::Zero(), mean_b_ = Vec<D>::Zero();
   int window_kicks_ = 1;
   double longest_excursion_ = 0.0;
-  bool left_reach_ = false;
+  bool left_reach_ = false, in_reach_ = false;
   std::vector<int> pending_kicks_;
   std::vector<Vec<D>> pending_w_, pending_s_;
   std::vector<Vec<D>> origins_;
