@@ -336,13 +336,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
         window_kicks_ *= 2;
     }
     fit_pair_list();
-    for (int i = 0; i < n_; ++i) {
-      Body& b = body_[i];
-      b.coll_time = kNever;
-      b.partner = -1;
-      clock_[i] = 0.0;
-    }
-    sweep();
+    sweep();  // (set_window has cleared every particle's prediction)
     queue_.rebuild(n_, [&](int i) { return body_[i].coll_time; }, end_time_);
     left_reach_ = false;
     ++windows_;
@@ -366,7 +360,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   }
 
   // The window of `kicks` intervals from the summaries in w_end_, s_end_: times, paths' offsets,
-  // root bounds and chords, and the longest excursion.
+  // root bounds and chords, the longest excursion, and whether every path stays in its reach
+  // of the pair list (fit_pair_list); every particle's prediction cleared.
   void set_window(int kicks, bool aligned) {
     kicks_in_window_ = kicks;
     levels_ = std::countr_zero(static_cast<unsigned>(kicks));
@@ -381,9 +376,14 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     end_time_ = vt_[kicks];
     Vec<D> w_sum = Vec<D>::Zero(), s_sum = Vec<D>::Zero();
     double own = 0.0;
+    bool in_reach = pair_list_.built();
+    const double half_skin = 0.5 * pair_list_.skin();
     for (int i = 0; i < n_; ++i) {
       Body& b = body_[i];
       b.a = x_[i];
+      b.coll_time = kNever;
+      b.partner = -1;
+      clock_[i] = 0.0;
       u_[i] = v_[i];
       b.root_dev = levels_ > 0 ? block_bound(levels_, Vec<D>::Zero(), Vec<D>::Zero(), w_end_[i], s_end_[i]) : 0.0;
       const Vec<D> displacement = u_[i] * end_time_ + s_end_[i];
@@ -391,8 +391,14 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       own = std::max(own, displacement.norm() + b.root_dev);
       w_sum += w_end_[i];
       s_sum += s_end_[i];
+      if (in_reach) {  // (up to the first particle that may leave its reach)
+        const Vec<D> from = minimum_image<D>(x_[i] - pair_list_.origins()[i], box_, inv_box_);
+        const auto [now, later] = bridge_detail::square_roots(from.squaredNorm(), (from + displacement).squaredNorm());
+        in_reach = std::max(now, later) + b.root_dev <= half_skin;
+      }
     }
     longest_excursion_ = own;
+    in_reach_ = in_reach;
     // The mean path's summary, for the conditional mean of the centre-of-mass drift.
     const double inv_n = 1.0 / n_;
     mean_a_ = w_sum * inv_n;
@@ -484,18 +490,9 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     return false;
   }
 
+  // The pair list for the window: built again unless every path stays in its reach (set_window).
   void fit_pair_list() {
-    if (pair_list_.built()) {
-      const double half_skin = 0.5 * pair_list_.skin();
-      int i = 0;
-      for (; i < n_; ++i) {  // up to the first particle that may leave its reach
-        const Vec<D> from = minimum_image<D>(x_[i] - pair_list_.origins()[i], box_, inv_box_);
-        const Vec<D> displacement = u_[i] * end_time_ + s_end_[i];
-        const auto [now, later] = bridge_detail::square_roots(from.squaredNorm(), (from + displacement).squaredNorm());
-        if (std::max(now, later) + body_[i].root_dev > half_skin) break;
-      }
-      if (i == n_) return;
-    }
+    if (in_reach_) return;
     pair_list_.set_skin(std::min(std::max(base_skin_, 6.0 * longest_excursion_), max_skin_));
     pair_list_.build(x_, box_);
     this->build_neighbours(n_);
@@ -505,12 +502,28 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   Vec<D> relative_at_vertex(const Pair& p, int k, const VertexValue& xi, const VertexValue& xj) const {
     return p.da + p.du * vt_[k] + (xi.s - xj.s);
   }
-  // The earliest contact in block b of level l (whose chord test has passed), or kNever.
+  // A block's end vertices in a pair test: both particles' values there and the relative
+  // position (relative_at_vertex), handed down the search so that each is looked up once.
+  struct BlockEnds {
+    VertexValue ia, ja, ib, jb;
+    Vec<D> ra, rb;
+  };
+  // The earliest contact in the whole window's block (level l = levels_, b = 0), whose chord
+  // test has passed, or kNever.
   double search(const Pair& p, int l, int b) {
+    const int va = b << l, vb = va + (1 << l);
+    BlockEnds e{value(p.i, va), value(p.j, va), value(p.i, vb), value(p.j, vb), Vec<D>::Zero(), Vec<D>::Zero()};
+    e.ra = relative_at_vertex(p, va, e.ia, e.ja);
+    e.rb = relative_at_vertex(p, vb, e.ib, e.jb);
+    return search(p, l, b, e);
+  }
+  // The same in block b of level l, from its ends e.
+  double search(const Pair& p, int l, int b, const BlockEnds& e) {
     if (l == 0) {
       const int k = b;
       const double start = std::max(vt_[k], p.lo);
-      const VertexValue xi = value(p.i, k), xj = value(p.j, k);
+      const VertexValue& xi = e.ia;
+      const VertexValue& xj = e.ja;
       const Vec<D> dr = p.da + p.du * start + (xi.s - xj.s) + (xi.w - xj.w) * (start - vt_[k]);
       const Vec<D> dv = p.du + (xi.w - xj.w);
       const double horizon = vt_[k + 1] - start;
@@ -519,28 +532,27 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     }
     // The two halves share their middle vertex: it is looked up once, and each half's ends
     // serve both its chord and its bounds.
-    VertexValue middle_i, middle_j;
-    Vec<D> middle;
-    bool have_middle = false;
-    for (int c = 2 * b; c <= 2 * b + 1; ++c) {
-      const int span = 1 << (l - 1), va = c * span, vb = va + span;
-      if (vt_[vb] <= p.lo) continue;
-      const VertexValue ia = have_middle ? middle_i : value(p.i, va), ja = have_middle ? middle_j : value(p.j, va);
-      const VertexValue ib = value(p.i, vb), jb = value(p.j, vb);
-      const Vec<D> ra = have_middle ? middle : relative_at_vertex(p, va, ia, ja);
-      const Vec<D> rb = relative_at_vertex(p, vb, ib, jb);
-      middle = rb;
-      middle_i = ib;
-      middle_j = jb;
-      have_middle = true;
-      const Vec<D> w = (rb - ra) / (vt_[vb] - vt_[va]);
+    const int span = 1 << (l - 1), v0 = 2 * b * span, vm = v0 + span, v1 = vm + span;
+    const bool first = vt_[vm] > p.lo;
+    if (!first && !(vt_[v1] > p.lo)) return kNever;
+    BlockEnds half{e.ia, e.ja, value(p.i, vm), value(p.j, vm), e.ra, Vec<D>::Zero()};
+    half.rb = relative_at_vertex(p, vm, half.ib, half.jb);
+    // Half c (from va) of its ends h: whether its chord test passes.
+    const auto passes = [&](const BlockEnds& h, int va, int vb) {
+      const Vec<D> w = (h.rb - h.ra) / (vt_[vb] - vt_[va]);
       const double start = std::max(vt_[va], p.lo);
-      const double reach = 1.0 + kMargin + node_bound(p.i, l - 1, va, ia, ib) + node_bound(p.j, l - 1, va, ja, jb);
-      if (!chord_test(ra + w * (start - vt_[va]), w, vt_[vb] - start, reach, l - 1)) continue;
-      const double t = search(p, l - 1, c);
+      const double reach = 1.0 + kMargin + node_bound(p.i, l - 1, va, h.ia, h.ib) + node_bound(p.j, l - 1, va, h.ja, h.jb);
+      return chord_test(h.ra + w * (start - vt_[va]), w, vt_[vb] - start, reach, l - 1);
+    };
+    if (first && passes(half, v0, vm)) {
+      const double t = search(p, l - 1, 2 * b, half);
       if (t < kNever) return t;
     }
-    return kNever;
+    if (!(vt_[v1] > p.lo)) return kNever;
+    half.ia = half.ib, half.ja = half.jb, half.ra = half.rb;
+    half.ib = e.ib, half.jb = e.jb, half.rb = e.rb;
+    if (!passes(half, vm, v1)) return kNever;
+    return search(p, l - 1, 2 * b + 1, half);
   }
 
   Vec<D> s_at(int i, int k, double t) {
@@ -658,7 +670,9 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // the exact values.
   void end_window(double end) {
     const int k = seg_;
-    state_at(end, x_, v_);
+    const double energy = tracked_energy_;
+    const Vec<D> momentum = tracked_momentum_;
+    state_at(end, x_, v_, &tracked_energy_, &tracked_momentum_);  // (as track_exact_energy)
     if (k < kicks_in_window_) {
       time_to_kick_ = vt_[k + 1] - end;
       pending_kicks_.clear();
@@ -668,9 +682,6 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     } else {
       time_to_kick_ = dt_;
     }
-    const double energy = tracked_energy_;
-    const Vec<D> momentum = tracked_momentum_;
-    track_exact_energy();
     const KickRecord<D> correction{elapsed_ + end, tracked_energy_ - energy, tracked_momentum_ - momentum};
     for (auto* o : observers_) o->on_kick(correction);
     time_to_sample_ -= end;
@@ -688,25 +699,39 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
 
   // Every particle at time t of the current segment (its path drawn there), with the mean kick's
   // common shift taken out and the positions wrapped into the box: the state at a window's end
-  // and at a static sample.
-  void state_at(double t, std::vector<Vec<D>>& x, std::vector<Vec<D>>& v) {
+  // and at a static sample; and if asked, the velocities' kinetic energy and momentum (summed
+  // as track_exact_energy sums them).
+  void state_at(double t, std::vector<Vec<D>>& x, std::vector<Vec<D>>& v, double* energy = nullptr,
+                Vec<D>* momentum = nullptr) {
     const int k = seg_;
     x.resize(n_);
     v.resize(n_);
     Vec<D> w_sum = Vec<D>::Zero(), s_sum = Vec<D>::Zero();
-    for (int i = 0; i < n_; ++i) {
-      const VertexValue p = value(i, k);
-      const Vec<D> s = p.s + p.w * (t - vt_[k]);
+    const auto move = [&](int i, const Vec<D>& w, const Vec<D>& s_k) {
+      const Vec<D> s = s_k + w * (t - vt_[k]);
       x[i] = body_[i].a + u_[i] * t + s;
-      v[i] = u_[i] + p.w;
-      w_sum += p.w;
+      v[i] = u_[i] + w;
+      w_sum += w;
       s_sum += s;
+    };
+    if (k == kicks_in_window_) {  // (the window's end: the summaries)
+      for (int i = 0; i < n_; ++i) move(i, w_end_[i], s_end_[i]);
+    } else {
+      for (int i = 0; i < n_; ++i) {
+        const VertexValue p = value(i, k);
+        move(i, p.w, p.s);
+      }
     }
-    if (cfg_.subtract_mean_kick) {
-      const Vec<D> w_mean = w_sum / n_, s_mean = s_sum / n_;
-      for (int i = 0; i < n_; ++i) x[i] -= s_mean, v[i] -= w_mean;
+    const bool shift = cfg_.subtract_mean_kick;
+    const Vec<D> w_mean = w_sum / n_, s_mean = s_sum / n_;
+    double e = 0.0;
+    Vec<D> m = Vec<D>::Zero();
+    for (int i = 0; i < n_; ++i) {
+      if (shift) x[i] -= s_mean, v[i] -= w_mean;
+      x[i] = wrapped_into_box<D>(x[i], box_, inv_box_);
+      if (energy) e += 0.5 * v[i].squaredNorm(), m += v[i];
     }
-    for (int i = 0; i < n_; ++i) x[i] = wrapped_into_box<D>(x[i], box_, inv_box_);
+    if (energy) *energy = e, *momentum = m;
   }
 
   [[gnu::noinline]] void sample_inside(double t) {
@@ -731,7 +756,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   Vec<D> mean_a_ = Vec<D>::Zero(), mean_b_ = Vec<D>::Zero();
   int window_kicks_ = 1;
   double longest_excursion_ = 0.0;
-  bool left_reach_ = false;
+  bool left_reach_ = false, in_reach_ = false;
   std::vector<int> pending_kicks_;
   std::vector<Vec<D>> pending_w_, pending_s_;
   std::vector<Vec<D>> origins_;
