@@ -174,7 +174,7 @@ class Engine {
     const bool synchronous = cfg_.drive == DriveMode::Synchronous;
     time_to_sample_ = cfg_.sample_interval > 0.0 ? cfg_.sample_interval + (synchronous ? 0.5 * cfg_.kick_interval : 0.0) : kNever;
     kick_buffer_.resize(synchronous ? n : 0);
-    next_kick_.assign(n, kNever);
+    next_kick_.assign(cfg_.drive == DriveMode::Poisson ? n : 0, kNever);
     poisson_ = cfg_.drive == DriveMode::Poisson;
     short_windows_ = synchronous;
     if (cfg_.drive == DriveMode::Poisson)
@@ -191,6 +191,7 @@ class Engine {
   // Runs one window: the event loop of kickgas. The window ends early, at a collision, once
   // the engine has counted `stop_at` collisions (batch ends fall on a window end).
   void advance_window(std::uint64_t stop_at = std::numeric_limits<std::uint64_t>::max()) {
+    release_views();  // (what state() handed out is valid until here)
     const double window = begin_window();
     double end = window;
     while (true) {
@@ -232,7 +233,8 @@ class Engine {
   // The label of the particle in each memory slot (identity until the first renumbering).
   std::span<const int> slot_labels() const { return {label_.data(), static_cast<std::size_t>(size())}; }
   double box_length() const { return box_; }
-  // Between windows (every clock is 0): the positions and velocities as contiguous arrays.
+  // Between windows (every clock is 0): the positions and velocities as contiguous arrays, valid
+  // until the next window.
   StateView<D> state() const {
     refresh_views();
     return {elapsed_, box_, pos_view_, vel_view_};
@@ -245,10 +247,12 @@ class Engine {
     refresh_views();
     return vel_view_;
   }
+  // What the engine holds now (the views only while they are held: see release_views).
   std::size_t memory_bytes() const {
     const std::size_t n = particles_.capacity();
-    return n * (sizeof(Particle) + 2 * sizeof(Vec<D>) + sizeof(std::uint32_t) + 2 * sizeof(int) + sizeof(double)) +
-           kick_buffer_.capacity() * sizeof(Vec<D>) + queue_.memory_bytes() + grid_.memory_bytes() +
+    return n * (sizeof(Particle) + sizeof(std::uint32_t) + 2 * sizeof(int)) + next_kick_.capacity() * sizeof(double) +
+           (pos_view_.capacity() + vel_view_.capacity() + kick_buffer_.capacity()) * sizeof(Vec<D>) +
+           queue_.memory_bytes() + grid_.memory_bytes() +
            pair_list_.memory_bytes() + (outliers_.capacity() + candidates_.capacity()) * sizeof(int) +
            (outlier_budget_.capacity() + cross_budget_.capacity() + pair_budget_.capacity()) * sizeof(double) +
            due_.capacity() * sizeof(int);
@@ -283,7 +287,8 @@ class Engine {
     refresh_views();
     bool identity = true;
     for (int i = 0; i < size(); ++i) identity = identity && label_[i] == i;
-    return {pos_view_, vel_view_, to_labels(next_kick_), elapsed_, clock_error_, time_to_kick_, time_to_sample_,
+    return {{pos_view_.begin(), pos_view_.end()}, {vel_view_.begin(), vel_view_.end()}, to_labels(next_kick_),
+            elapsed_, clock_error_, time_to_kick_, time_to_sample_,
             burst_.start_time, collisions_, kicks_, poisson_kicks_, windows_, crossings_,
             burst_.count, burst_.particles, kick_stream_.state(), poisson_time_stream_.state(),
             poisson_value_stream_.state(), to_labels(pair_list_.origins()),
@@ -704,6 +709,7 @@ class Engine {
     views_stale_ = true;  // they hold the sample, not the particles
     const StateView<D> view{elapsed_ + t, box_, pos_view_, vel_view_};
     for (auto* o : observers_) o->on_sample(view);
+    release_views();
   }
 
   void drift(int i, double t) {
@@ -910,6 +916,17 @@ class Engine {
     }
     views_stale_ = false;
   }
+  // Large views are freed once used (with huge pages their memory goes back to the system at
+  // once), so that the engine holds them only during a sample or between windows: 2 D doubles
+  // per particle less the rest of the time. Small ones are kept: allocating them for each
+  // sample cost more than they weigh.
+  void release_views() const {
+    if (pos_view_.capacity() * sizeof(Vec<D>) < kKeptViewBytes) return;
+    BigVector<Vec<D>>().swap(pos_view_);
+    BigVector<Vec<D>>().swap(vel_view_);
+    views_stale_ = true;
+  }
+  static constexpr std::size_t kKeptViewBytes = std::size_t{4} << 20;  // (huge-page arrays from here)
   // Labels 0..n-1 in slots 0..n-1, and the sentinel's (n) in slot n.
   static std::vector<int> identity_labels(std::size_t n) {
     std::vector<int> out(n + 1);
@@ -939,7 +956,7 @@ class Engine {
     const int n = size();
     const double inv_side = 1.0 / grid_.side();
     const int per_side = grid_.cells_per_side();
-    std::vector<std::pair<std::uint64_t, int>> key(static_cast<std::size_t>(n));
+    BigVector<std::pair<std::uint64_t, int>> key(static_cast<std::size_t>(n));  // (BigVector: freed at once)
     for (int s = 0; s < n; ++s) {
       std::uint64_t code = 0;
       for (int k = 0; k < D; ++k) {
@@ -952,7 +969,7 @@ class Engine {
       return a.first < b.first || (a.first == b.first && label_[a.second] < label_[b.second]);
     };
     std::sort(key.begin(), key.end(), by_curve);
-    std::vector<int> from(static_cast<std::size_t>(n));  // new slot s holds old slot from[s]
+    BigVector<int> from(static_cast<std::size_t>(n));  // new slot s holds old slot from[s]
     for (int s = 0; s < n; ++s) from[s] = key[s].second;
     key = {};
     std::vector<bool> done(static_cast<std::size_t>(n));
@@ -976,7 +993,7 @@ class Engine {
     permute(particles_);
     permute(counts_);
     permute(cross_code_);
-    permute(next_kick_);
+    if (!next_kick_.empty()) permute(next_kick_);  // (Poisson kicks only)
     permute(label_);
     if (pair_list_.built()) {
       std::vector<Vec<D>> origins = pair_list_.origins();
@@ -990,7 +1007,7 @@ class Engine {
   }
   std::vector<int> label_;  // label_[slot]; label_[n] = n (the sentinel)
   BigVector<Particle> particles_;
-  mutable std::vector<Vec<D>> pos_view_, vel_view_;
+  mutable BigVector<Vec<D>> pos_view_, vel_view_;  // label order (refresh_views, sample_inside)
   mutable bool views_stale_ = true;
   // Each particle's event counter (collisions and kicks), for lazy invalidation, and the
   // direction of its next cell crossing (2 k + (1 if in +k), -1: none in this window).
