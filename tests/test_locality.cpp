@@ -175,4 +175,42 @@ TEST(Locality, RestoreAfterRenumberingContinuesBitForBit) {
   expect_exact_restore<3>({Drive::Synchronous, GuardKind::TC}, "3D tc guard");
 }
 
+// Large views (the label-ordered copies of positions and velocities, engine.hpp's
+// release_views) are held only while in use: a sample inside a window builds and frees them,
+// state() builds them between windows and the next window frees them, and what the observers
+// and state() see is still the current state.
+TEST(Locality, LargeViewsAreHeldOnlyWhileUsed) {
+  const int n = 300000;  // (views of 4.8 MB each: above the size kept between uses)
+  ModelParams m;
+  m.dim = 2;
+  m.N = n;
+  m.phi = 0.2;
+  m.alpha = 1.0;
+  m.kicks_per_collision = 0.0;
+  const StreamKey key{3, 0, 0};
+  EngineConfig cfg = engine_config(m, RunControl{}, key);
+  ASSERT_GT(cfg.sample_interval, 0.0);
+  cfg.max_window = 0.3 * cfg.sample_interval;  // a sample inside the fourth window
+  RandomStream velocity_stream(key, StreamPurpose::InitialVelocities);
+  Engine<2> e(cfg, lattice_positions<2>(n, derive_units(m).box_length, m.lattice),
+              maxwellian_velocities<2>(n, 1.0, velocity_stream), key);
+  Recorder<2> recorder;
+  e.add_observer(&recorder);
+  double e0 = 0.0;
+  for (const auto& v : e.velocities()) e0 += 0.5 * v.squaredNorm();
+  while (recorder.sample_times.empty()) e.advance_window();
+  ASSERT_GE(e.renumberings(), 1u);
+  ASSERT_FALSE(is_identity(e.slot_labels()));
+  // Elastic: the sample saw every velocity (energy conserved to round-off).
+  EXPECT_NEAR(recorder.sample_energy[0] / e0, 1.0, 1e-10);
+  const std::size_t without = e.memory_bytes();
+  const StateView<2> s = e.state();
+  EXPECT_EQ(e.memory_bytes() - without, 2 * static_cast<std::size_t>(n) * sizeof(Vec<2>));
+  double e1 = 0.0;
+  for (const auto& v : s.velocities) e1 += 0.5 * v.squaredNorm();
+  EXPECT_NEAR(e1 / e0, 1.0, 1e-10);
+  for (const auto& x : s.positions)
+    for (int k = 0; k < 2; ++k) ASSERT_TRUE(x[k] >= 0.0 && x[k] < e.box_length());
+}
+
 }  // namespace
