@@ -916,10 +916,10 @@ class Engine {
     }
     views_stale_ = false;
   }
-  // Large views are freed once used (with huge pages their memory goes back to the system at
-  // once), so that the engine holds them only during a sample or between windows: 2 D doubles
-  // per particle less the rest of the time. Small ones are kept: allocating them for each
-  // sample cost more than they weigh.
+  // Views of 4 MiB and more are freed once used (their pages go back to the system at once:
+  // huge_pages.hpp), so that the engine holds them only during a sample or between windows, 2 D
+  // doubles per particle less the rest of the time (mapping them again costs 0-1.5% at
+  // N = 10^6, docs/performance.md). Smaller ones weigh little and are kept.
   void release_views() const {
     if (pos_view_.capacity() * sizeof(Vec<D>) < kKeptViewBytes) return;
     BigVector<Vec<D>>().swap(pos_view_);
