@@ -216,7 +216,8 @@ TEST(FastExtremes, TwoParticleSceneIsAllR0) {
 }
 
 // N = 10^6: runs, and its engine memory per particle stays near the figure measured with this
-// test (docs/performance.md, Memory; bound: about 25 % above it; not in CI: about a minute).
+// test (docs/performance.md, Memory; bound: the 220 bytes of the large-N target, about 25 % above
+// the 175 measured; not in CI: about a minute).
 TEST(Extremes, MillionParticles) {
   ModelParams m;
   m.N = 1000000;
@@ -230,5 +231,5 @@ TEST(Extremes, MillionParticles) {
   const ReplicaOutcome o = run_replica(m, c, StreamKey{1, 0, 0});
   ASSERT_FALSE(o.failed) << o.error;
   std::printf("N = 1e6: engine memory %.1f bytes per particle\n", static_cast<double>(o.engine_bytes) / m.N);
-  EXPECT_LT(static_cast<double>(o.engine_bytes) / m.N, 250.0);
+  EXPECT_LT(static_cast<double>(o.engine_bytes) / m.N, 220.0);
 }
