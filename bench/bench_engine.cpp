@@ -1,6 +1,7 @@
 // Engine benchmark: collisions per second, ns per particle-kick and peak memory, one core.
 //
 // Times are wall clock and this thread's CPU time (on a loaded machine, compare the latter).
+// `bench_engine --help` lists the options and cases; a --case that names none is refused.
 //
 //   bench_engine [--N 5041] [--collisions-per-particle 200] [--cell-side 1.0] [--max-cells-per-particle 4]
 //                [--case NAME] [--sample-interval 1 (mean free times; 0: none)]
@@ -114,14 +115,64 @@ void run_case(const Case& c, int N, const Settings& set) {
   std::fflush(stdout);
 }
 
+// The named cases (issues 2 and 15), in the order they run.
+std::vector<Case> named_cases() {
+  return {
+      {"elastic_phi0.05", 1.0, 0.05, 0.0}, {"elastic_phi0.2", 1.0, 0.2, 0.0},
+      {"elastic_phi0.5", 1.0, 0.5, 0.0},   {"driven_a0.9_phi0.2_K10", 0.9, 0.2, 10.0},
+      {"driven_a0.9_phi0.2_K100", 0.9, 0.2, 100.0}, {"driven_a0.9_phi0.05_K1000", 0.9, 0.05, 1000.0},
+      {"driven_a0.9_phi0.2_K1000", 0.9, 0.2, 1000.0}, {"driven_a0.9_phi0.05_K10000", 0.9, 0.05, 10000.0},
+      {"driven_a0.9_phi0.2_K10000", 0.9, 0.2, 10000.0}, {"driven3d_a0.9_phi0.2_K1000", 0.9, 0.2, 1000.0, 3},
+      {"driven3d_a0.9_phi0.2_K10000", 0.9, 0.2, 10000.0, 3}};
+}
+
+// The large systems' case names, in the order they run.
+std::vector<std::string> large_case_names() {
+  std::vector<std::string> out;
+  for (const char* drive : {"elastic", "K10"})
+    for (int d : {2, 3})
+      for (int n : {65536, 262144, 1048576})
+        out.push_back(std::string("large_") + drive + "_" + std::to_string(d) + "d_N" + std::to_string(n));
+  return out;
+}
+
+void print_usage(std::FILE* out) {
+  std::fputs(
+      "bench_engine: collisions per second, ns per particle-kick and peak memory, one core.\n"
+      "Without --case it runs every named case below (several minutes); the large ones only with\n"
+      "--case large or their own name.\n"
+      "  --case NAME                 one case (below), or 'large' for all large ones\n"
+      "  --engine explicit|noise-path|bridge  (the path engines run the driven cases only)\n"
+      "  --N N                       particles (5041 in 2D, 4000 in 3D)\n"
+      "  --dim 2|3                   the named cases' dimension (driven3d cases carry their own)\n"
+      "  --K K                       overrides the driven cases' kicks per mean free time\n"
+      "  --collisions-per-particle C timed collisions per particle (200)\n"
+      "  --equilibration C           collisions per particle before timing (20)\n"
+      "  --sample-interval T         mean free times between static samples (1; 0: none)\n"
+      "  --cell-side S  --max-cells-per-particle M  --pair-list-skin S (0: off)\n"
+      "  --block-kicks M (noise-path) --sort-interval S (0: no renumbering)\n"
+      "Cases:\n",
+      out);
+  for (const Case& c : named_cases()) std::fprintf(out, "  %s\n", c.name);
+  std::fputs("  large:", out);
+  for (const std::string& l : large_case_names()) std::fprintf(out, " %s", l.c_str());
+  std::fputs("\n", out);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int N = 0, dim = 2;  // N: 5041 (2D), 4000 (3D)
   Settings set;
   std::string only, engine = "explicit";
-  for (int a = 1; a + 1 < argc; a += 2) {
+  for (int a = 1; a < argc; ++a)
+    if (std::strcmp(argv[a], "--help") == 0 || std::strcmp(argv[a], "-h") == 0) return print_usage(stdout), 0;
+  for (int a = 1; a < argc; a += 2) {
     const std::string k = argv[a];
+    if (a + 1 == argc) {
+      std::fprintf(stderr, "bench_engine: option %s needs a value (--help lists the options)\n", k.c_str());
+      return 2;
+    }
     if (k == "--N") N = std::atoi(argv[a + 1]);
     else if (k == "--collisions-per-particle") set.cpp = std::atof(argv[a + 1]);
     else if (k == "--cell-side") set.cell_side = std::atof(argv[a + 1]);
@@ -157,13 +208,19 @@ int main(int argc, char** argv) {
       else run_case<2, Engine<2>>(c, n, s);
     }
   };
-  const std::vector<Case> cases = {
-      {"elastic_phi0.05", 1.0, 0.05, 0.0}, {"elastic_phi0.2", 1.0, 0.2, 0.0},
-      {"elastic_phi0.5", 1.0, 0.5, 0.0},   {"driven_a0.9_phi0.2_K10", 0.9, 0.2, 10.0},
-      {"driven_a0.9_phi0.2_K100", 0.9, 0.2, 100.0}, {"driven_a0.9_phi0.05_K1000", 0.9, 0.05, 1000.0},
-      {"driven_a0.9_phi0.2_K1000", 0.9, 0.2, 1000.0}, {"driven_a0.9_phi0.05_K10000", 0.9, 0.05, 10000.0},
-      {"driven_a0.9_phi0.2_K10000", 0.9, 0.2, 10000.0}, {"driven3d_a0.9_phi0.2_K1000", 0.9, 0.2, 1000.0, 3},
-      {"driven3d_a0.9_phi0.2_K10000", 0.9, 0.2, 10000.0, 3}};
+  const std::vector<Case> cases = named_cases();
+  const auto known = [&](const std::string& name) {
+    if (name == "large") return true;
+    for (const Case& c : cases)
+      if (name == c.name) return true;
+    for (const std::string& l : large_case_names())
+      if (name == l) return true;
+    return false;
+  };
+  if (!only.empty() && !known(only)) {
+    std::fprintf(stderr, "bench_engine: --case %s: not a case (allowed: see --help)\n", only.c_str());
+    return 2;
+  }
   for (Case c : cases) {
     if (!(only.empty() || only == c.name)) continue;
     if (std::strncmp(c.name, "driven3d", 8) != 0) c.dim = dim;
