@@ -217,7 +217,7 @@ TEST(FastExtremes, TwoParticleSceneIsAllR0) {
 
 // N = 10^6: runs, and its engine memory per particle stays near the figure measured with this
 // test (docs/performance.md, Memory; bound: the 220 bytes of the large-N target, about 25 % above
-// the 175 measured; not in CI: about a minute).
+// the 175-180 measured; not in CI: about a minute).
 TEST(Extremes, MillionParticles) {
   ModelParams m;
   m.N = 1000000;
