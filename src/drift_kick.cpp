@@ -1,7 +1,11 @@
-// DriftKickDisks: the portable and AVX-512 kernels (the same numbers; tests/test_drift_kick.cpp).
+// DriftKickDisks: the portable, AVX2 and AVX-512 kernels (the same numbers; tests/test_drift_kick.cpp).
 #include "kickgas/drift_kick.hpp"
 
 #include <algorithm>
+#include <cstdint>
+#include <cstdlib>
+#include <cstdio>
+#include <string_view>
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -207,6 +211,177 @@ template <int which>
   return m;
 }
 #undef KICKGAS_AVX512
+
+#define KICKGAS_AVX2 gnu::target("avx2")
+
+// (a0 + a1, a0 + a1) in each 128-bit half: a two-component sum, in both lanes of the pair.
+[[KICKGAS_AVX2, gnu::always_inline]] inline __m256d pair_sum2(__m256d a) {
+  return _mm256_add_pd(a, _mm256_permute_pd(a, 0x5));
+}
+
+// Two particles a, b (records ra, rb) of a step: registers hold one quantity of both, both
+// components, x = (x_a, x_b), the scalars duplicated in their pair. The sums (m0, m1, e, e)
+// take a's terms, then b's: the engine's order.
+struct Avx2Pair {
+  __m256d lo_a, lo_b, hi_a, hi_b;  // the records' halves: (x, v), (clock, coll, cross, partner)
+  __m256d drifted, v;
+};
+
+[[KICKGAS_AVX2, gnu::always_inline]] inline Avx2Pair drift_pair(const double* r, __m256d end, __m256d zero,
+                                                                 __m256d box, int& inside) {
+  constexpr int S = DriftKickDisks::kStride;
+  Avx2Pair q;
+  q.lo_a = _mm256_loadu_pd(r), q.hi_a = _mm256_loadu_pd(r + 4);
+  q.lo_b = _mm256_loadu_pd(r + S), q.hi_b = _mm256_loadu_pd(r + S + 4);
+  const __m256d x = _mm256_permute2f128_pd(q.lo_a, q.lo_b, 0x20);  // (x_a, x_b)
+  q.v = _mm256_permute2f128_pd(q.lo_a, q.lo_b, 0x31);              // (v_a, v_b)
+  // (clock_a, clock_a, clock_b, clock_b)
+  const __m256d clock = _mm256_permute2f128_pd(_mm256_unpacklo_pd(q.hi_a, q.hi_a), _mm256_unpacklo_pd(q.hi_b, q.hi_b),
+                                               0x20);
+  q.drifted = _mm256_add_pd(x, _mm256_mul_pd(q.v, _mm256_sub_pd(end, clock)));
+  inside = _mm256_movemask_pd(
+      _mm256_and_pd(_mm256_cmp_pd(q.drifted, zero, _CMP_GE_OQ), _mm256_cmp_pd(q.drifted, box, _CMP_LT_OQ)));
+  return q;
+}
+
+[[KICKGAS_AVX2, gnu::always_inline]] inline void kick_pair(Avx2Pair& q, double* r, __m256d kicks, __m256d mean,
+                                                            __m256d half, __m256d rebased, __m256d& sums,
+                                                            __m256d& speed2, bool clear_cross) {
+  constexpr int S = DriftKickDisks::kStride;
+  const __m256d dv = _mm256_sub_pd(kicks, mean);
+  const __m256d energy =
+      _mm256_add_pd(pair_sum2(_mm256_mul_pd(q.v, dv)), _mm256_mul_pd(half, pair_sum2(_mm256_mul_pd(dv, dv))));
+  sums = _mm256_add_pd(sums, _mm256_permute2f128_pd(dv, energy, 0x20));  // (dv_a, e_a, e_a)
+  sums = _mm256_add_pd(sums, _mm256_permute2f128_pd(dv, energy, 0x31));  // (dv_b, e_b, e_b)
+  const __m256d v = _mm256_add_pd(q.v, dv);
+  speed2 = _mm256_max_pd(speed2, pair_sum2(_mm256_mul_pd(v, v)));
+  _mm256_storeu_pd(r, _mm256_permute2f128_pd(q.drifted, v, 0x20));
+  _mm256_storeu_pd(r + S, _mm256_permute2f128_pd(q.drifted, v, 0x31));
+  // (clock, coll_time[, cross_time]) = (0, never[, never]), the partner kept
+  if (clear_cross) {
+    _mm256_storeu_pd(r + 4, _mm256_blend_pd(q.hi_a, rebased, 0x7));
+    _mm256_storeu_pd(r + S + 4, _mm256_blend_pd(q.hi_b, rebased, 0x7));
+  } else {
+    _mm256_storeu_pd(r + 4, _mm256_blend_pd(q.hi_a, rebased, 0x3));
+    _mm256_storeu_pd(r + S + 4, _mm256_blend_pd(q.hi_b, rebased, 0x3));
+  }
+}
+
+// Four particles per step, as two pairs in 256-bit registers; one pass over the records after
+// the mean's chain, as the AVX-512 kernel.
+template <bool ClearCross>
+[[KICKGAS_AVX2]] void run_avx2_impl(DriftKickDisks& p) {
+  constexpr int S = DriftKickDisks::kStride;
+  const std::size_t blocks = p.n / 4 * 4;
+  double* const records = p.records;
+  const double* const kicks_in = p.kicks;
+  const int* const label = p.label;
+  const std::size_t n = p.n;
+  if (p.subtract_mean) {
+    __m128d sum = _mm_setzero_pd();
+    for (std::size_t i = 0; i < blocks; i += 4) {
+      const __m256d k0 = _mm256_loadu_pd(kicks_in + 2 * i), k1 = _mm256_loadu_pd(kicks_in + 2 * i + 4);
+      sum = _mm_add_pd(sum, _mm256_castpd256_pd128(k0));
+      sum = _mm_add_pd(sum, _mm256_extractf128_pd(k0, 1));
+      sum = _mm_add_pd(sum, _mm256_castpd256_pd128(k1));
+      sum = _mm_add_pd(sum, _mm256_extractf128_pd(k1, 1));
+    }
+    double s0 = _mm_cvtsd_f64(sum), s1 = _mm_cvtsd_f64(_mm_unpackhi_pd(sum, sum));
+    for (std::size_t i = blocks; i < n; ++i) {
+      s0 += kicks_in[2 * i];
+      s1 += kicks_in[2 * i + 1];
+    }
+    mean_of_kicks(p, s0, s1);
+  }
+  const __m256d end = _mm256_set1_pd(p.end), box = _mm256_set1_pd(p.box), zero = _mm256_setzero_pd();
+  const __m256d mean = _mm256_set_pd(p.mean[1], p.mean[0], p.mean[1], p.mean[0]), half = _mm256_set1_pd(0.5);
+  const __m256d rebased = _mm256_set_pd(0.0, p.never, p.never, 0.0);  // (clock, coll_time, cross_time, -)
+  __m256d sums = _mm256_setzero_pd(), speed2 = _mm256_setzero_pd();
+  int* const outside = p.outside;
+  std::size_t outside_count = 0;
+  for (std::size_t i = 0; i < blocks; i += 4) {
+    double* const r = records + i * S;
+    int inside01, inside23;
+    Avx2Pair q01 = drift_pair(r, end, zero, box, inside01);
+    Avx2Pair q23 = drift_pair(r + 2 * S, end, zero, box, inside23);
+    const int inside = inside01 | inside23 << 4;
+    if (inside != 0xFF) [[unlikely]] {
+      for (int j = 0; j < 4; ++j)
+        if (((inside >> (2 * j)) & 3) != 3) outside[outside_count++] = static_cast<int>(i) + j;
+    }
+    const int* const l = label + i;
+    const __m128i slots = _mm_add_epi32(_mm_set1_epi32(static_cast<int>(i)), _mm_set_epi32(3, 2, 1, 0));
+    __m256d k01, k23;
+    if (_mm_movemask_epi8(_mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(l)), slots)) == 0xFFFF) {
+      k01 = _mm256_loadu_pd(kicks_in + 2 * i);  // (labels in slot order)
+      k23 = _mm256_loadu_pd(kicks_in + 2 * i + 4);
+    } else {
+      __builtin_prefetch(kicks_in + 2 * static_cast<std::size_t>(label[std::min(i + 16, n)]));
+      k01 = _mm256_loadu2_m128d(kicks_in + 2 * static_cast<std::size_t>(l[1]),
+                                kicks_in + 2 * static_cast<std::size_t>(l[0]));
+      k23 = _mm256_loadu2_m128d(kicks_in + 2 * static_cast<std::size_t>(l[3]),
+                                kicks_in + 2 * static_cast<std::size_t>(l[2]));
+    }
+    kick_pair(q01, r, k01, mean, half, rebased, sums, speed2, ClearCross);
+    kick_pair(q23, r + 2 * S, k23, mean, half, rebased, sums, speed2, ClearCross);
+  }
+  p.outside_count = outside_count;
+  alignas(32) double out[4], top[4];
+  _mm256_store_pd(out, sums);
+  _mm256_store_pd(top, speed2);
+  double e = out[2], m0 = out[0], m1 = out[1];
+  double s2 = std::max(std::max(top[0], top[1]), std::max(top[2], top[3]));
+  for (std::size_t i = blocks; i < n; ++i) {
+    drift_one(p, i);
+    kick_one(p, i, e, m0, m1, s2);
+  }
+  p.energy = e, p.momentum[0] = m0, p.momentum[1] = m1, p.speed2 = s2;
+}
+
+[[KICKGAS_AVX2]] void run_avx2(DriftKickDisks& p) {
+  if (p.clear_cross) run_avx2_impl<true>(p);
+  else run_avx2_impl<false>(p);
+}
+
+// Eight budgets per step: the due indices packed by a permutation from a table (by the mask)
+// and stored whole (the next step's store overwrites what lies past the last due one).
+struct DuePermutations {
+  std::uint64_t bytes[256];  // mask -> the set bits' positions, ascending, a byte each
+  constexpr DuePermutations() : bytes{} {
+    for (unsigned mask = 0; mask < 256; ++mask) {
+      std::uint64_t b = 0;
+      int m = 0;
+      for (int k = 0; k < 8; ++k)
+        if (mask >> k & 1) b |= static_cast<std::uint64_t>(k) << (8 * m++);
+      bytes[mask] = b;
+    }
+  }
+};
+constexpr DuePermutations kDuePermutations;
+
+[[KICKGAS_AVX2]] std::size_t collect_due_avx2(const double* budget, std::size_t n, double bound, int* due) {
+  const __m256d b = _mm256_set1_pd(bound);
+  const __m256i eight = _mm256_set1_epi32(8);
+  __m256i index = _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0);
+  std::size_t m = 0, k = 0;
+  for (; k + 8 <= n; k += 8) {
+    const unsigned mask =
+        static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(b, _mm256_loadu_pd(budget + k), _CMP_NLT_UQ))) |
+        static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(b, _mm256_loadu_pd(budget + k + 4), _CMP_NLT_UQ)))
+            << 4;
+    const __m256i order =
+        _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(static_cast<long long>(kDuePermutations.bytes[mask])));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(due + m), _mm256_permutevar8x32_epi32(index, order));
+    m += static_cast<std::size_t>(__builtin_popcount(mask));
+    index = _mm256_add_epi32(index, eight);
+  }
+  for (; k < n; ++k) {
+    due[m] = static_cast<int>(k);
+    m += !(bound < budget[k]);
+  }
+  return m;
+}
+#undef KICKGAS_AVX2
 #pragma GCC diagnostic pop
 #endif
 
@@ -215,6 +390,7 @@ template <int which>
 std::size_t collect_due(const double* budget, std::size_t n, double bound, int* due, DriftKickDisks::Kernel kernel) {
 #if defined(__x86_64__)
   if (kernel == DriftKickDisks::Kernel::Avx512) return collect_due_avx512(budget, n, bound, due);
+  if (kernel == DriftKickDisks::Kernel::Avx2) return collect_due_avx2(budget, n, bound, due);
 #endif
   (void)kernel;
   std::size_t m = 0;
@@ -229,24 +405,71 @@ bool DriftKickDisks::kernel_available(Kernel kernel) {
   switch (kernel) {
     case Kernel::Portable: return true;
 #if defined(__x86_64__)
+    case Kernel::Avx2: return __builtin_cpu_supports("avx2");
     case Kernel::Avx512: return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
 #else
+    case Kernel::Avx2: return false;
     case Kernel::Avx512: return false;
 #endif
   }
   return false;
 }
 
-DriftKickDisks::Kernel DriftKickDisks::best_kernel() {
-  static const Kernel best = kernel_available(Kernel::Avx512) ? Kernel::Avx512 : Kernel::Portable;
-  return best;
+namespace {
+
+struct Selection {
+  DriftKickDisks::Kernel kernel;
+  bool engine_pass;
+};
+
+// The processor's best: the widest kernel it runs; the engine takes the pass where it measured
+// faster than the engine's own loop (docs/performance.md, "Kicks at high K").
+Selection automatic() {
+  using Kernel = DriftKickDisks::Kernel;
+  if (DriftKickDisks::kernel_available(Kernel::Avx512)) return {Kernel::Avx512, true};
+  if (DriftKickDisks::kernel_available(Kernel::Avx2)) return {Kernel::Avx2, DriftKickDisks::kAvx2EnginePass};
+  return {Kernel::Portable, false};
 }
+
+bool parse(std::string_view name, Selection& out) {
+  using Kernel = DriftKickDisks::Kernel;
+  Selection s;
+  if (name == "auto" || name.empty()) s = automatic();
+  else if (name == "scalar") s = {Kernel::Portable, false};
+  else if (name == "portable") s = {Kernel::Portable, true};
+  else if (name == "avx2") s = {Kernel::Avx2, true};
+  else if (name == "avx512") s = {Kernel::Avx512, true};
+  else return false;
+  if (!DriftKickDisks::kernel_available(s.kernel)) return false;
+  out = s;
+  return true;
+}
+
+Selection& selection() {
+  static Selection s = [] {
+    Selection chosen = automatic();
+    if (const char* env = std::getenv("KICKGAS_KICK_KERNEL"); env != nullptr && !parse(env, chosen))
+      std::fprintf(stderr,
+                   "kickgas: KICKGAS_KICK_KERNEL=%s is not one of auto, scalar, portable, avx2, avx512 this "
+                   "processor runs; using auto\n",
+                   env);
+    return chosen;
+  }();
+  return s;
+}
+
+}  // namespace
+
+DriftKickDisks::Kernel DriftKickDisks::best_kernel() { return selection().kernel; }
+bool DriftKickDisks::engine_pass() { return selection().engine_pass; }
+bool DriftKickDisks::select(std::string_view name) { return parse(name, selection()); }
 
 void DriftKickDisks::run(Kernel kernel) {
   outside_count = 0;
   mean[0] = mean[1] = 0.0;
 #if defined(__x86_64__)
   if (kernel == Kernel::Avx512) return run_avx512(*this);
+  if (kernel == Kernel::Avx2) return run_avx2(*this);
 #endif
   (void)kernel;
   run_portable(*this);

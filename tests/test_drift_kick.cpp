@@ -9,9 +9,11 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "kickgas/drift_kick.hpp"
+#include "kickgas/setup.hpp"
 #include "kickgas/vec.hpp"
 
 using namespace kickgas;
@@ -132,7 +134,7 @@ void expect_same_bits(const Result& a, const Result& b) {
 TEST(DriftKickDisks, KernelsGiveTheEnginesBits) {
   using Kernel = DriftKickDisks::Kernel;
   int kernels_run = 0;
-  for (Kernel kernel : {Kernel::Portable, Kernel::Avx512}) {
+  for (Kernel kernel : {Kernel::Portable, Kernel::Avx2, Kernel::Avx512}) {
     if (!DriftKickDisks::kernel_available(kernel)) continue;
     ++kernels_run;
     // Sizes around the kernels' blocks of four, and one of the benchmark's.
@@ -168,11 +170,66 @@ TEST(CollectDue, KernelsGiveTheIndicesInOrder) {
     std::vector<int> want;
     for (std::size_t k = 0; k < n; ++k)
       if (!(bound < budget[k])) want.push_back(static_cast<int>(k));
-    for (Kernel kernel : {Kernel::Portable, Kernel::Avx512}) {
+    for (Kernel kernel : {Kernel::Portable, Kernel::Avx2, Kernel::Avx512}) {
       if (!DriftKickDisks::kernel_available(kernel)) continue;
       std::vector<int> due(n + 16, -1);
       due.resize(collect_due(budget.data(), n, bound, due.data(), kernel));
       EXPECT_EQ(due, want) << "kernel " << static_cast<int>(kernel) << " n " << n;
     }
   }
+}
+
+// The engine with its own loop ("scalar") and with the pass by each kernel this processor runs
+// (DriftKickDisks::select, as KICKGAS_KICK_KERNEL): the same trajectories to the bit, at a K
+// with a kick in most windows and one with many collisions between kicks, renumbered in memory
+// (labels out of slot order) and not.
+TEST(DriftKickDisks, EngineTrajectoriesTheSameWithAndWithoutThePass) {
+  struct Trajectory {
+    std::vector<double> xv;
+    double time = 0.0;
+    std::uint64_t collisions = 0, kicks = 0;
+  };
+  const auto run = [](double K, bool renumbered) {
+    ModelParams m;
+    m.N = 400;
+    m.phi = 0.2;
+    m.alpha = 0.9;
+    m.kicks_per_collision = K;
+    const StreamKey key{12, 0, 0};
+    EngineConfig cfg = engine_config(m, RunControl{}, key);
+    if (renumbered) cfg.sort_min_particles = 1, cfg.sort_interval = 0.5;
+    const DerivedUnits units = derive_units(m);
+    RandomStream velocity_stream(key, StreamPurpose::InitialVelocities);
+    Engine<2> e(cfg, lattice_positions<2>(m.N, units.box_length, m.lattice),
+                maxwellian_velocities<2>(m.N, 1.0, velocity_stream), key);
+    while (e.collisions() < 4000) e.advance_window();
+    Trajectory t;
+    for (int i = 0; i < e.size(); ++i)
+      for (int k = 0; k < 2; ++k) t.xv.push_back(e.positions()[i][k]), t.xv.push_back(e.velocities()[i][k]);
+    t.time = e.time(), t.collisions = e.collisions(), t.kicks = e.kicks();
+    return t;
+  };
+  for (const double K : {10.0, 1000.0})
+    for (const bool renumbered : {false, true}) {
+      ASSERT_TRUE(DriftKickDisks::select("scalar"));
+      ASSERT_FALSE(DriftKickDisks::engine_pass());
+      const Trajectory want = run(K, renumbered);
+      EXPECT_GT(want.kicks, 10u);
+      int kernels_run = 0;
+      for (const char* name : {"portable", "avx2", "avx512"}) {
+        if (!DriftKickDisks::select(name)) continue;
+        ++kernels_run;
+        ASSERT_TRUE(DriftKickDisks::engine_pass());
+        SCOPED_TRACE(testing::Message() << "kernel " << name << " K " << K << " renumbered " << renumbered);
+        const Trajectory got = run(K, renumbered);
+        EXPECT_EQ(got.collisions, want.collisions);
+        EXPECT_EQ(got.kicks, want.kicks);
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(got.time), std::bit_cast<std::uint64_t>(want.time));
+        ASSERT_EQ(got.xv.size(), want.xv.size());
+        EXPECT_EQ(0, std::memcmp(got.xv.data(), want.xv.data(), got.xv.size() * sizeof(double)));
+      }
+      EXPECT_GE(kernels_run, 1);
+    }
+  EXPECT_FALSE(DriftKickDisks::select("sse9"));
+  EXPECT_TRUE(DriftKickDisks::select("auto"));
 }

@@ -866,9 +866,9 @@ class Engine {
     grid_.rebase(i, k, -static_cast<int>(images));
     if constexpr (Prepare) cross_budget_[i] = -kNever;
   }
-  // The drift-and-kick pass vectorised across particles (drift_kick.hpp), for disks on a
-  // processor with AVX-512: the same numbers.
-  static bool vector_kicks() { return D == 2 && DriftKickDisks::best_kernel() == DriftKickDisks::Kernel::Avx512; }
+  // The drift-and-kick pass vectorised across particles (drift_kick.hpp), for disks where it is
+  // faster (DriftKickDisks::engine_pass; KICKGAS_KICK_KERNEL forces a choice): the same numbers.
+  static bool vector_kicks() { return D == 2 && DriftKickDisks::engine_pass(); }
   // The loop of drift_pass with the kick, by DriftKickDisks (which also sums the mean kick:
   // draw_kicks leaves it out), then the wraps of the particles that left the box.
   template <bool Prepare>
