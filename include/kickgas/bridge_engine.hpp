@@ -62,6 +62,9 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
 
  public:
   static constexpr int kMaxLevel = 12;
+  // The pair list's skin in window excursions, and how far ahead on its chord (in windows) each
+  // particle's origin is put at a build (fit_pair_list).
+  static constexpr double kListSkinExcursions = 4.5, kOriginAhead = 1.5;
   static constexpr int kMaxWindowKicks = 1 << kMaxLevel;
 
   BridgeEngine(const EngineConfig& config, std::vector<Vec<D>> positions, std::vector<Vec<D>> velocities,
@@ -491,10 +494,21 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   }
 
   // The pair list for the window: built again unless every path stays in its reach (set_window).
+  // Its skin is 4.5 window excursions, and each particle's origin lies ahead on its window chord,
+  // 1.5 windows on (x + 1.5 T (displacement / T)): a path that keeps its velocity then stays in
+  // reach for about four windows, not three (the origins at the window's start and a skin of 6
+  // excursions before; docs/performance.md, "Bridge engine"). A path that is a fraction a >= 1 of
+  // its chord d behind its origin stays within a |d| + root_dev <= a e of it over the window (e the
+  // longest excursion), so a <= (skin / 2) / e keeps this window's paths in reach.
   void fit_pair_list() {
     if (in_reach_) return;
-    pair_list_.set_skin(std::min(std::max(base_skin_, 6.0 * longest_excursion_), max_skin_));
-    pair_list_.build(x_, box_);
+    const double skin = std::min(std::max(base_skin_, kListSkinExcursions * longest_excursion_), max_skin_);
+    pair_list_.set_skin(skin);
+    const double ahead = std::min(kOriginAhead, 0.5 * skin / longest_excursion_) * end_time_;
+    origins_.resize(n_);
+    for (int p = 0; p < n_; ++p)
+      origins_[p] = wrapped_into_box<D>(Vec<D>(x_[p] + body_[p].chord_velocity * ahead), box_, inv_box_);
+    pair_list_.build(origins_, box_);
     this->build_neighbours(n_);
   }
 
