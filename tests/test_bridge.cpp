@@ -242,6 +242,32 @@ TEST(FastBridge, SnapshotContinuesExactly) {
   EXPECT_GT(a.early_ends(), 0u);
 }
 
+// The pair list decides only which pairs are tested, not the contacts found (the vertices are
+// keyed by particle and vertex, whatever order a search draws them in): a list with a wider skin,
+// and so other origins and other builds, gives the same collisions bit for bit. (A skin of at
+// most 1 sigma keeps the windows: their excursion limit is half of max(skin, 1).)
+TEST(FastBridge, CollisionsDoNotDependOnTheList) {
+  const ModelParams m = model(2, 400, 0.2, 0.9, 100.0);
+  const StreamKey key{7, 0, 0};
+  RunControl wide;
+  wide.pair_list_skin = 1.0;
+  BridgeEngine<2> a = initial_engine<2, BridgeEngine<2>>(m, RunControl{}, key);
+  BridgeEngine<2> b = initial_engine<2, BridgeEngine<2>>(m, wide, key);
+  Recorder<2> ra, rb;
+  a.add_observer(&ra);
+  b.add_observer(&rb);
+  for (int w = 0; w < 300; ++w) a.advance_window(), b.advance_window();
+  ASSERT_GT(ra.records.size(), 500u);
+  ASSERT_NE(a.pair_list_builds(), b.pair_list_builds());  // (the lists differ)
+  ASSERT_EQ(ra.records.size(), rb.records.size());
+  for (std::size_t k = 0; k < ra.records.size(); ++k) {
+    ASSERT_EQ(ra.records[k].time, rb.records[k].time) << k;
+    ASSERT_EQ(ra.records[k].i, rb.records[k].i) << k;
+    ASSERT_EQ(ra.records[k].j, rb.records[k].j) << k;
+  }
+  for (int i = 0; i < m.N; ++i) ASSERT_EQ(a.positions()[i], b.positions()[i]) << i;
+}
+
 // The bridge engine refuses what it cannot run.
 TEST(FastBridge, NeedsSynchronousKicks) {
   ModelParams m = model(2, 400, 0.2, 0.9, 100.0);
