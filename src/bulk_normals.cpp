@@ -1,5 +1,6 @@
 // BulkNormalStream: the lanes, the ziggurat tables and the fast-path kernels.
 #include "kickgas/bulk_normals.hpp"
+#include "kickgas/cpu_features.hpp"
 
 #include <bit>
 #include <cmath>
@@ -200,19 +201,7 @@ void chunk_portable(Lanes& s, double* out, RareMask& rare, const Ziggurat& z, do
 
 }  // namespace
 
-bool BulkNormalStream::kernel_available(Kernel kernel) {
-  switch (kernel) {
-    case Kernel::Portable: return true;
-#if defined(__x86_64__)
-    case Kernel::Avx2: return __builtin_cpu_supports("avx2");
-    case Kernel::Avx512: return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
-#else
-    case Kernel::Avx2:
-    case Kernel::Avx512: return false;
-#endif
-  }
-  return false;
-}
+bool BulkNormalStream::kernel_available(Kernel kernel) { return cpu_runs(kernel); }
 
 BulkNormalStream::Kernel BulkNormalStream::best_kernel() {
   static const Kernel best = kernel_available(Kernel::Avx512) ? Kernel::Avx512

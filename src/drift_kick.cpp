@@ -1,5 +1,6 @@
 // DriftKickDisks: the portable, AVX2 and AVX-512 kernels (the same numbers; tests/test_drift_kick.cpp).
 #include "kickgas/drift_kick.hpp"
+#include "kickgas/cpu_features.hpp"
 
 #include <algorithm>
 #include <cstdint>
@@ -401,19 +402,7 @@ std::size_t collect_due(const double* budget, std::size_t n, double bound, int* 
   return m;
 }
 
-bool DriftKickDisks::kernel_available(Kernel kernel) {
-  switch (kernel) {
-    case Kernel::Portable: return true;
-#if defined(__x86_64__)
-    case Kernel::Avx2: return __builtin_cpu_supports("avx2");
-    case Kernel::Avx512: return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
-#else
-    case Kernel::Avx2: return false;
-    case Kernel::Avx512: return false;
-#endif
-  }
-  return false;
-}
+bool DriftKickDisks::kernel_available(Kernel kernel) { return cpu_runs(kernel); }
 
 namespace {
 
