@@ -245,7 +245,9 @@ TEST(FastBridge, SnapshotContinuesExactly) {
 // The pair list decides only which pairs are tested, not the contacts found (the vertices are
 // keyed by particle and vertex, whatever order a search draws them in): a list with a wider skin,
 // and so other origins and other builds, gives the same collisions bit for bit. (A skin of at
-// most 1 sigma keeps the windows: their excursion limit is half of max(skin, 1).)
+// most 1 sigma keeps the windows: their excursion limit is half of max(skin, 1).) In general this
+// holds to round-off only: a list build inside a window restarts the predictions from its time,
+// so lists built mid-window at other times can move a contact time by an ulp; here they do not.
 TEST(FastBridge, CollisionsDoNotDependOnTheList) {
   const ModelParams m = model(2, 400, 0.2, 0.9, 100.0);
   const StreamKey key{7, 0, 0};
