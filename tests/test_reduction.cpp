@@ -153,7 +153,11 @@ TEST(Reduction, MessagesDoNotGrowWithReplicas) {
   for (int k = 0; k < 2; ++k) {
     PointResult p = synthetic_point(k == 0 ? 4 : 40, 4);
     for (auto& row : p.replicas)
-      for (int n = 0; n < 300; ++n) row.outcome.report.series["s" + std::to_string(n)] = row.outcome.report.series["x"];
+      for (int n = 0; n < 300; ++n) {
+        std::string name = "s";  // (not "s" + to_string: a false -Wrestrict in GCC 12)
+        name += std::to_string(n);
+        row.outcome.report.series[name] = row.outcome.report.series["x"];
+      }
     (void)reduce_on_threads(p, 2, &traffic[static_cast<std::size_t>(k)]);
     const Traffic& t = traffic[static_cast<std::size_t>(k)];
     std::printf("  %zu replicas: %zu combines of", p.replicas.size(), t.sizes.size());
