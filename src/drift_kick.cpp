@@ -54,19 +54,39 @@ void mean_of_kicks(DriftKickDisks& p, double s0, double s1) {
   p.mean[1] = s1 / n;
 }
 
-void run_portable(DriftKickDisks& p) {
-  double s0 = 0.0, s1 = 0.0;
-  for (std::size_t i = 0; i < p.n && p.subtract_mean; ++i) {
+// The mean from the sums (s0, s1) of the kicks of slots below `from`: the rest added in order.
+void finish_mean(DriftKickDisks& p, std::size_t from, double s0, double s1) {
+  for (std::size_t i = from; i < p.n; ++i) {
     s0 += p.kicks[2 * i];
     s1 += p.kicks[2 * i + 1];
   }
   mean_of_kicks(p, s0, s1);
-  double e = 0.0, m0 = 0.0, m1 = 0.0, speed2 = 0.0;
-  for (std::size_t i = 0; i < p.n; ++i) {
+}
+
+// Slots from `from` on, one at a time, continuing the sums (e, m0, m1, speed2) of those before;
+// then the pass's results.
+void finish_pass(DriftKickDisks& p, std::size_t from, double e, double m0, double m1, double speed2) {
+  for (std::size_t i = from; i < p.n; ++i) {
     drift_one(p, i);
     kick_one(p, i, e, m0, m1, speed2);
   }
   p.energy = e, p.momentum[0] = m0, p.momentum[1] = m1, p.speed2 = speed2;
+}
+
+// The due indices among budgets k0 <= k < n, appended from due[m] (collect_due's tails): how many
+// there are then.
+std::size_t collect_due_from(const double* budget, std::size_t k0, std::size_t n, double bound, int* due,
+                             std::size_t m) {
+  for (std::size_t k = k0; k < n; ++k) {
+    due[m] = static_cast<int>(k);
+    m += !(bound < budget[k]);
+  }
+  return m;
+}
+
+void run_portable(DriftKickDisks& p) {
+  if (p.subtract_mean) finish_mean(p, 0, 0.0, 0.0);
+  finish_pass(p, 0, 0.0, 0.0, 0.0, 0.0);
 }
 
 #if defined(__x86_64__)
@@ -74,6 +94,23 @@ void run_portable(DriftKickDisks& p) {
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #define KICKGAS_AVX512 gnu::target("avx512f,avx512dq")
+
+// The vector kernels' pieces on 128 bits (SSE2, which every x86-64 has).
+// The mean from a pair of sums (s0, s1) over the slots below `from`.
+inline void finish_mean(DriftKickDisks& p, std::size_t from, __m128d sum) {
+  finish_mean(p, from, _mm_cvtsd_f64(sum), _mm_cvtsd_f64(_mm_unpackhi_pd(sum, sum)));
+}
+// Whether slots i..i+3 hold labels i..i+3 (as before any renumbering: the kicks then load whole).
+[[gnu::always_inline]] inline bool labels_in_slot_order(const int* label, std::size_t i) {
+  const __m128i slots = _mm_add_epi32(_mm_set1_epi32(static_cast<int>(i)), _mm_set_epi32(3, 2, 1, 0));
+  return _mm_movemask_epi8(_mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(label + i)), slots)) ==
+         0xFFFF;
+}
+// The slots i..i+3 not inside the box, from their coordinates' mask (two bits per slot).
+inline void note_outside(unsigned inside, std::size_t i, int* outside, std::size_t& count) {
+  for (int j = 0; j < 4; ++j)
+    if (((inside >> (2 * j)) & 3) != 3) outside[count++] = static_cast<int>(i) + j;
+}
 
 // The 128-bit lane j (particle j of four, both components) of a register.
 template <int j>
@@ -117,12 +154,7 @@ template <int which>
       sum = _mm_add_pd(sum, lane<2>(k));
       sum = _mm_add_pd(sum, lane<3>(k));
     }
-    double s0 = _mm_cvtsd_f64(sum), s1 = _mm_cvtsd_f64(_mm_unpackhi_pd(sum, sum));
-    for (std::size_t i = blocks; i < n; ++i) {
-      s0 += kicks_in[2 * i];
-      s1 += kicks_in[2 * i + 1];
-    }
-    mean_of_kicks(p, s0, s1);
+    finish_mean(p, blocks, sum);
   }
   const __m512d end = _mm512_set1_pd(p.end), box = _mm512_set1_pd(p.box), zero = _mm512_setzero_pd();
   const __m512d mean = _mm512_broadcast_f64x2(_mm_loadu_pd(p.mean)), half = _mm512_set1_pd(0.5);
@@ -148,14 +180,10 @@ template <int which>
     const __m512d drifted = _mm512_add_pd(x, _mm512_mul_pd(v, _mm512_sub_pd(end, clock)));
     const __mmask8 inside =
         _mm512_cmp_pd_mask(drifted, zero, _CMP_GE_OQ) & _mm512_cmp_pd_mask(drifted, box, _CMP_LT_OQ);
-    if (inside != 0xFF) [[unlikely]] {
-      for (int j = 0; j < 4; ++j)
-        if (((inside >> (2 * j)) & 3) != 3) outside[outside_count++] = static_cast<int>(i) + j;
-    }
+    if (inside != 0xFF) [[unlikely]] note_outside(inside, i, outside, outside_count);
     const int* const l = label + i;
-    const __m128i slots = _mm_add_epi32(_mm_set1_epi32(static_cast<int>(i)), _mm_set_epi32(3, 2, 1, 0));
     __m512d kicks;
-    if (_mm_movemask_epi8(_mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(l)), slots)) == 0xFFFF) {
+    if (labels_in_slot_order(label, i)) {
       kicks = _mm512_loadu_pd(kicks_in + 2 * i);  // (labels in slot order, as before any renumbering)
     } else {
       // (in label order once renumbered: a gather, prefetched ahead)
@@ -182,12 +210,7 @@ template <int which>
   p.outside_count = outside_count;
   alignas(64) double out[8];
   _mm512_store_pd(out, sums);
-  double e = out[2], m0 = out[0], m1 = out[1], s2 = _mm512_reduce_max_pd(speed2);
-  for (std::size_t i = blocks; i < n; ++i) {
-    drift_one(p, i);
-    kick_one(p, i, e, m0, m1, s2);
-  }
-  p.energy = e, p.momentum[0] = m0, p.momentum[1] = m1, p.speed2 = s2;
+  finish_pass(p, blocks, out[2], out[0], out[1], _mm512_reduce_max_pd(speed2));
 }
 
 // Sixteen budgets per step: the due indices compressed into a register and stored whole (the
@@ -205,11 +228,7 @@ template <int which>
     m += static_cast<std::size_t>(__builtin_popcount(mask));
     index = _mm512_add_epi32(index, sixteen);
   }
-  for (; k < n; ++k) {
-    due[m] = static_cast<int>(k);
-    m += !(bound < budget[k]);
-  }
-  return m;
+  return collect_due_from(budget, k, n, bound, due, m);
 }
 #undef KICKGAS_AVX512
 
@@ -287,12 +306,7 @@ template <bool ClearCross>
       sum = _mm_add_pd(sum, _mm256_castpd256_pd128(k1));
       sum = _mm_add_pd(sum, _mm256_extractf128_pd(k1, 1));
     }
-    double s0 = _mm_cvtsd_f64(sum), s1 = _mm_cvtsd_f64(_mm_unpackhi_pd(sum, sum));
-    for (std::size_t i = blocks; i < n; ++i) {
-      s0 += kicks_in[2 * i];
-      s1 += kicks_in[2 * i + 1];
-    }
-    mean_of_kicks(p, s0, s1);
+    finish_mean(p, blocks, sum);
   }
   const __m256d end = _mm256_set1_pd(p.end), box = _mm256_set1_pd(p.box), zero = _mm256_setzero_pd();
   const __m256d mean = _mm256_set_pd(p.mean[1], p.mean[0], p.mean[1], p.mean[0]), half = _mm256_set1_pd(0.5);
@@ -306,14 +320,10 @@ template <bool ClearCross>
     Avx2Pair q01 = drift_pair(r, end, zero, box, inside01);
     Avx2Pair q23 = drift_pair(r + 2 * S, end, zero, box, inside23);
     const int inside = inside01 | inside23 << 4;
-    if (inside != 0xFF) [[unlikely]] {
-      for (int j = 0; j < 4; ++j)
-        if (((inside >> (2 * j)) & 3) != 3) outside[outside_count++] = static_cast<int>(i) + j;
-    }
+    if (inside != 0xFF) [[unlikely]] note_outside(inside, i, outside, outside_count);
     const int* const l = label + i;
-    const __m128i slots = _mm_add_epi32(_mm_set1_epi32(static_cast<int>(i)), _mm_set_epi32(3, 2, 1, 0));
     __m256d k01, k23;
-    if (_mm_movemask_epi8(_mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(l)), slots)) == 0xFFFF) {
+    if (labels_in_slot_order(label, i)) {
       k01 = _mm256_loadu_pd(kicks_in + 2 * i);  // (labels in slot order)
       k23 = _mm256_loadu_pd(kicks_in + 2 * i + 4);
     } else {
@@ -330,13 +340,7 @@ template <bool ClearCross>
   alignas(32) double out[4], top[4];
   _mm256_store_pd(out, sums);
   _mm256_store_pd(top, speed2);
-  double e = out[2], m0 = out[0], m1 = out[1];
-  double s2 = std::max(std::max(top[0], top[1]), std::max(top[2], top[3]));
-  for (std::size_t i = blocks; i < n; ++i) {
-    drift_one(p, i);
-    kick_one(p, i, e, m0, m1, s2);
-  }
-  p.energy = e, p.momentum[0] = m0, p.momentum[1] = m1, p.speed2 = s2;
+  finish_pass(p, blocks, out[2], out[0], out[1], std::max(std::max(top[0], top[1]), std::max(top[2], top[3])));
 }
 
 [[KICKGAS_AVX2]] void run_avx2(DriftKickDisks& p) {
@@ -376,11 +380,7 @@ constexpr DuePermutations kDuePermutations;
     m += static_cast<std::size_t>(__builtin_popcount(mask));
     index = _mm256_add_epi32(index, eight);
   }
-  for (; k < n; ++k) {
-    due[m] = static_cast<int>(k);
-    m += !(bound < budget[k]);
-  }
-  return m;
+  return collect_due_from(budget, k, n, bound, due, m);
 }
 #undef KICKGAS_AVX2
 #pragma GCC diagnostic pop
@@ -394,12 +394,7 @@ std::size_t collect_due(const double* budget, std::size_t n, double bound, int* 
   if (kernel == DriftKickDisks::Kernel::Avx2) return collect_due_avx2(budget, n, bound, due);
 #endif
   (void)kernel;
-  std::size_t m = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    due[m] = static_cast<int>(k);
-    m += !(bound < budget[k]);
-  }
-  return m;
+  return collect_due_from(budget, 0, n, bound, due, 0);
 }
 
 bool DriftKickDisks::kernel_available(Kernel kernel) { return cpu_runs(kernel); }

@@ -771,8 +771,8 @@ class Engine {
   }
 
   // Drifts every particle to the window end, wraps it into the box, rebases its clock and, with
-  // Kick, adds its kick (kick_buffer_ - mean_kick; for disks with AVX-512 drift_kick_disks does
-  // all that, mean included, with the same numbers). With Prepare (kick_in_drift of end_window),
+  // Kick, adds its kick (kick_buffer_ - mean_kick; for disks where vector_kicks() drift_kick_disks
+  // does all that, mean included, with the same numbers). With Prepare (kick_in_drift of end_window),
   // also the next window's cell crossing and outlier test (outliers_, far_outlier_), and the
   // particles that cross a cell wall in it go into candidates_.
   template <bool Kick, bool Prepare>
