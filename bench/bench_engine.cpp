@@ -126,13 +126,20 @@ std::vector<Case> named_cases() {
       {"driven3d_a0.9_phi0.2_K10000", 0.9, 0.2, 10000.0, 3}};
 }
 
-// The large systems' case names, in the order they run.
-std::vector<std::string> large_case_names() {
-  std::vector<std::string> out;
-  for (const char* drive : {"elastic", "K10"})
+// The large systems (issue 19), in the order they run: elastic or alpha = 0.9 at K = 10, phi = 0.2.
+struct LargeCase {
+  std::string name;
+  bool elastic;
+  int dim, n;
+};
+std::vector<LargeCase> large_cases() {
+  std::vector<LargeCase> out;
+  for (const bool elastic : {true, false})
     for (int d : {2, 3})
       for (int n : {65536, 262144, 1048576})
-        out.push_back(std::string("large_") + drive + "_" + std::to_string(d) + "d_N" + std::to_string(n));
+        out.push_back({std::string("large_") + (elastic ? "elastic" : "K10") + "_" + std::to_string(d) + "d_N" +
+                           std::to_string(n),
+                       elastic, d, n});
   return out;
 }
 
@@ -155,7 +162,7 @@ void print_usage(std::FILE* out) {
       out);
   for (const Case& c : named_cases()) std::fprintf(out, "  %s\n", c.name);
   std::fputs("  large:", out);
-  for (const std::string& l : large_case_names()) std::fprintf(out, " %s", l.c_str());
+  for (const LargeCase& l : large_cases()) std::fprintf(out, " %s", l.name.c_str());
   std::fputs("\n", out);
 }
 
@@ -213,8 +220,8 @@ int main(int argc, char** argv) {
     if (name == "large") return true;
     for (const Case& c : cases)
       if (name == c.name) return true;
-    for (const std::string& l : large_case_names())
-      if (name == l) return true;
+    for (const LargeCase& l : large_cases())
+      if (name == l.name) return true;
     return false;
   };
   if (!only.empty() && !known(only)) {
@@ -227,16 +234,12 @@ int main(int argc, char** argv) {
     run(c, N > 0 ? N : (c.dim == 3 ? 4000 : 5041), set);
   }
   // The large systems: few collisions per particle after a short equilibration.
-  for (const char* drive : {"elastic", "K10"})
-    for (int d : {2, 3})
-      for (int n : {65536, 262144, 1048576}) {
-        const std::string name = std::string("large_") + drive + "_" + std::to_string(d) + "d_N" + std::to_string(n);
-        if (only != "large" && only != name) continue;
-        const bool elastic = std::strcmp(drive, "elastic") == 0;
-        Settings s = set;
-        s.equilibration = 4.0;
-        s.cpp = 2.0;
-        run({name.c_str(), elastic ? 1.0 : 0.9, 0.2, elastic ? 0.0 : 10.0, d}, n, s);
-      }
+  for (const LargeCase& l : large_cases()) {
+    if (only != "large" && only != l.name) continue;
+    Settings s = set;
+    s.equilibration = 4.0;
+    s.cpp = 2.0;
+    run({l.name.c_str(), l.elastic ? 1.0 : 0.9, 0.2, l.elastic ? 0.0 : 10.0, l.dim}, l.n, s);
+  }
   return 0;
 }
