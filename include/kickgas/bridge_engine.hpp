@@ -45,6 +45,7 @@
 #include "kickgas/observer.hpp"
 #include "kickgas/pair_list.hpp"
 #include "kickgas/path_window.hpp"
+#include "kickgas/bulk_normals.hpp"
 #include "kickgas/rng.hpp"
 #include "kickgas/vec.hpp"
 
@@ -58,7 +59,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   using typename Base::Pair;
   using Base::kMargin, Base::box_, Base::inv_box_, Base::body_, Base::u_, Base::levels_, Base::clock_, Base::vt_, Base::kicks_in_window_,
       Base::seg_, Base::end_time_, Base::counts_, Base::queue_, Base::pair_list_, Base::first_, Base::neighbour_,
-      Base::fill_, Base::offer_collision, Base::predict, Base::sweep;
+      Base::fill_, Base::offer_collision, Base::predict;
 
  public:
   static constexpr int kMaxLevel = 12;
@@ -176,7 +177,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
                sizeof(Vec<D>) +
            body_.capacity() * sizeof(Body) + store_.memory_bytes() +
            (counts_.capacity() + neighbour_.capacity() + first_.capacity()) * sizeof(int) +
-           (clock_.capacity() + vt_.capacity()) * sizeof(double) + queue_.memory_bytes() + pair_list_.memory_bytes();
+           (clock_.capacity() + vt_.capacity()) * sizeof(double) + candidates_.capacity() * sizeof(std::uint32_t) +
+           queue_.memory_bytes() + pair_list_.memory_bytes();
   }
 
   // Everything needed to continue the run exactly, taken between windows.
@@ -186,7 +188,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     std::uint64_t collisions, kicks, windows, early_ends, draws, probabilistic_tests, refinements;
     int burst_count, window_kicks;
     std::vector<int> burst_particles;
-    RandomStream::State summary_stream;
+    BulkNormalStream::State summary_stream;
     std::vector<int> pending_kicks;           // the halves kept for the next windows (last: next)
     std::vector<Vec<D>> pending_w, pending_s;  // their summaries, N per half
     std::vector<Vec<D>> pair_list_origins;    // empty: no pair list built
@@ -339,7 +341,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
         window_kicks_ *= 2;
     }
     fit_pair_list();
-    sweep();  // (set_window has cleared every particle's prediction)
+    sweep_listed();  // (set_window has cleared every particle's prediction)
     queue_.rebuild(n_, [&](int i) { return body_[i].coll_time; }, end_time_);
     left_reach_ = false;
     ++windows_;
@@ -351,6 +353,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     const BridgeLevel& level = levels_table_[std::countr_zero(static_cast<unsigned>(kicks))];
     const auto& c = level.summary_root;
     normals_.resize(static_cast<std::size_t>(n_) * 2 * D);
+    // In bulk, as the explicit engine's kicks (lane-wise: a third of the cost of RandomStream's).
     summary_stream_.fill_normal(normals_.data(), normals_.size(), 1.0);
     for (int i = 0; i < n_; ++i) {
       const double* z = normals_.data() + static_cast<std::size_t>(i) * 2 * D;
@@ -510,6 +513,45 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       origins_[p] = wrapped_into_box<D>(Vec<D>(x_[p] + body_[p].chord_velocity * ahead), box_, inv_box_);
     pair_list_.build(origins_, box_);
     this->build_neighbours(n_);
+  }
+
+  // The window-start sweep of the listed pairs (PathWindow::sweep) in two passes: the chord
+  // test's cheap first stage for every pair, branch-free, keeping the few that pass; then the
+  // whole test and the search for those, in the list's order. The same tests in the same order
+  // (a pair the first stage rejects the whole test rejects), so the same contacts and the same
+  // count of probabilistic tests; but the first pass has no call or unpredictable branch in it,
+  // so the processor overlaps many pairs' chains of arithmetic.
+  void sweep_listed() {
+    const auto& pairs = pair_list_.pairs();
+    candidates_.resize(pairs.size());
+    std::size_t kept = 0;
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      const auto [first, second] = pairs[p];
+      const int i = std::min(first, second), j = std::max(first, second);
+      const Body& b = body_[i];
+      const Body& c = body_[j];
+      const Vec<D> r = minimum_image<D>(b.a - c.a, box_, inv_box_);
+      const double reach = 1.0 + b.root_dev + c.root_dev + kMargin;
+      const double gap = r.squaredNorm() - reach * reach, along = r.dot(b.chord_velocity - c.chord_velocity);
+      candidates_[kept] = static_cast<std::uint32_t>(p);
+      kept += static_cast<std::size_t>(static_cast<int>(gap <= 0.0) |
+                                       (static_cast<int>(along < 0.0) & static_cast<int>(gap <= -2.0 * along * end_time_)));
+    }
+    if (levels_ >= 2) probabilistic_tests_ += pairs.size() - kept;  // (as chord_test counts its rejections)
+    for (std::size_t k = 0; k < kept; ++k) {
+      const auto [first, second] = pairs[candidates_[k]];
+      const int i = std::min(first, second), j = std::max(first, second);  // (see earliest_contact)
+      const Body& b = body_[i];
+      const Body& c = body_[j];
+      const Vec<D> r0 = minimum_image<D>(b.a - c.a, box_, inv_box_);
+      if (!chord_test(r0, b.chord_velocity - c.chord_velocity, end_time_, 1.0 + b.root_dev + c.root_dev + kMargin, levels_))
+        continue;
+      const double t = search(Pair{i, j, r0, u_[i] - u_[j], 0.0}, levels_, 0);
+      if (t < end_time_) {
+        offer_collision(i, j, t);
+        offer_collision(j, i, t);
+      }
+    }
   }
 
 
@@ -762,10 +804,11 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   std::vector<BridgeLevel> levels_table_;
   std::vector<Vec<D>> x_, v_;  // between windows
   StreamKey key_;
-  RandomStream summary_stream_;
+  BulkNormalStream summary_stream_;
   std::vector<double> normals_;
   // The window.
   std::vector<Vec<D>> w_end_, s_end_;
+  std::vector<std::uint32_t> candidates_;  // the pairs sweep_listed's first pass keeps
   VertexStore store_;
   Vec<D> mean_a_ = Vec<D>::Zero(), mean_b_ = Vec<D>::Zero();
   int window_kicks_ = 1;

@@ -26,7 +26,7 @@ enum class StreamPurpose : std::uint8_t {
   PoissonKickValues = 5,
   CollapseGuard = 6,
   PairScene = 7,  // kickgas pair: first collisions, kicks and interruption clocks of the trials
-  BridgeSummaries = 8,    // bridge engine: each window's kick-path summaries
+  BridgeSummaries = 8,    // bridge engine: each window's kick-path summaries (BulkNormalStream, from 0.4.0)
   BridgeRefinements = 9,  // bridge engine: the midpoints of the kick paths, one Philox block each
 };
 
