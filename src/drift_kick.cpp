@@ -84,6 +84,17 @@ std::size_t collect_due_from(const double* budget, std::size_t k0, std::size_t n
   return m;
 }
 
+// What a vector kernel leaves to finish_pass: its first slot not done, and its sums. The
+// kernels return it, and run() calls finish_pass: a kernel's return has the vzeroupper that GCC
+// leaves out before a tail call whose arguments are in xmm registers. Without it the SSE code
+// after the pass (finish_pass, and the engine's event loop up to the next vzeroupper) ran with
+// the vector registers' upper halves dirty: on Zen 5 the explicit engine at K = 10 ran at half
+// speed (0.66 M collisions/s against 1.27 with the scalar loop; tests/check_vzeroupper.py).
+struct VectorPass {
+  std::size_t from;
+  double e, m0, m1, speed2;
+};
+
 void run_portable(DriftKickDisks& p) {
   if (p.subtract_mean) finish_mean(p, 0, 0.0, 0.0);
   finish_pass(p, 0, 0.0, 0.0, 0.0, 0.0);
@@ -137,7 +148,7 @@ template <int which>
 // mean's chain, one pass over the records: each loaded and stored whole, once (two passes, the
 // drift beside the mean's chain and then the kick, moved every record twice between the caches:
 // 1.2 times slower).
-[[KICKGAS_AVX512]] void run_avx512(DriftKickDisks& p) {
+[[KICKGAS_AVX512, gnu::noinline]] VectorPass vector_pass_avx512(DriftKickDisks& p) {
   constexpr int S = DriftKickDisks::kStride;
   const std::size_t blocks = p.n / 4 * 4;
   double* const records = p.records;
@@ -210,7 +221,7 @@ template <int which>
   p.outside_count = outside_count;
   alignas(64) double out[8];
   _mm512_store_pd(out, sums);
-  finish_pass(p, blocks, out[2], out[0], out[1], _mm512_reduce_max_pd(speed2));
+  return {blocks, out[2], out[0], out[1], _mm512_reduce_max_pd(speed2)};
 }
 
 // Sixteen budgets per step: the due indices compressed into a register and stored whole (the
@@ -290,7 +301,7 @@ struct Avx2Pair {
 // Four particles per step, as two pairs in 256-bit registers; one pass over the records after
 // the mean's chain, as the AVX-512 kernel.
 template <bool ClearCross>
-[[KICKGAS_AVX2]] void run_avx2_impl(DriftKickDisks& p) {
+[[KICKGAS_AVX2]] VectorPass vector_pass_avx2_impl(DriftKickDisks& p) {
   constexpr int S = DriftKickDisks::kStride;
   const std::size_t blocks = p.n / 4 * 4;
   double* const records = p.records;
@@ -340,12 +351,11 @@ template <bool ClearCross>
   alignas(32) double out[4], top[4];
   _mm256_store_pd(out, sums);
   _mm256_store_pd(top, speed2);
-  finish_pass(p, blocks, out[2], out[0], out[1], std::max(std::max(top[0], top[1]), std::max(top[2], top[3])));
+  return {blocks, out[2], out[0], out[1], std::max(std::max(top[0], top[1]), std::max(top[2], top[3]))};
 }
 
-[[KICKGAS_AVX2]] void run_avx2(DriftKickDisks& p) {
-  if (p.clear_cross) run_avx2_impl<true>(p);
-  else run_avx2_impl<false>(p);
+[[KICKGAS_AVX2, gnu::noinline]] VectorPass vector_pass_avx2(DriftKickDisks& p) {
+  return p.clear_cross ? vector_pass_avx2_impl<true>(p) : vector_pass_avx2_impl<false>(p);
 }
 
 // Eight budgets per step: the due indices packed by a permutation from a table (by the mask)
@@ -452,8 +462,11 @@ void DriftKickDisks::run(Kernel kernel) {
   outside_count = 0;
   mean[0] = mean[1] = 0.0;
 #if defined(__x86_64__)
-  if (kernel == Kernel::Avx512) return run_avx512(*this);
-  if (kernel == Kernel::Avx2) return run_avx2(*this);
+  if (kernel == Kernel::Avx512 || kernel == Kernel::Avx2) {
+    const VectorPass t = kernel == Kernel::Avx512 ? vector_pass_avx512(*this) : vector_pass_avx2(*this);
+    finish_pass(*this, t.from, t.e, t.m0, t.m1, t.speed2);
+    return;
+  }
 #endif
   (void)kernel;
   run_portable(*this);

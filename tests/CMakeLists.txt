@@ -102,3 +102,7 @@ kickgas_test(test_noise_path SOURCES test_noise_path.cpp LABEL physics FAST_FILT
 # The bridge engine: its law, bounds and books (FastBridge.* in CI), and the statistical grid
 # against the explicit engine (BridgePhysics.* under physics).
 kickgas_test(test_bridge SOURCES test_bridge.cpp LABEL physics FAST_FILTER "FastBridge.*")
+# The run-time-chosen AVX kernels leave with the vector registers' upper halves clean (a missing
+# vzeroupper halved the explicit engine's speed at K = 10 on Zen 5): their disassembly checked.
+add_test(NAME avx_kernels_vzeroupper COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_vzeroupper.py $<TARGET_FILE:kickgas>)
+set_tests_properties(avx_kernels_vzeroupper PROPERTIES LABELS "fast" TIMEOUT 60)

@@ -77,7 +77,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
         x_(std::move(positions)),
         v_(std::move(velocities)),
         key_(key),
-        summary_stream_(key, StreamPurpose::BridgeSummaries) {
+        summary_stream_(key, StreamPurpose::BridgeSummaries),
+        refinement_stream_(key, StreamPurpose::BridgeRefinements) {
     if (cfg_.drive != DriveMode::Synchronous || !(cfg_.kick_interval > 0.0))
       throw std::invalid_argument("the bridge engine needs synchronous kicks (a kick interval > 0)");
     if (n_ < 2) throw std::invalid_argument("engine needs at least 2 particles");
@@ -456,12 +457,11 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     const int l = std::countr_zero(static_cast<unsigned>(v)) + 1, h = 1 << (l - 1);
     const VertexValue lo = value(i, v - h), hi = value(i, v + h);
     const BridgeLevel& level = levels_table_[l];
-    RandomStream stream(key_, StreamPurpose::BridgeRefinements);
-    stream.restore({((draws_ & 0xfffffffull) << 36 | static_cast<std::uint64_t>(v) << 24 | static_cast<std::uint64_t>(i)) + 1, 0});
+    double z[2 * D];
+    refinement_stream_.normals_at((draws_ & 0xfffffffull) << 36 | static_cast<std::uint64_t>(v) << 24 | static_cast<std::uint64_t>(i), z, 2 * D);
     Vertex x;
     for (int d = 0; d < D; ++d) {
-      const double z0 = stream.normal(), z1 = stream.normal();
-      const auto [w, s] = bridge_midpoint(level, dt_, lo.w[d], lo.s[d], hi.w[d], hi.s[d], z0, z1);
+      const auto [w, s] = bridge_midpoint(level, dt_, lo.w[d], lo.s[d], hi.w[d], hi.s[d], z[2 * d], z[2 * d + 1]);
       x.w[d] = w;
       x.s[d] = s;
     }
@@ -805,6 +805,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   std::vector<Vec<D>> x_, v_;  // between windows
   StreamKey key_;
   BulkNormalStream summary_stream_;
+  RandomStream refinement_stream_;  // (its key only: RandomStream::normals_at, by vertex)
   std::vector<double> normals_;
   // The window.
   std::vector<Vec<D>> w_end_, s_end_;

@@ -27,7 +27,7 @@ enum class StreamPurpose : std::uint8_t {
   CollapseGuard = 6,
   PairScene = 7,  // kickgas pair: first collisions, kicks and interruption clocks of the trials
   BridgeSummaries = 8,    // bridge engine: each window's kick-path summaries (BulkNormalStream, from 0.4.0)
-  BridgeRefinements = 9,  // bridge engine: the midpoints of the kick paths, one Philox block each
+  BridgeRefinements = 9,  // bridge engine: the midpoints of the kick paths (normals_at, by vertex)
 };
 
 struct StreamKey {
@@ -151,6 +151,42 @@ class RandomStream {
 
   // Exponential deviate with unit mean.
   double exponential() { return -std::log(uniform()); }
+
+  // n <= 8 standard normal deviates keyed by `counter` alone, for draws made in any order (the
+  // bridge engine's midpoints): the words of Philox blocks (counter, 0, b) for b = 0, 1 through
+  // the ziggurat's fast path, one word per deviate; a word on the rare path finishes there
+  // (or is redrawn) with words of the xoshiro stream seeded by block (counter, 1, 0), as normal()
+  // would. One Philox call per four deviates, and no stream state kept: the stream's own state
+  // is untouched.
+  void normals_at(std::uint64_t counter, double* out, int n) const {
+    const ZigguratTables& z = *tables_;
+    const Philox::key_type key = {{key_[0], key_[1]}};
+    Philox::ctr_type words{};
+    RandomStream rare;  // seeded on first use
+    bool rare_seeded = false;
+    for (int k = 0; k < n; ++k) {
+      if (k % 4 == 0) words = Philox()({{counter, 0, static_cast<std::uint64_t>(k / 4), 0}}, key);
+      const std::uint64_t u = words[k % 4];
+      const std::uint64_t bits = u >> 11;
+      const int layer = static_cast<int>(u & 0xff);
+      if (bits < z.inside[layer]) [[likely]] {
+        out[k] = static_cast<double>(static_cast<std::int64_t>(bits)) * z.signed_width[u & 0x1ff];
+        continue;
+      }
+      if (!rare_seeded) {
+        rare.key_ = key_;
+        const Philox::ctr_type seed = Philox()({{counter, 1, 0, 0}}, key);
+        for (int w = 0; w < 4; ++w) rare.block_[w] = seed[w];
+        if ((rare.block_[0] | rare.block_[1] | rare.block_[2] | rare.block_[3]) == 0) rare.block_[0] = 1;
+        rare.counter_ = ~std::uint64_t{0};  // (never reseeded: 4096 words are far more than a vertex needs)
+        rare.word_index_ = 0;
+        rare_seeded = true;
+      }
+      const double sign = static_cast<double>(1 - static_cast<int>((u >> 7) & 2));
+      const double x = static_cast<double>(static_cast<std::int64_t>(bits)) * 0x1.0p-53 * z.x[layer];
+      out[k] = rare.finish_normal(u, sign, x);
+    }
+  }
 
   // The complete state, for checkpoints.
   struct State {
