@@ -139,7 +139,7 @@ inline Comparison compare(const EngineMeasurement& ma, const EngineMeasurement& 
 // errors is 4.2 of stage 2's and fails it 9 times in 10. (With 8 replicas, stage 1 is beyond
 // 3 SE more often than 0.27 %, in clumps: one replica's excursion moves every statistic that
 // follows the collision frequency; docs/performance.md, "The grids".) The main statistics also have a cap on their error bar, so that the
-// comparison can fail.
+// comparison can fail (checked in both stages, below).
 inline void expect_same_statistics(EngineKind reference, EngineKind tested, const char* tested_name,
                                    const ModelParams& m, const Plan& plan, double n_se) {
   const EngineMeasurement ma = measure(reference, m, plan, 11);
@@ -148,18 +148,32 @@ inline void expect_same_statistics(EngineKind reference, EngineKind tested, cons
               m.kicks_per_collision, m.dim, m.N, plan.replicas);
   const Comparison first = compare(ma, mb, tested_name, n_se);
   EXPECT_GT(first.compared, 5);
-  for (const char* name : {"T", "omega", "Z", "energy_balance", "R1"}) {
-    const double se = std::hypot(ma.measured.est.at(name).stderr_of_mean, mb.measured.est.at(name).stderr_of_mean);
-    EXPECT_LT(se, 0.05 * std::max(1.0, std::abs(ma.measured.est.at(name).mean))) << name;
-  }
-  if (first.differing.empty()) return;
+  // The main statistics' error bars must be small enough for the comparison to fail: at most 5 %
+  // of the value. A slow statistic's error bar carries the AR(1) factor of its batch means'
+  // lag-1 autocorrelation r1, estimated from a few batches per replica (+- 0.18 at alpha = 0), and
+  // sqrt((1 + r1) / (1 - r1)) explodes as the estimate nears 1 (r1 = 0.98 +- 0.18 gave x9.6 for T
+  // where 0.7 gives x2.4). So a bar over the cap in stage 1 is measured again in stage 2, and the
+  // cap must hold there, on twice the data.
+  const auto too_wide = [](const EngineMeasurement& a, const EngineMeasurement& b) {
+    std::vector<std::string> out;
+    for (const char* name : {"T", "omega", "Z", "energy_balance", "R1"}) {
+      const double se = std::hypot(a.measured.est.at(name).stderr_of_mean, b.measured.est.at(name).stderr_of_mean);
+      if (!(se < 0.05 * std::max(1.0, std::abs(a.measured.est.at(name).mean)))) out.push_back(name);
+    }
+    return out;
+  };
+  const std::vector<std::string> wide = too_wide(ma, mb);
+  if (first.differing.empty() && wide.empty()) return;
   Plan again = plan;
   again.replicas = 2 * plan.replicas;
-  std::printf("  stage 2 (%zu beyond %.0f SE in stage 1): %d replicas each, seeds 13 and 14\n",
-              first.differing.size(), n_se, again.replicas);
+  std::printf("  stage 2 (%zu beyond %.0f SE, %zu error bars over 5 %% in stage 1): %d replicas each, seeds 13 and 14\n",
+              first.differing.size(), n_se, wide.size(), again.replicas);
   const std::set<std::string> suspects(first.differing.begin(), first.differing.end());
   const EngineMeasurement ra = measure(reference, m, again, 13);
   const EngineMeasurement rb = measure(tested, m, again, 14);
+  for (const std::string& name : too_wide(ra, rb))
+    ADD_FAILURE() << name << ": combined error bar over 5 % of the value in both stages (the comparison could not fail)";
+  if (suspects.empty()) return;
   const Comparison second = compare(ra, rb, tested_name, n_se, suspects);
   // A suspect that stage 2's verdicts, from twice the data, call not meaningful (a 1/|g.n| average
   // whose density near 0 is then shown to fall below linear, say) had no standard error in stage 1

@@ -221,3 +221,56 @@ TEST(BulkNormalStream, Law) {
   EXPECT_LT(chi2, 1173.9);
   EXPECT_LT(std::sqrt(nd) * ks, 2.23);
 }
+
+// RandomStream::normals_at (the bridge engine's midpoints, drawn in any order): the same numbers
+// for the same counter, others for the next counter and for another key; the law of 4.5e6
+// deviates from calls of 6 (both Philox blocks, the second half used) and of 4: moments and
+// tails within 5 standard errors, the products of neighbours within a call (including across
+// the blocks, 3 and 4) within 5 standard errors of 0, and the chi-square of 100 equal bins.
+TEST(RandomStream, NormalsAtLaw) {
+  const RandomStream s({11, 0, 0}, StreamPurpose::BridgeRefinements);
+  const RandomStream other({11, 0, 1}, StreamPurpose::BridgeRefinements);
+  double a[6], b[6], c[6], d[6];
+  s.normals_at(12345, a, 6);
+  s.normals_at(12345, b, 6);
+  s.normals_at(12346, c, 6);
+  other.normals_at(12345, d, 6);
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_EQ(a[k], b[k]);
+    EXPECT_NE(a[k], c[k]);
+    EXPECT_NE(a[k], d[k]);
+  }
+  const auto Phi = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+  std::vector<double> edges(99);
+  for (std::size_t j = 0; j < edges.size(); ++j) {
+    double lo = -8.0, hi = 8.0;
+    for (int it = 0; it < 60; ++it) (Phi(0.5 * (lo + hi)) < static_cast<double>(j + 1) / 100.0 ? lo : hi) = 0.5 * (lo + hi);
+    edges[j] = 0.5 * (lo + hi);
+  }
+  std::vector<double> count(100, 0.0);
+  double n = 0, m1 = 0, m2 = 0, m4 = 0, tail = 0, pairs = 0, products = 0, across = 0;
+  const std::uint64_t calls = 500000;
+  for (std::uint64_t counter = 0; counter < 2 * calls; ++counter) {
+    const int m = counter < calls ? 6 : 4;
+    double z[6];
+    s.normals_at(counter << 20 | 7, z, m);  // (counters shaped like the engine's: high bits vary)
+    for (int k = 0; k < m; ++k) {
+      const double v = z[k], v2 = v * v;
+      n += 1, m1 += v, m2 += v2, m4 += v2 * v2;
+      tail += std::abs(v) > 3.65;  // (beyond the ziggurat's base strip: the rare path)
+      count[std::upper_bound(edges.begin(), edges.end(), v) - edges.begin()] += 1;
+      if (k > 0) pairs += 1, products += z[k - 1] * v;
+    }
+    if (m == 6) across += z[3] * z[4];
+  }
+  EXPECT_NEAR(m1 / n, 0.0, 5.0 * std::sqrt(1.0 / n));
+  EXPECT_NEAR(m2 / n, 1.0, 5.0 * std::sqrt(2.0 / n));
+  EXPECT_NEAR(m4 / n, 3.0, 5.0 * std::sqrt(96.0 / n));
+  const double p = std::erfc(3.65 / std::sqrt(2.0));
+  EXPECT_NEAR(tail, n * p, 5.0 * std::sqrt(n * p));  // ~1180 +- 34
+  EXPECT_NEAR(products / pairs, 0.0, 5.0 / std::sqrt(pairs));
+  EXPECT_NEAR(across / calls, 0.0, 5.0 / std::sqrt(static_cast<double>(calls)));
+  double chi2 = 0.0;
+  for (double k : count) chi2 += (k - n / 100) * (k - n / 100) / (n / 100);
+  EXPECT_LT(chi2, 157.0);  // 99 degrees of freedom: the 0.9999 quantile
+}
