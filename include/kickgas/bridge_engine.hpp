@@ -109,6 +109,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     clock_.resize(n_);
     w_end_.resize(n_);
     s_end_.resize(n_);
+    store_.set_particles(n_);
     queue_.reset(n_);
     track_exact_energy();
   }
@@ -245,10 +246,14 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   };
   // The drawn vertices of the window, by (particle, vertex): open addressing with the key in the
   // slot (one cache line per lookup: the table outgrows the caches), cleared per window.
+  // A bit per particle and vertex number modulo 64 says whether any such vertex is drawn, so that
+  // most lookups of an undrawn vertex (the search asks for the bound of every half it tests)
+  // end without touching the table.
   class VertexStore {
    public:
+    void set_particles(int n) { drawn_.assign(static_cast<std::size_t>(n), 0); }
     Vertex* find(std::uint64_t key) {
-      if (slots_.empty()) return nullptr;
+      if (!((drawn_[key >> 13] >> (key & 63)) & 1u)) return nullptr;
       for (std::size_t h = hash(key);; h = (h + 1) & mask_) {
         if (slots_[h].key == key) return &slots_[h].vertex;
         if (slots_[h].key == kEmpty) return nullptr;
@@ -259,14 +264,17 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       std::size_t h = hash(key);
       while (slots_[h].key != kEmpty) h = (h + 1) & mask_;
       slots_[h].key = key;
+      drawn_[key >> 13] |= std::uint64_t{1} << (key & 63);
       used_.push_back(static_cast<std::uint32_t>(h));
       return slots_[h].vertex;
     }
     void clear() {
-      for (std::uint32_t h : used_) slots_[h].key = kEmpty;
+      for (std::uint32_t h : used_) drawn_[slots_[h].key >> 13] = 0, slots_[h].key = kEmpty;
       used_.clear();
     }
-    std::size_t memory_bytes() const { return slots_.capacity() * sizeof(Slot) + used_.capacity() * sizeof(std::uint32_t); }
+    std::size_t memory_bytes() const {
+      return slots_.capacity() * sizeof(Slot) + used_.capacity() * sizeof(std::uint32_t) + drawn_.capacity() * sizeof(std::uint64_t);
+    }
 
    private:
     static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
@@ -287,6 +295,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     }
     std::vector<Slot> slots_;
     std::vector<std::uint32_t> used_;
+    std::vector<std::uint64_t> drawn_;  // by particle: bit v % 64 set if a vertex v is in the table
     std::size_t mask_ = 0;
     int shift_ = 64;
   };
