@@ -40,6 +40,11 @@ med = lambda d, k: statistics.median(d[k])
 print("explicit engine, ns per particle-kick (ref -> new):")
 for label in ("K1000_2d_phi0.2", "K1000_3d_phi0.2"):
     print(f"  {label:18s} {med(kick, ('ref', 'explicit', label)):6.2f} -> {med(kick, ('new', 'explicit', label)):6.2f}")
+print("collisions per CPU second, medians (ref -> new, new / ref):")
+for (b, engine, label) in sorted(rate):
+    if b != "new": continue
+    r, n = med(rate, ("ref", engine, label)), med(rate, ("new", engine, label))
+    print(f"  {engine:8s} {label:30s} {r:8.4f} M -> {n:8.4f} M  {n / r:5.3f}")
 print("bridge cost per collision / explicit at K = 10 (targets: 3 at K = 1000, 5 at K = 10^4), ref -> new:")
 for (b, engine, label) in sorted(rate):
     if b != "new" or engine != "bridge": continue

@@ -72,8 +72,9 @@ std::optional<std::vector<char>> read_checkpoint(const std::string& path, std::u
   if (!in || magic != kMagic) throw std::runtime_error("corrupt checkpoint " + path);
   if (fp != fingerprint)
     throw UsageError("--resume: checkpoint " + path +
-                     " belongs to a different configuration (only output paths, progress and "
-                     "checkpoint settings may change between a run and its resumption)");
+                     " belongs to a different configuration or kickgas version (this is " KICKGAS_VERSION
+                     "; only output paths, progress and checkpoint settings may change between a run "
+                     "and its resumption)");
   std::vector<char> payload(size);
   in.read(payload.data(), static_cast<std::streamsize>(size));
   if (!in) throw std::runtime_error("truncated checkpoint " + path);
