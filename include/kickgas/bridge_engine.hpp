@@ -415,6 +415,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     }
     longest_excursion_ = own;
     in_reach_ = in_reach;
+    summary_w_sum_ = w_sum;
+    summary_s_sum_ = s_sum;
     // The mean path's summary, for the conditional mean of the centre-of-mass drift.
     const double inv_n = 1.0 / n_;
     mean_a_ = w_sum * inv_n;
@@ -771,6 +773,25 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     const int k = seg_;
     x.resize(n_);
     v.resize(n_);
+    const bool shift = cfg_.subtract_mean_kick;
+    if (k == kicks_in_window_) {
+      // The window's end (t = vt_[k]): every path at its summary, whose sums set_window took in
+      // the same order (collisions change u and a, not W and S), so the means are known and one
+      // pass does what the two below do, to the bit.
+      const Vec<D> w_mean = summary_w_sum_ / n_, s_mean = summary_s_sum_ / n_;
+      double e = 0.0;
+      Vec<D> m = Vec<D>::Zero();
+      for (int i = 0; i < n_; ++i) {
+        const Vec<D> s = s_end_[i] + w_end_[i] * (t - vt_[k]);
+        Vec<D> xi = body_[i].a + u_[i] * t + s, vi = u_[i] + w_end_[i];
+        if (shift) xi -= s_mean, vi -= w_mean;
+        x[i] = wrapped_into_box<D>(xi, box_, inv_box_);
+        v[i] = vi;
+        if (energy) e += 0.5 * vi.squaredNorm(), m += vi;
+      }
+      if (energy) *energy = e, *momentum = m;
+      return;
+    }
     Vec<D> w_sum = Vec<D>::Zero(), s_sum = Vec<D>::Zero();
     const auto move = [&](int i, const Vec<D>& w, const Vec<D>& s_k) {
       const Vec<D> s = s_k + w * (t - vt_[k]);
@@ -779,15 +800,10 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       w_sum += w;
       s_sum += s;
     };
-    if (k == kicks_in_window_) {  // (the window's end: the summaries)
-      for (int i = 0; i < n_; ++i) move(i, w_end_[i], s_end_[i]);
-    } else {
-      for (int i = 0; i < n_; ++i) {
-        const VertexValue p = value(i, k);
-        move(i, p.w, p.s);
-      }
+    for (int i = 0; i < n_; ++i) {
+      const VertexValue p = value(i, k);
+      move(i, p.w, p.s);
     }
-    const bool shift = cfg_.subtract_mean_kick;
     const Vec<D> w_mean = w_sum / n_, s_mean = s_sum / n_;
     double e = 0.0;
     Vec<D> m = Vec<D>::Zero();
@@ -821,6 +837,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   std::vector<std::uint32_t> candidates_;  // the pairs sweep_listed's first pass keeps
   VertexStore store_;
   Vec<D> mean_a_ = Vec<D>::Zero(), mean_b_ = Vec<D>::Zero();
+  Vec<D> summary_w_sum_ = Vec<D>::Zero(), summary_s_sum_ = Vec<D>::Zero();  // set_window's sums of w_end_, s_end_
   int window_kicks_ = 1;
   double longest_excursion_ = 0.0;
   bool left_reach_ = false, in_reach_ = false;
