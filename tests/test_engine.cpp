@@ -1,10 +1,15 @@
 // Unit tests of the engine: collision rule, conservation laws, overlaps, determinism, extremes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
+#include <set>
+#include <utility>
 #include <vector>
 
 #include "kickgas/collapse_guards.hpp"
+#include "kickgas/pair_list.hpp"
 #include "kickgas/setup.hpp"
 #include "recorder.hpp"
 #include "kickgas/params.hpp"
@@ -323,6 +328,40 @@ TEST(Extremes, InelasticCollapseIsAClearError) {
     EXPECT_NE(msg.find("inelastic collapse (alpha=0 phi=0.05"), std::string::npos) << msg;
     EXPECT_NE(msg.find("among particles"), std::string::npos) << msg;
   }
+}
+
+// The pair list holds every pair of origins closer than 1 + skin (minimum image), once: against
+// all pairs, in 2D and 3D, in boxes of 3 to 12 cells a side (every cell on a face, and most
+// inside, where the neighbours are read in runs of consecutive cells), dense and sparse.
+template <int D>
+void expect_pairs_of_all(int n, double box, double skin, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> at(0.0, box);
+  std::vector<Vec<D>> origins(static_cast<std::size_t>(n));
+  for (auto& x : origins)
+    for (int k = 0; k < D; ++k) x[k] = at(rng);
+  PairList<D> list;
+  list.set_skin(skin);
+  list.build(origins, box);
+  std::set<std::pair<int, int>> got, want;
+  for (const auto& [i, j] : list.pairs()) {
+    EXPECT_NE(i, j);
+    EXPECT_TRUE(got.insert({std::min(i, j), std::max(i, j)}).second) << "pair listed twice: " << i << " " << j;
+  }
+  const double reach = 1.0 + skin;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      if (minimum_image<D>(origins[i] - origins[j], box, 1.0 / box).norm() < reach) want.insert({i, j});
+  EXPECT_EQ(got, want) << "D " << D << " n " << n << " box " << box << " skin " << skin;
+}
+
+TEST(PairList, ListsEveryCloseOriginPairOnce) {
+  for (double side : {3.0, 4.0, 5.0, 12.0})
+    for (double per_cell : {0.5, 3.0}) {
+      const double skin = 0.5, box = side * (1.0 + skin) + 0.01;
+      expect_pairs_of_all<2>(static_cast<int>(per_cell * side * side), box, skin, 7);
+      expect_pairs_of_all<3>(static_cast<int>(per_cell * side * side * side), box, skin, 8);
+    }
 }
 
 // The Verlet pair list (frequent kicks) must find the collisions the plain cell sweep finds:

@@ -107,6 +107,10 @@ class PairList {
       if (c > 0)
         for (int k = 0; k < D && ++home[k] == per_side; ++k) home[k] = 0;
       if (start_[c] == start_[c + 1]) continue;
+      if (interior(home, per_side)) {
+        found = interior_cell(c, per_side, found, reach2);
+        continue;
+      }
       for (int s = 0; s < kForward; ++s) {
         int index = 0;
         for (int k = D - 1; k >= 0; --k) {
@@ -141,6 +145,53 @@ class PairList {
       }
     }
     pairs_.resize(found);
+  }
+
+  // A cell none of whose forward neighbours wraps: 0 < x < side - 1, and y < side - 1 (2D); 0 < y
+  // < side - 1 and z < side - 1 (3D).
+  static bool interior(const std::array<int, D>& home, int side) {
+    bool inside = home[0] > 0 && home[0] < side - 1;
+    if constexpr (D == 2) return inside && home[1] < side - 1;
+    else return inside && home[1] > 0 && home[1] < side - 1 && home[2] < side - 1;
+  }
+  // The pairs of cell c's particles with its forward neighbours, c interior: then the neighbours
+  // come in runs of consecutive cells (their particles consecutive in sorted_): the cell itself
+  // and the next, then rows of three (one in 2D, four in 3D), in the stencil's order, so the
+  // pairs and their order are those of the general loop, with fewer loop ends (which the
+  // processor mispredicts: a cell holds 0, 1 or 2 particles). Returns the pairs found so far.
+  std::size_t interior_cell(int c, int side, std::size_t found, double reach2) {
+    constexpr int kRows = D == 2 ? 1 : 4;
+    std::array<int, kRows> row_first{}, row_end{};
+    if constexpr (D == 2) {
+      row_first[0] = c + side - 1;
+    } else {
+      const int plane = side * side;
+      row_first = {c + side - 1, c + plane - side - 1, c + plane - 1, c + plane + side - 1};
+    }
+    const int here_end = start_[c + 1], run_end = start_[c + 2];
+    int candidates = run_end - start_[c];
+    for (int r = 0; r < kRows; ++r) {
+      row_end[r] = start_[row_first[r] + 3];
+      row_first[r] = start_[row_first[r]];
+      candidates += row_end[r] - row_first[r];
+    }
+    const std::size_t needed = found + static_cast<std::size_t>(here_end - start_[c]) * candidates;
+    if (needed > pairs_.size()) pairs_.resize(std::max(needed, 2 * pairs_.size()));
+    std::array<int, 2>* out = pairs_.data();
+    for (int a = start_[c]; a < here_end; ++a) {
+      const Vec<D> xa = sorted_[a];
+      const int ia = order_[a];
+      for (int b = a + 1; b < run_end; ++b) {  // (the rest of the cell, then the next one)
+        out[found] = {ia, order_[b]};
+        found += (xa - sorted_[b]).squaredNorm() < reach2;
+      }
+      for (int r = 0; r < kRows; ++r)
+        for (int b = row_first[r]; b < row_end[r]; ++b) {
+          out[found] = {ia, order_[b]};
+          found += (xa - sorted_[b]).squaredNorm() < reach2;
+        }
+    }
+    return found;
   }
 
   static constexpr int kPow3 = D == 2 ? 9 : 27;
