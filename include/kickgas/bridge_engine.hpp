@@ -461,9 +461,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   }
 
   // Draws vertex v of particle i, the midpoint of its block at level l = ctz(v) + 1, given the
-  // block's ends. The block's bound is then its halves' plus the midpoint's distance from the
-  // chord: it holds unless one of the halves' does, whatever is drawn inside them later (so the
-  // bounds above are not updated: each holds with the probability it had when it was set).
+  // block's ends (the block's bound, from then on, is drawn_block_bound's; the bounds above are
+  // not updated: each holds with the probability it had when it was set).
   const Vertex& reveal(int i, int v) {
     const int l = std::countr_zero(static_cast<unsigned>(v)) + 1, h = 1 << (l - 1);
     const VertexValue lo = value(i, v - h), hi = value(i, v + h);
@@ -476,8 +475,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       x.w[d] = w;
       x.s[d] = s;
     }
-    const double mid = (x.s - 0.5 * (lo.s + hi.s)).norm();
-    x.dev = std::max(block_bound(l - 1, lo.w, lo.s, x.w, x.s), block_bound(l - 1, x.w, x.s, hi.w, hi.s)) + mid;
+    x.dev = -1.0;  // (its block's bound, made when a test first asks for it: node_bound)
     Vertex& stored = store_.insert(vertex_key(i, v));
     stored = x;
     ++refinements_;
@@ -489,8 +487,19 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   double node_bound(int i, int l, int va, const VertexValue& lo, const VertexValue& hi) {
     if (l == 0) return 0.0;
     const int vm = va + (1 << (l - 1));
-    if (const Vertex* x = store_.find(vertex_key(i, vm))) return x->dev;
+    if (Vertex* x = store_.find(vertex_key(i, vm))) {
+      if (x->dev < 0.0) x->dev = drawn_block_bound(l, lo, *x, hi);
+      return x->dev;
+    }
     return block_bound(l, lo.w, lo.s, hi.w, hi.s);
+  }
+  // The bound of a block of level l whose midpoint x is drawn, given its ends: its halves' bounds
+  // plus the midpoint's distance from the block's chord. It holds unless one of the halves' does,
+  // whatever is drawn inside them later, so it is a function of the three vertices alone, made
+  // once, when a test first needs it (most drawn midpoints' blocks are never tested again).
+  double drawn_block_bound(int l, const VertexValue& lo, const Vertex& x, const VertexValue& hi) const {
+    const double mid = (x.s - 0.5 * (lo.s + hi.s)).norm();
+    return std::max(block_bound(l - 1, lo.w, lo.s, x.w, x.s), block_bound(l - 1, x.w, x.s, hi.w, hi.s)) + mid;
   }
 
   // The bound on an undrawn block's distance from its chord, from its ends (bridge_law.hpp).
