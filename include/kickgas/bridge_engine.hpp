@@ -252,6 +252,11 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   class VertexStore {
    public:
     void set_particles(int n) { drawn_.assign(static_cast<std::size_t>(n), 0); }
+    // Starts loading the slot a new key's probe begins at (the table outgrows the caches: the
+    // caller has other work to overlap with the miss).
+    void prefetch(std::uint64_t key) const {
+      if (!slots_.empty()) __builtin_prefetch(&slots_[hash(key)], 1);
+    }
     Vertex* find(std::uint64_t key) {
       if (!((drawn_[key >> 13] >> (key & 63)) & 1u)) return nullptr;
       for (std::size_t h = hash(key);; h = (h + 1) & mask_) {
@@ -465,6 +470,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // not updated: each holds with the probability it had when it was set).
   const Vertex& reveal(int i, int v) {
     const int l = std::countr_zero(static_cast<unsigned>(v)) + 1, h = 1 << (l - 1);
+    store_.prefetch(vertex_key(i, v));  // (its insertion below, after the ends and the deviates)
     const VertexValue lo = value(i, v - h), hi = value(i, v + h);
     const BridgeLevel& level = levels_table_[l];
     double z[2 * D];
