@@ -29,6 +29,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <span>
@@ -38,6 +39,7 @@
 
 #include "kickgas/bridge_law.hpp"
 #include "kickgas/calendar_queue.hpp"
+#include "kickgas/chord_sweep.hpp"
 #include "kickgas/collision.hpp"
 #include "kickgas/collision_policy.hpp"
 #include "kickgas/engine.hpp"  // EngineConfig, DriveMode, InelasticCollapse, BurstWatch
@@ -551,17 +553,28 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     const auto& pairs = pair_list_.pairs();
     candidates_.resize(pairs.size());
     std::size_t kept = 0;
-    for (std::size_t p = 0; p < pairs.size(); ++p) {
-      const auto [first, second] = pairs[p];
-      const int i = std::min(first, second), j = std::max(first, second);
-      const Body& b = body_[i];
-      const Body& c = body_[j];
-      const Vec<D> r = minimum_image<D>(b.a - c.a, box_, inv_box_);
-      const double reach = 1.0 + b.root_dev + c.root_dev + kMargin;
-      const double gap = r.squaredNorm() - reach * reach, along = r.dot(b.chord_velocity - c.chord_velocity);
-      candidates_[kept] = static_cast<std::uint32_t>(p);
-      kept += static_cast<std::size_t>(static_cast<int>(gap <= 0.0) |
-                                       (static_cast<int>(along < 0.0) & static_cast<int>(gap <= -2.0 * along * end_time_)));
+    if constexpr (D == 2) {  // (vectorised: chord_sweep.hpp, the same indices)
+      static_assert(sizeof(Body) == 64 && offsetof(Body, chord_velocity) == 16 && offsetof(Body, root_dev) == 32);
+      ChordSweep2D sweep;
+      sweep.bodies = body_.data()->a.data();
+      sweep.pairs = pairs.data()->data();
+      sweep.count = pairs.size();
+      sweep.box = box_, sweep.inv_box = inv_box_, sweep.span = end_time_, sweep.margin = kMargin;
+      sweep.kept = candidates_.data();
+      kept = sweep.run(sweep_kernel_);
+    } else {
+      for (std::size_t p = 0; p < pairs.size(); ++p) {
+        const auto [first, second] = pairs[p];
+        const int i = std::min(first, second), j = std::max(first, second);
+        const Body& b = body_[i];
+        const Body& c = body_[j];
+        const Vec<D> r = minimum_image<D>(b.a - c.a, box_, inv_box_);
+        const double reach = 1.0 + b.root_dev + c.root_dev + kMargin;
+        const double gap = r.squaredNorm() - reach * reach, along = r.dot(b.chord_velocity - c.chord_velocity);
+        candidates_[kept] = static_cast<std::uint32_t>(p);
+        kept += static_cast<std::size_t>(static_cast<int>(gap <= 0.0) |
+                                         (static_cast<int>(along < 0.0) & static_cast<int>(gap <= -2.0 * along * end_time_)));
+      }
     }
     if (levels_ >= 2) probabilistic_tests_ += pairs.size() - kept;  // (as chord_test counts its rejections)
     for (std::size_t k = 0; k < kept; ++k) {
@@ -850,6 +863,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // The window.
   std::vector<Vec<D>> w_end_, s_end_;
   std::vector<std::uint32_t> candidates_;  // the pairs sweep_listed's first pass keeps
+  ChordSweep2D::Kernel sweep_kernel_ = ChordSweep2D::best_kernel();  // (disks)
   VertexStore store_;
   Vec<D> mean_a_ = Vec<D>::Zero(), mean_b_ = Vec<D>::Zero();
   Vec<D> summary_w_sum_ = Vec<D>::Zero(), summary_s_sum_ = Vec<D>::Zero();  // set_window's sums of w_end_, s_end_
