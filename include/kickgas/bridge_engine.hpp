@@ -471,12 +471,19 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // block's ends (the block's bound, from then on, is drawn_block_bound's; the bounds above are
   // not updated: each holds with the probability it had when it was set).
   const Vertex& reveal(int i, int v) {
-    const int l = std::countr_zero(static_cast<unsigned>(v)) + 1, h = 1 << (l - 1);
+    const int h = 1 << std::countr_zero(static_cast<unsigned>(v));
     store_.prefetch(vertex_key(i, v));  // (its insertion below, after the ends and the deviates)
     const VertexValue lo = value(i, v - h), hi = value(i, v + h);
-    const BridgeLevel& level = levels_table_[l];
     double z[2 * D];
-    refinement_stream_.normals_at((draws_ & 0xfffffffull) << 36 | static_cast<std::uint64_t>(v) << 24 | static_cast<std::uint64_t>(i), z, 2 * D);
+    refinement_stream_.normals_at(refinement_counter(i, v), z, 2 * D);
+    return store_drawn(i, v, lo, hi, z);
+  }
+  std::uint64_t refinement_counter(int i, int v) const {
+    return (draws_ & 0xfffffffull) << 36 | static_cast<std::uint64_t>(v) << 24 | static_cast<std::uint64_t>(i);
+  }
+  // Vertex v of i from its block's ends and its deviates z, stored.
+  const Vertex& store_drawn(int i, int v, const VertexValue& lo, const VertexValue& hi, const double* z) {
+    const BridgeLevel& level = levels_table_[std::countr_zero(static_cast<unsigned>(v)) + 1];
     Vertex x;
     for (int d = 0; d < D; ++d) {
       const auto [w, s] = bridge_midpoint(level, dt_, lo.w[d], lo.s[d], hi.w[d], hi.s[d], z[2 * d], z[2 * d + 1]);
@@ -489,6 +496,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     ++refinements_;
     return stored;
   }
+
 
   // The bound of particle i's block of level l that starts at vertex va (drawn midpoint or not),
   // given the block's ends lo and hi.
@@ -603,6 +611,36 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     VertexValue ia, ja, ib, jb;
     Vec<D> ra, rb;
   };
+  // The midpoint vm of a pair's block for both particles, given the block's ends e (so that no
+  // end is looked up again); where both are to be drawn, both deviates' Philox blocks are made
+  // together, so that their latencies overlap. The same vertices, stored in the same order, as
+  // value(p.i, vm) then value(p.j, vm).
+  std::pair<VertexValue, VertexValue> midpoints(const Pair& p, int vm, const BlockEnds& e) {
+    VertexValue mi, mj;
+    const Vertex* xi = store_.find(vertex_key(p.i, vm));
+    const Vertex* xj = store_.find(vertex_key(p.j, vm));
+    if (xi) mi = {xi->w, xi->s};  // (copies: an insertion below may move the table)
+    if (xj) mj = {xj->w, xj->s};
+    if (xi && xj) return {mi, mj};
+    double zi[2 * D], zj[2 * D];
+    if (!xi) {
+      store_.prefetch(vertex_key(p.i, vm));
+      refinement_stream_.normals_at(refinement_counter(p.i, vm), zi, 2 * D);
+    }
+    if (!xj) {
+      store_.prefetch(vertex_key(p.j, vm));
+      refinement_stream_.normals_at(refinement_counter(p.j, vm), zj, 2 * D);
+    }
+    if (!xi) {
+      const Vertex& x = store_drawn(p.i, vm, e.ia, e.ib, zi);
+      mi = {x.w, x.s};
+    }
+    if (!xj) {
+      const Vertex& x = store_drawn(p.j, vm, e.ja, e.jb, zj);
+      mj = {x.w, x.s};
+    }
+    return {mi, mj};
+  }
   // The earliest contact in the whole window's block (level l = levels_, b = 0), whose chord
   // test has passed, or kNever.
   double search(const Pair& p, int l, int b) {
@@ -630,7 +668,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     const int span = 1 << (l - 1), v0 = 2 * b * span, vm = v0 + span, v1 = vm + span;
     const bool first = vt_[vm] > p.lo;
     if (!first && !(vt_[v1] > p.lo)) return kNever;
-    BlockEnds half{e.ia, e.ja, value(p.i, vm), value(p.j, vm), e.ra, Vec<D>::Zero()};
+    const auto [mid_i, mid_j] = midpoints(p, vm, e);
+    BlockEnds half{e.ia, e.ja, mid_i, mid_j, e.ra, Vec<D>::Zero()};
     half.rb = relative_at_vertex(p, vm, half.ib, half.jb);
     // Half c (from va) of its ends h: whether its chord test passes.
     const auto passes = [&](const BlockEnds& h, int va, int vb) {
