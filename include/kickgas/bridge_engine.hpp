@@ -472,14 +472,17 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // not updated: each holds with the probability it had when it was set).
   const Vertex& reveal(int i, int v) {
     const int h = 1 << std::countr_zero(static_cast<unsigned>(v));
-    store_.prefetch(vertex_key(i, v));  // (its insertion below, after the ends and the deviates)
-    const VertexValue lo = value(i, v - h), hi = value(i, v + h);
     double z[2 * D];
-    refinement_stream_.normals_at(refinement_counter(i, v), z, 2 * D);
+    deviates(i, v, z);
+    const VertexValue lo = value(i, v - h), hi = value(i, v + h);
     return store_drawn(i, v, lo, hi, z);
   }
-  std::uint64_t refinement_counter(int i, int v) const {
-    return (draws_ & 0xfffffffull) << 36 | static_cast<std::uint64_t>(v) << 24 | static_cast<std::uint64_t>(i);
+  // Vertex v of i's 2 d standard normals, keyed by (window, vertex, particle); its table slot is
+  // prefetched, for the insertion that follows once the vertex is made.
+  void deviates(int i, int v, double* z) {
+    store_.prefetch(vertex_key(i, v));
+    refinement_stream_.normals_at((draws_ & 0xfffffffull) << 36 | static_cast<std::uint64_t>(v) << 24 | static_cast<std::uint64_t>(i),
+                                  z, 2 * D);
   }
   // Vertex v of i from its block's ends and its deviates z, stored.
   const Vertex& store_drawn(int i, int v, const VertexValue& lo, const VertexValue& hi, const double* z) {
@@ -580,8 +583,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
         const double reach = 1.0 + b.root_dev + c.root_dev + kMargin;
         const double gap = r.squaredNorm() - reach * reach, along = r.dot(b.chord_velocity - c.chord_velocity);
         candidates_[kept] = static_cast<std::uint32_t>(p);
-        kept += static_cast<std::size_t>(static_cast<int>(gap <= 0.0) |
-                                         (static_cast<int>(along < 0.0) & static_cast<int>(gap <= -2.0 * along * end_time_)));
+        kept += static_cast<std::size_t>(chord_may_touch_first_stage(gap, along, end_time_));
       }
     }
     if (levels_ >= 2) probabilistic_tests_ += pairs.size() - kept;  // (as chord_test counts its rejections)
@@ -623,14 +625,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     if (xj) mj = {xj->w, xj->s};
     if (xi && xj) return {mi, mj};
     double zi[2 * D], zj[2 * D];
-    if (!xi) {
-      store_.prefetch(vertex_key(p.i, vm));
-      refinement_stream_.normals_at(refinement_counter(p.i, vm), zi, 2 * D);
-    }
-    if (!xj) {
-      store_.prefetch(vertex_key(p.j, vm));
-      refinement_stream_.normals_at(refinement_counter(p.j, vm), zj, 2 * D);
-    }
+    if (!xi) deviates(p.i, vm, zi);
+    if (!xj) deviates(p.j, vm, zj);
     if (!xi) {
       const Vertex& x = store_drawn(p.i, vm, e.ia, e.ib, zi);
       mi = {x.w, x.s};

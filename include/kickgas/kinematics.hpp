@@ -56,14 +56,19 @@ inline double approaching_contact(const Vec<D>& dr, const Vec<D>& dv, double hor
   return contact_time<D>(dr, dv, 1.0);
 }
 
+// The first stage of chord_may_touch, without a branch (1: may touch, 0: cannot), from
+// gap = |r|^2 - reach^2 and b = r.w: |r + w s|^2 >= |r|^2 + 2 b s, so touching needs gap <= 0, or
+// b < 0 and gap <= -2 b span. Most pairs fail it; the bridge engine's sweep runs it alone over
+// every listed pair (chord_sweep.hpp repeats it for disks on raw arrays).
+inline int chord_may_touch_first_stage(double gap, double b, double span) {
+  return static_cast<int>(gap <= 0.0) | (static_cast<int>(b < 0.0) & static_cast<int>(gap <= -2.0 * b * span));
+}
 // Whether |r + w s| < reach for some s in [0, span]: a chord of a pair's relative path against a
 // contact distance widened by the paths' bounds (the noise-path and bridge engines' block test).
 template <int D>
 inline bool chord_may_touch(const Vec<D>& r, const Vec<D>& w, double span, double reach) {
   const double gap = r.squaredNorm() - reach * reach, b = r.dot(w);
-  // |r + w s|^2 >= |r|^2 + 2 b s: most pairs fail this cheap test (one branch, as in Engine).
-  if (!(static_cast<int>(gap <= 0.0) | (static_cast<int>(b < 0.0) & static_cast<int>(gap <= -2.0 * b * span))))
-    return false;
+  if (!chord_may_touch_first_stage(gap, b, span)) return false;  // (one branch, as in Engine)
   if (gap <= 0.0) return true;
   const double s = std::min(-b / w.squaredNorm(), span);
   return (r + w * s).squaredNorm() < reach * reach;
