@@ -669,10 +669,26 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     half.rb = relative_at_vertex(p, vm, half.ib, half.jb);
     // Half c (from va) of its ends h: whether its chord test passes.
     const auto passes = [&](const BlockEnds& h, int va, int vb) {
-      const Vec<D> w = (h.rb - h.ra) / (vt_[vb] - vt_[va]);
-      const double start = std::max(vt_[va], p.lo);
-      const double reach = 1.0 + kMargin + node_bound(p.i, l - 1, va, h.ia, h.ib) + node_bound(p.j, l - 1, va, h.ja, h.jb);
-      return chord_test(h.ra + w * (start - vt_[va]), w, vt_[vb] - start, reach, l - 1);
+      // The chord in the half's own time, 0 at va and 1 at vb: no division unless the test
+      // starts inside the half (at p.lo), which is rare.
+      const Vec<D> d = h.rb - h.ra;
+      Vec<D> r = h.ra;
+      double span = 1.0;
+      if (p.lo > vt_[va]) {
+        const double s0 = (p.lo - vt_[va]) / (vt_[vb] - vt_[va]);
+        r += d * s0;
+        span = 1.0 - s0;
+      }
+      // The reach 1 + margin + both halves' bounds; they are made only if the chord misses
+      // without them (Chord: the same answer as with the whole reach).
+      Chord<D> chord(r, d, span);
+      double reach = 1.0 + kMargin;
+      if (chord.touches(reach)) return true;
+      reach += node_bound(p.i, l - 1, va, h.ia, h.ib);
+      reach += node_bound(p.j, l - 1, va, h.ja, h.jb);
+      if (chord.touches(reach)) return true;
+      if (l - 1 >= 2) ++probabilistic_tests_;  // (as chord_test counts its rejections)
+      return false;
     };
     if (first && passes(half, v0, vm)) {
       const double t = search(p, l - 1, 2 * b, half);
