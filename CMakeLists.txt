@@ -46,6 +46,7 @@ add_library(kickgas_physics
   src/bulk_normals.cpp
   src/drift_kick.cpp
   src/chord_sweep.cpp
+  src/pair_scan.cpp
 )
 target_include_directories(kickgas_physics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(kickgas_physics SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR})
@@ -57,7 +58,7 @@ target_compile_definitions(kickgas_physics PUBLIC KICKGAS_VERSION="${PROJECT_VER
 target_compile_options(kickgas_physics PUBLIC -fno-math-errno)
 # The vectorised drift-and-kick pass repeats the engine's arithmetic to the bit: no fused
 # multiply-adds in its AVX-512 kernel (GCC fuses intrinsics' multiplies and adds by default).
-set_source_files_properties(src/drift_kick.cpp src/chord_sweep.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(src/drift_kick.cpp src/chord_sweep.cpp src/pair_scan.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 add_library(kickgas_core
   src/config.cpp

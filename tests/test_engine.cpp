@@ -364,6 +364,43 @@ TEST(PairList, ListsEveryCloseOriginPairOnce) {
     }
 }
 
+// The AVX-512 scan of interior cells (pair_scan.hpp) lists the same pairs in the same order as
+// the loop: random origins, dense (up to 9 per cell: runs longer than the kernel's eight lanes)
+// and sparse, and a square lattice whose spacing is the reach itself, so that many distances
+// equal it to the bit (the test is strict: such pairs are out).
+TEST(PairList, VectorScanListsTheSamePairsInTheSameOrder) {
+  if (!CellScan2D::available()) GTEST_SKIP() << "no AVX-512 here";
+  const auto same_lists = [](const std::vector<Vec<2>>& origins, double box, double skin) -> std::size_t {
+    PairList<2> loop, vector;
+    loop.set_skin(skin);
+    vector.set_skin(skin);
+    loop.use_vector_scan(false);
+    EXPECT_FALSE(loop.vector_scan());
+    EXPECT_TRUE(vector.vector_scan());
+    loop.build(origins, box);
+    vector.build(origins, box);
+    EXPECT_TRUE(loop.pairs() == vector.pairs()) << "n " << origins.size() << " box " << box << " skin " << skin;
+    return loop.pairs().size();
+  };
+  std::size_t listed = 0;
+  std::mt19937_64 rng(17);
+  for (double side : {3.0, 5.0, 12.0})
+    for (double per_cell : {0.3, 1.0, 3.0, 9.0}) {
+      const double skin = 0.7, box = side * (1.0 + skin) + 0.01;
+      std::uniform_real_distribution<double> at(0.0, box);
+      std::vector<Vec<2>> origins(static_cast<std::size_t>(per_cell * side * side));
+      for (auto& x : origins) x = Vec<2>(at(rng), at(rng));
+      listed += same_lists(origins, box, skin);
+    }
+  const double skin = 0.5, spacing = 1.0 + skin;
+  std::vector<Vec<2>> lattice;
+  for (int a = 0; a < 20; ++a)
+    for (int b = 0; b < 20; ++b) lattice.push_back(Vec<2>(a * spacing, b * spacing) * (1.0 - 1e-3 * (a == 3)));
+  const std::size_t on_lattice = same_lists(lattice, 20 * spacing, skin);
+  EXPECT_EQ(on_lattice, 20u + 19u);  // (only column 3, shrunk towards 0, has partners: column 2, and itself)
+  EXPECT_GT(listed, 1000u);
+}
+
 // The Verlet pair list (frequent kicks) must find the collisions the plain cell sweep finds:
 // the same pairs in the same order, at the same times up to round-off (a pair the list offers
 // before the cells make it adjacent is predicted from another reference time).

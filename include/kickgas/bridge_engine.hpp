@@ -673,15 +673,15 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       // starts inside the half (at p.lo), which is rare.
       const Vec<D> d = h.rb - h.ra;
       Vec<D> r = h.ra;
-      double span = 1.0;
+      double rest = 1.0;
       if (p.lo > vt_[va]) {
         const double s0 = (p.lo - vt_[va]) / (vt_[vb] - vt_[va]);
         r += d * s0;
-        span = 1.0 - s0;
+        rest = 1.0 - s0;
       }
       // The reach 1 + margin + both halves' bounds; they are made only if the chord misses
       // without them (Chord: the same answer as with the whole reach).
-      Chord<D> chord(r, d, span);
+      Chord<D> chord(r, d, rest);
       double reach = 1.0 + kMargin;
       if (chord.touches(reach)) return true;
       reach += node_bound(p.i, l - 1, va, h.ia, h.ib);

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "kickgas/kinematics.hpp"
+#include "kickgas/pair_scan.hpp"
 #include "kickgas/vec.hpp"
 
 namespace kickgas {
@@ -34,6 +35,10 @@ class PairList {
   const std::vector<std::array<int, 2>>& pairs() const { return pairs_; }
   const std::vector<Vec<D>>& origins() const { return origins_; }
   std::uint64_t builds() const { return builds_; }
+  // Whether interior cells of disks are scanned by the AVX-512 kernel (pair_scan.hpp; the same
+  // pairs in the same order): by default where the processor has it; off for tests.
+  void use_vector_scan(bool on) { vector_scan_ = on && CellScan2D::available(); }
+  bool vector_scan() const { return vector_scan_; }
 
   // Rebuilds from positions in [0, L): every pair closer than 1 + skin (minimum image), found
   // with a temporary grid of cells at least 1 + skin wide.
@@ -175,9 +180,15 @@ class PairList {
       row_first[r] = start_[row_first[r]];
       candidates += row_end[r] - row_first[r];
     }
-    const std::size_t needed = found + static_cast<std::size_t>(here_end - start_[c]) * candidates;
+    const std::size_t needed = found + static_cast<std::size_t>(here_end - start_[c]) * candidates + CellScan2D::kSlack;
     if (needed > pairs_.size()) pairs_.resize(std::max(needed, 2 * pairs_.size()));
     std::array<int, 2>* out = pairs_.data();
+    if constexpr (D == 2) {
+      if (vector_scan_) {
+        const CellScan2D scan{sorted_.data()->data(), order_.data(), reach2};
+        return scan.interior(start_[c], here_end, run_end, row_first[0], row_end[0], out->data(), found);
+      }
+    }
     for (int a = start_[c]; a < here_end; ++a) {
       const Vec<D> xa = sorted_[a];
       const int ia = order_[a];
@@ -223,6 +234,7 @@ class PairList {
   std::vector<std::array<int, 2>> pairs_;
   std::vector<int> cell_, start_, order_, fill_;  // scratch of build()
   std::vector<Vec<D>> sorted_;
+  bool vector_scan_ = D == 2 && CellScan2D::available();
   std::uint64_t builds_ = 0;
 };
 
