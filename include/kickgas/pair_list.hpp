@@ -91,13 +91,15 @@ class PairList {
       ++start_[c + 1];
     }
     for (int c = 0; c < cells; ++c) start_[c + 1] += start_[c];
-    order_.resize(n);
-    sorted_.resize(n);
+    order_.assign(n + CellScan2D::kSlack, 0);  // (CellScan2D reads up to kSlack past a run's end)
+    sorted_.assign(n + CellScan2D::kSlack, Vec<D>::Zero());
+    if (vector_scan_) sorted_cell_.assign(n + CellScan2D::kSlack, 0);
     fill_.assign(start_.begin(), start_.end() - 1);
     for (int i = 0; i < n; ++i) {
       const int a = fill_[cell_[i]]++;
       order_[a] = i;
       sorted_[a] = origins_[i];
+      if (vector_scan_) sorted_cell_[a] = cell_[i];
     }
     // The forward half of the stencil (offsets whose last non-zero component is +1), found per
     // occupied cell with the shift to the partner's image where it wraps. In a cell at least
@@ -111,6 +113,15 @@ class PairList {
     for (int c = 0; c < cells; ++c) {
       if (c > 0)
         for (int k = 0; k < D && ++home[k] == per_side; ++k) home[k] = 0;
+      if constexpr (D == 2) {
+        if (vector_scan_ && home[0] == 1 && home[1] < per_side - 1) {  // a row's interior cells at once
+          const int last = c + per_side - 3;
+          found = interior_row(start_[c], start_[last + 1], per_side, found, reach2);
+          c = last;
+          home[0] = per_side - 2;
+          continue;
+        }
+      }
       if (start_[c] == start_[c + 1]) continue;
       if (interior(home, per_side)) {
         found = interior_cell(c, per_side, found, reach2);
@@ -180,15 +191,9 @@ class PairList {
       row_first[r] = start_[row_first[r]];
       candidates += row_end[r] - row_first[r];
     }
-    const std::size_t needed = found + static_cast<std::size_t>(here_end - start_[c]) * candidates + CellScan2D::kSlack;
+    const std::size_t needed = found + static_cast<std::size_t>(here_end - start_[c]) * candidates;
     if (needed > pairs_.size()) pairs_.resize(std::max(needed, 2 * pairs_.size()));
     std::array<int, 2>* out = pairs_.data();
-    if constexpr (D == 2) {
-      if (vector_scan_) {
-        const CellScan2D scan{sorted_.data()->data(), order_.data(), reach2};
-        return scan.interior(start_[c], here_end, run_end, row_first[0], row_end[0], out->data(), found);
-      }
-    }
     for (int a = start_[c]; a < here_end; ++a) {
       const Vec<D> xa = sorted_[a];
       const int ia = order_[a];
@@ -203,6 +208,17 @@ class PairList {
         }
     }
     return found;
+  }
+
+  // The same for the particles [a, end) of a row's interior cells of disks (x from 1 to side - 2),
+  // by CellScan2D: one call and one loop for the row, the room for the pairs grown as it goes.
+  std::size_t interior_row(int a, int end, int side, std::size_t found, double reach2) {
+    const CellScan2D scan{sorted_.data()->data(), order_.data(), sorted_cell_.data(), start_.data(), side, reach2};
+    while (true) {
+      a = scan.row(a, end, pairs_.data()->data(), pairs_.size(), found);
+      if (a == end) return found;
+      pairs_.resize(std::max<std::size_t>(2 * pairs_.size(), 1024));  // (doubled until the next one fits)
+    }
   }
 
   static constexpr int kPow3 = D == 2 ? 9 : 27;
@@ -224,7 +240,7 @@ class PairList {
  public:
   std::size_t memory_bytes() const {
     return origins_.capacity() * sizeof(Vec<D>) + pairs_.capacity() * sizeof(std::array<int, 2>) +
-           (cell_.capacity() + start_.capacity() + order_.capacity() + fill_.capacity()) * sizeof(int) +
+           (cell_.capacity() + start_.capacity() + order_.capacity() + fill_.capacity() + sorted_cell_.capacity()) * sizeof(int) +
            sorted_.capacity() * sizeof(Vec<D>);
   }
 
@@ -232,7 +248,7 @@ class PairList {
   double skin_ = 0.0;
   std::vector<Vec<D>> origins_;
   std::vector<std::array<int, 2>> pairs_;
-  std::vector<int> cell_, start_, order_, fill_;  // scratch of build()
+  std::vector<int> cell_, start_, order_, fill_, sorted_cell_;  // scratch of build()
   std::vector<Vec<D>> sorted_;
   bool vector_scan_ = D == 2 && CellScan2D::available();
   std::uint64_t builds_ = 0;

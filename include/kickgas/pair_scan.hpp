@@ -13,15 +13,22 @@ struct CellScan2D {
   static bool available();  // (an AVX-512 processor)
   static constexpr std::size_t kSlack = 8;  // pairs the kernel may write beyond those it keeps
 
-  const double* sorted = nullptr;      // x, y of each particle, in cell order
-  const std::int32_t* order = nullptr;  // each one's index
+  // The particles in cell order: their x, y, their indices and their cells, each array with
+  // kSlack entries past the last particle (read, never used); start[c] the first of cell c,
+  // cells numbered y side + x.
+  const double* sorted = nullptr;
+  const std::int32_t* order = nullptr;
+  const std::int32_t* cell_of = nullptr;
+  const std::int32_t* start = nullptr;
+  int side = 0;
   double reach2 = 0.0;
 
-  // For a in [first, here_end): the candidates b in (a, run_end), then in [row_first, row_end);
-  // (order[a], order[b]) written at out[2 found], found advanced, where |x_a - x_b|^2 < reach2.
-  // out needs room for kSlack pairs beyond the candidates. Returns found.
-  std::size_t interior(int first, int here_end, int run_end, int row_first, int row_end, std::int32_t* out,
-                       std::size_t found) const;
+  // The particles a in [a, end) of a row of interior cells (none of whose forward neighbours
+  // wraps), in turn: the candidates b in (a, start[c + 2]), the rest of a's cell c and the next,
+  // then in [start[c + side - 1], start[c + side + 2]), the row above; (order[a], order[b])
+  // written at out[2 found], found advanced, where |x_a - x_b|^2 < reach2. Stops before an a
+  // whose candidates and kSlack would not fit in `capacity` pairs; returns that a (end if none).
+  int row(int a, int end, std::int32_t* out, std::size_t capacity, std::size_t& found) const;
 };
 
 }  // namespace kickgas
