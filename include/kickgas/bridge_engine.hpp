@@ -481,8 +481,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // prefetched, for the insertion that follows once the vertex is made.
   void deviates(int i, int v, double* z) {
     store_.prefetch(vertex_key(i, v));
-    refinement_stream_.normals_at((draws_ & 0xfffffffull) << 36 | static_cast<std::uint64_t>(v) << 24 | static_cast<std::uint64_t>(i),
-                                  z, 2 * D);
+    refinement_stream_.normals_at<2 * D>((draws_ & 0xfffffffull) << 36 | static_cast<std::uint64_t>(v) << 24 | static_cast<std::uint64_t>(i),
+                                         z);
   }
   // Vertex v of i from its block's ends and its deviates z, stored.
   const Vertex& store_drawn(int i, int v, const VertexValue& lo, const VertexValue& hi, const double* z) {

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <limits>
 
 namespace kickgas {
@@ -158,34 +159,13 @@ class RandomStream {
   // (or is redrawn) with words of the xoshiro stream seeded by block (counter, 1, 0), as normal()
   // would. One Philox call per four deviates, and no stream state kept: the stream's own state
   // is untouched.
-  void normals_at(std::uint64_t counter, double* out, int n) const {
-    const ZigguratTables& z = *tables_;
-    const Philox::key_type key = {{key_[0], key_[1]}};
-    Philox::ctr_type words{};
-    RandomStream rare;  // seeded on first use
-    bool rare_seeded = false;
-    for (int k = 0; k < n; ++k) {
-      if (k % 4 == 0) words = Philox()({{counter, 0, static_cast<std::uint64_t>(k / 4), 0}}, key);
-      const std::uint64_t u = words[k % 4];
-      const std::uint64_t bits = u >> 11;
-      const int layer = static_cast<int>(u & 0xff);
-      if (bits < z.inside[layer]) [[likely]] {
-        out[k] = static_cast<double>(static_cast<std::int64_t>(bits)) * z.signed_width[u & 0x1ff];
-        continue;
-      }
-      if (!rare_seeded) {
-        rare.key_ = key_;
-        const Philox::ctr_type seed = Philox()({{counter, 1, 0, 0}}, key);
-        for (int w = 0; w < 4; ++w) rare.block_[w] = seed[w];
-        if ((rare.block_[0] | rare.block_[1] | rare.block_[2] | rare.block_[3]) == 0) rare.block_[0] = 1;
-        rare.counter_ = ~std::uint64_t{0};  // (never reseeded: 4096 words are far more than a vertex needs)
-        rare.word_index_ = 0;
-        rare_seeded = true;
-      }
-      const double sign = static_cast<double>(1 - static_cast<int>((u >> 7) & 2));
-      const double x = static_cast<double>(static_cast<std::int64_t>(bits)) * 0x1.0p-53 * z.x[layer];
-      out[k] = rare.finish_normal(u, sign, x);
-    }
+  void normals_at(std::uint64_t counter, double* out, int n) const { normals_at_impl(counter, out, n); }
+  // The same for a count N known at compile time (the bridge engine's 2 d): the loop unrolled,
+  // the Philox words in registers, the rare path out of line.
+  template <int N>
+  void normals_at(std::uint64_t counter, double* out) const {
+    static_assert(N >= 1 && N <= 8);
+    normals_at_impl(counter, out, std::integral_constant<int, N>{});
   }
 
   // The complete state, for checkpoints.
@@ -204,6 +184,43 @@ class RandomStream {
   }
 
  private:
+  template <class Count>
+  [[gnu::always_inline]] inline void normals_at_impl(std::uint64_t counter, double* out, Count n) const {
+    const ZigguratTables& z = *tables_;
+    const Philox::key_type key = {{key_[0], key_[1]}};
+    Philox::ctr_type words{};
+    RandomStream rare;  // seeded on first use
+    bool rare_seeded = false;
+    for (int k = 0; k < n; ++k) {
+      if (k % 4 == 0) words = Philox()({{counter, 0, static_cast<std::uint64_t>(k / 4), 0}}, key);
+      const std::uint64_t u = words[k % 4];
+      const std::uint64_t bits = u >> 11;
+      const int layer = static_cast<int>(u & 0xff);
+      if (bits < z.inside[layer]) [[likely]] {
+        out[k] = static_cast<double>(static_cast<std::int64_t>(bits)) * z.signed_width[u & 0x1ff];
+        continue;
+      }
+      out[k] = rare_at(counter, u, rare, rare_seeded);
+    }
+  }
+  // normals_at's rare path for word u: the stream seeded by block (counter, 1, 0) on first use.
+  [[gnu::noinline]] double rare_at(std::uint64_t counter, std::uint64_t u, RandomStream& rare, bool& seeded) const {
+    const ZigguratTables& z = *tables_;
+    if (!seeded) {
+      rare.key_ = key_;
+      const Philox::ctr_type seed = Philox()({{counter, 1, 0, 0}}, Philox::key_type{{key_[0], key_[1]}});
+      for (int w = 0; w < 4; ++w) rare.block_[w] = seed[w];
+      if ((rare.block_[0] | rare.block_[1] | rare.block_[2] | rare.block_[3]) == 0) rare.block_[0] = 1;
+      rare.counter_ = ~std::uint64_t{0};  // (never reseeded: 4096 words are far more than a vertex needs)
+      rare.word_index_ = 0;
+      seeded = true;
+    }
+    const std::uint64_t bits = u >> 11;
+    const int layer = static_cast<int>(u & 0xff);
+    const double sign = static_cast<double>(1 - static_cast<int>((u >> 7) & 2));
+    const double x = static_cast<double>(static_cast<std::int64_t>(bits)) * 0x1.0p-53 * z.x[layer];
+    return rare.finish_normal(u, sign, x);
+  }
   struct ZigguratTables {
     std::array<double, 257> x;  // layer i spans heights f[i]..f[i+1] with width x[i]
     std::array<double, 257> f;  // f[i] = exp(-x[i]^2 / 2)
