@@ -181,7 +181,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
                sizeof(Vec<D>) +
            body_.capacity() * sizeof(Body) + store_.memory_bytes() +
            (counts_.capacity() + neighbour_.capacity() + first_.capacity()) * sizeof(int) +
-           (clock_.capacity() + vt_.capacity()) * sizeof(double) + candidates_.capacity() * sizeof(std::uint32_t) +
+           (clock_.capacity() + vt_.capacity()) * sizeof(double) + candidates_.capacity() * sizeof(std::uint32_t) + offered_.capacity() * sizeof(int) +
            queue_.memory_bytes() + pair_list_.memory_bytes();
   }
 
@@ -359,7 +359,12 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
     }
     fit_pair_list();
     sweep_listed();  // (set_window has cleared every particle's prediction)
-    queue_.rebuild(n_, [&](int i) { return body_[i].coll_time; }, end_time_);
+    // Only the particles the sweep offered a contact have an event in the window: they alone go
+    // into an empty queue, in the same order as from all of them (calendar_queue.hpp).
+    if (queue_.empty())
+      queue_.rebuild_listed(offered_.data(), static_cast<int>(offered_.size()), [&](int i) { return body_[i].coll_time; }, end_time_);
+    else
+      queue_.rebuild(n_, [&](int i) { return body_[i].coll_time; }, end_time_);
     left_reach_ = false;
     ++windows_;
   }
@@ -561,6 +566,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // count of probabilistic tests; but the first pass has no call or unpredictable branch in it,
   // so the processor overlaps many pairs' chains of arithmetic.
   void sweep_listed() {
+    offered_.clear();
     const auto& pairs = pair_list_.pairs();
     candidates_.resize(pairs.size());
     std::size_t kept = 0;
@@ -599,6 +605,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       if (t < end_time_) {
         offer_collision(i, j, t);
         offer_collision(j, i, t);
+        offered_.push_back(i);
+        offered_.push_back(j);
       }
     }
   }
@@ -914,6 +922,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // The window.
   std::vector<Vec<D>> w_end_, s_end_;
   std::vector<std::uint32_t> candidates_;  // the pairs sweep_listed's first pass keeps
+  std::vector<int> offered_;                // the particles sweep_listed offered a contact (with repeats)
   ChordSweep2D::Kernel sweep_kernel_ = ChordSweep2D::best_kernel();  // (disks)
   VertexStore store_;
   Vec<D> mean_a_ = Vec<D>::Zero(), mean_b_ = Vec<D>::Zero();
