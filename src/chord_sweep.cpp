@@ -36,10 +36,35 @@ std::size_t portable_from(const ChordSweep2D& s, std::size_t from, std::size_t k
 #if defined(__x86_64__)
 #define KICKGAS_AVX512 gnu::target("avx512f,avx512dq")
 
-// Eight doubles at from[index[k]] (masked, from zero: the plain gather starts from an undefined
-// register, which GCC warns of).
-[[KICKGAS_AVX512, gnu::always_inline]] inline __m512d gather(__m256i index, const double* from) {
-  return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xff, index, from, 8);
+// The 128-bit lanes 0 and 2 of a then of b (even_lanes), or lanes 1 and 3 (odd_lanes).
+[[KICKGAS_AVX512, gnu::always_inline]] inline __m512d even_lanes(__m512d a, __m512d b) {
+  return _mm512_maskz_shuffle_f64x2(0xff, a, b, 0x88);
+}
+[[KICKGAS_AVX512, gnu::always_inline]] inline __m512d odd_lanes(__m512d a, __m512d b) {
+  return _mm512_maskz_shuffle_f64x2(0xff, a, b, 0xdd);
+}
+// The fields x, y, c_x, c_y and dev (doubles 0 to 4) of eight records: each record one load,
+// then transposed (five gathers, one per field, read each record's line five times: 0.94).
+struct Fields {
+  __m512d x, y, cx, cy, dev;
+};
+[[KICKGAS_AVX512, gnu::always_inline]] inline Fields fields(const double* const* record) {
+  __m512d r[8];
+  for (int k = 0; k < 8; ++k) r[k] = _mm512_loadu_pd(record[k]);
+  // (pairs of records interleaved, then their 128-bit lanes, then again: an 8 x 8 transpose
+  // without the fields past the fifth; maskz forms: the plain ones start from undefined
+  // registers, which GCC warns of)
+  __m512d t[8];
+  for (int k = 0; k < 8; k += 2) {
+    t[k] = _mm512_maskz_unpacklo_pd(0xff, r[k], r[k + 1]);      // fields 0, 2, 4, 6 of records k, k + 1
+    t[k + 1] = _mm512_maskz_unpackhi_pd(0xff, r[k], r[k + 1]);  // fields 1, 3, 5, 7
+  }
+  const __m512d f04 = even_lanes(t[0], t[2]), f26 = odd_lanes(t[0], t[2]);  // records 0-3
+  const __m512d f15 = even_lanes(t[1], t[3]), f37 = odd_lanes(t[1], t[3]);
+  const __m512d g04 = even_lanes(t[4], t[6]), g26 = odd_lanes(t[4], t[6]);  // records 4-7
+  const __m512d g15 = even_lanes(t[5], t[7]), g37 = odd_lanes(t[5], t[7]);
+  return {even_lanes(f04, g04), even_lanes(f15, g15), even_lanes(f26, g26), even_lanes(f37, g37),
+          odd_lanes(f04, g04)};
 }
 
 [[KICKGAS_AVX512, gnu::noinline]] std::size_t run_avx512(const ChordSweep2D& s) {
@@ -47,29 +72,24 @@ std::size_t portable_from(const ChordSweep2D& s, std::size_t from, std::size_t k
   const __m512d box = _mm512_set1_pd(s.box), inv_box = _mm512_set1_pd(s.inv_box), round = _mm512_set1_pd(kRound);
   const __m512d one = _mm512_set1_pd(1.0), margin = _mm512_set1_pd(s.margin), zero = _mm512_setzero_pd();
   const __m512d minus_two = _mm512_set1_pd(-2.0), span = _mm512_set1_pd(s.span);
-  const __m256i stride = _mm256_set1_epi32(static_cast<int>(s.stride));
   const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 0, 0, 0, 0, 0, 0, 0, 0);
-  // (the pairs' 16 ints, first and second interleaved: the even and the odd ones)
-  const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 0, 0, 0, 0, 0, 0, 0, 0);
-  const __m512i odd = _mm512_setr_epi32(1, 3, 5, 7, 9, 11, 13, 15, 0, 0, 0, 0, 0, 0, 0, 0);
   std::size_t kept = 0;
   for (std::size_t p = 0; p < blocks; p += 8) {
-    const __m512i both = _mm512_loadu_si512(s.pairs + 2 * p);
-    const __m256i first = _mm512_maskz_extracti64x4_epi64(0xf, _mm512_maskz_permutexvar_epi32(0xffff, even, both), 0);
-    const __m256i second = _mm512_maskz_extracti64x4_epi64(0xf, _mm512_maskz_permutexvar_epi32(0xffff, odd, both), 0);
-    const __m256i bi = _mm256_mullo_epi32(_mm256_min_epi32(first, second), stride);
-    const __m256i ci = _mm256_mullo_epi32(_mm256_max_epi32(first, second), stride);
-    const double* base = s.bodies;
-    const __m512d bx = gather(bi, base), by = gather(bi, base + 1);
-    const __m512d cx = gather(ci, base), cy = gather(ci, base + 1);
-    const __m512d d0 = _mm512_sub_pd(bx, cx), d1 = _mm512_sub_pd(by, cy);
+    const double* first[8];
+    const double* second[8];
+    for (int k = 0; k < 8; ++k) {
+      const std::int32_t a = s.pairs[2 * (p + k)], b = s.pairs[2 * (p + k) + 1];
+      first[k] = s.bodies + static_cast<std::size_t>(std::min(a, b)) * s.stride;
+      second[k] = s.bodies + static_cast<std::size_t>(std::max(a, b)) * s.stride;
+    }
+    const Fields bf = fields(first), cf = fields(second);
+    const __m512d d0 = _mm512_sub_pd(bf.x, cf.x), d1 = _mm512_sub_pd(bf.y, cf.y);
     const __m512d r0 = _mm512_sub_pd(d0, _mm512_mul_pd(box, _mm512_sub_pd(_mm512_add_pd(_mm512_mul_pd(d0, inv_box), round), round)));
     const __m512d r1 = _mm512_sub_pd(d1, _mm512_mul_pd(box, _mm512_sub_pd(_mm512_add_pd(_mm512_mul_pd(d1, inv_box), round), round)));
-    const __m512d bdev = gather(bi, base + 4), cdev = gather(ci, base + 4);
-    const __m512d reach = _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(one, bdev), cdev), margin);
+    const __m512d reach = _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(one, bf.dev), cf.dev), margin);
     const __m512d gap = _mm512_sub_pd(_mm512_add_pd(_mm512_mul_pd(r0, r0), _mm512_mul_pd(r1, r1)), _mm512_mul_pd(reach, reach));
-    const __m512d w0 = _mm512_sub_pd(gather(bi, base + 2), gather(ci, base + 2));
-    const __m512d w1 = _mm512_sub_pd(gather(bi, base + 3), gather(ci, base + 3));
+    const __m512d w0 = _mm512_sub_pd(bf.cx, cf.cx);
+    const __m512d w1 = _mm512_sub_pd(bf.cy, cf.cy);
     const __m512d along = _mm512_add_pd(_mm512_mul_pd(r0, w0), _mm512_mul_pd(r1, w1));
     const __mmask8 touching = _mm512_cmp_pd_mask(gap, zero, _CMP_LE_OQ);
     const __mmask8 closing = _mm512_cmp_pd_mask(along, zero, _CMP_LT_OQ) &

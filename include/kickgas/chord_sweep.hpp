@@ -2,7 +2,7 @@
 // The first stage of the bridge engine's window-start sweep (BridgeEngine::sweep_listed) for
 // disks: for every listed pair, the chord test's cheap necessary condition, and the indices of
 // the pairs that pass, in order. An AVX-512 kernel (eight pairs at a time, the particles'
-// fields gathered) and the portable loop give the same indices: the same operations in the same
+// records loaded whole and transposed) and the portable loop give the same indices: the same operations in the same
 // order, no fused multiply-adds (src/chord_sweep.cpp is built with -ffp-contract=off).
 #include <cstddef>
 #include <cstdint>
