@@ -15,8 +15,9 @@ namespace kickgas {
 
 namespace {
 
-// The candidates b in [b, end) (b <= end) of the particle at (xa, ya) with index ia (in the pairs' upper
-// half-words, as std::array<int, 2>{ia, ib} lies in memory): eight at a time, masked at the end.
+// The candidates b in [b, end) (b <= end) of the particle at (xa, ya) with index ia (in the
+// pairs' lower half-words, as std::array<int, 2>{ia, ib} lies in memory): eight at a time, the
+// lanes past the end read (the arrays' padding) but never kept.
 [[KICKGAS_AVX512, gnu::always_inline]] inline std::size_t scan_run(const CellScan2D& s, int b, int end, __m512d xa,
                                                                      __m512d ya, __m512i ia, std::int32_t* out,
                                                                      std::size_t found) {
@@ -27,8 +28,6 @@ namespace {
   do {
     const unsigned n = static_cast<unsigned>(std::min(8, end - b));
     const auto valid = static_cast<__mmask8>((1u << n) - 1u);
-    const unsigned words = (1u << (2 * n)) - 1u;  // (the 2 n doubles of x, y)
-    (void)words;
     const __m512d lo = _mm512_loadu_pd(s.sorted + 2 * b);
     const __m512d hi = _mm512_loadu_pd(s.sorted + 2 * b + 8);
     const __m512d dx = _mm512_sub_pd(xa, _mm512_permutex2var_pd(lo, even, hi));
@@ -44,22 +43,26 @@ namespace {
   return found;
 }
 
-}  // namespace
-
-[[KICKGAS_AVX512, gnu::noinline]] int CellScan2D::row(int a, int end, std::int32_t* out, std::size_t capacity,
-                                                        std::size_t& found_out) const {
+[[KICKGAS_AVX512, gnu::noinline]] int row_avx512(const CellScan2D& s, int a, int end, std::int32_t* out,
+                                                 std::size_t capacity, std::size_t& found_out) {
   std::size_t found = found_out;
   for (; a < end; ++a) {
-    const int c = cell_of[a], run_end = start[c + 2], row_first = start[c + side - 1], row_end = start[c + side + 2];
-    if (found + static_cast<std::size_t>(run_end - a - 1 + row_end - row_first) + kSlack > capacity) break;
-    const __m512d xa = _mm512_set1_pd(sorted[2 * a]), ya = _mm512_set1_pd(sorted[2 * a + 1]);
-    const __m512i ia = _mm512_set1_epi64(static_cast<std::uint32_t>(order[a]));
-    found = scan_run(*this, a + 1, run_end, xa, ya, ia, out, found);
-    found = scan_run(*this, row_first, row_end, xa, ya, ia, out, found);
+    const int c = s.cell_of[a], run_end = s.start[c + 2];
+    const int row_first = s.start[c + s.side - 1], row_end = s.start[c + s.side + 2];
+    if (found + static_cast<std::size_t>(run_end - a - 1 + row_end - row_first) + CellScan2D::kSlack > capacity) break;
+    const __m512d xa = _mm512_set1_pd(s.sorted[2 * a]), ya = _mm512_set1_pd(s.sorted[2 * a + 1]);
+    const __m512i ia = _mm512_set1_epi64(static_cast<std::uint32_t>(s.order[a]));
+    found = scan_run(s, a + 1, run_end, xa, ya, ia, out, found);
+    found = scan_run(s, row_first, row_end, xa, ya, ia, out, found);
   }
   found_out = found;
-  _mm256_zeroupper();  // (before returning to SSE code: tests/check_vzeroupper.py)
-  return a;
+  return a;  // (GCC puts a vzeroupper before the return: tests/check_vzeroupper.py checks it)
+}
+
+}  // namespace
+
+int CellScan2D::row(int a, int end, std::int32_t* out, std::size_t capacity, std::size_t& found) const {
+  return row_avx512(*this, a, end, out, capacity, found);
 }
 #undef KICKGAS_AVX512
 
