@@ -556,21 +556,62 @@ class JobScripts(unittest.TestCase):
         subprocess.run(["bash", "-n", os.path.join(ROOT, "tests", "slurm", "run_slurm_test.sh")], check=True)
 
     def test_cost_model(self):
+        # The model of docs/jobs.md, "Cost", written out again: explicit kicks cost 0.6 us per
+        # pair collision plus 2 K kicks at 36, 15, 5 ns (K = 10, 100, 1000; log-linear between),
+        # times sqrt(0.2 / phi) below phi = 0.2; the bridge engine 3.3 us + 0.9 us log10(K / 1000).
+        def kick(K, phi):
+            t = {10: 36e-9, 100: 15e-9, 1000: 5e-9}[K] if K in (10, 100, 1000) else None
+            if t is None:
+                a, b = (10, 100) if K < 100 else (100, 1000)
+                f = math.log(K / a) / math.log(b / a)
+                t = {10: 36e-9, 100: 15e-9}[a] * (1 - f) + {100: 15e-9, 1000: 5e-9}[b] * f
+            return t * math.sqrt(0.2 / min(phi, 0.2))
+        explicit = lambda K, phi: 0.6e-6 + 2 * K * kick(K, phi)
+        bridge = lambda K: 3.3e-6 + 0.9e-6 * math.log10(max(K, 10) / 1000)
         out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"),
                               os.path.join(ROOT, "jobs", "scans", "paper-phi0.2.tsv")],
                              capture_output=True, text=True, check=True).stdout
-        # 12 points x 8 replicas x (200 + 2000) x 5041 collisions at 1.33 us + 2 K x 43 ns each,
-        # K per row (the table's --kicks-per-collision: 1000 for 7 alphas, 100 for 2, 10 for 3)
+        # 12 points x 8 replicas x (200 + 2000) x 5041 collisions, K per row (the table's
+        # --kicks-per-collision: 1000 for 7 alphas, 100 for 2, 10 for 3)
         collisions = 8 * 2200 * 5041
-        seconds = collisions * sum(n * (1.33e-6 + 2 * K * 43e-9) for n, K in ((7, 1000), (2, 100), (3, 10)))
+        seconds = collisions * sum(n * explicit(K, 0.2) for n, K in ((7, 1000), (2, 100), (3, 10)))
         self.assertIn(f"total {seconds / 3600:.2f} core-hours", out)
+        out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"),
+                              os.path.join(ROOT, "jobs", "scans", "paper-phi0.05.tsv")],
+                             capture_output=True, text=True, check=True).stdout
+        seconds05 = collisions * sum(n * explicit(K, 0.05) for n, K in ((7, 1000), (2, 100), (3, 10)))
+        self.assertIn(f"total {seconds05 / 3600:.2f} core-hours", out)
         out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"),
                               os.path.join(ROOT, "jobs", "scans", "paper-small-alpha-K100.tsv")],
                              capture_output=True, text=True, check=True).stdout
-        self.assertIn(f"total {10 * 8 * 2200 * 5041 * (1.33e-6 + 200 * 43e-9) / 3600:.2f} core-hours", out)
+        # (five alphas at phi = 0.05 and five at 0.2, K = 100)
+        small = 5 * 8 * 2200 * 5041 * (explicit(100, 0.05) + explicit(100, 0.2))
+        self.assertIn(f"total {small / 3600:.2f} core-hours", out)
+        # The bridge engine, from a row's options, at K = 1000, 300 (between the fitted K) and 3.
+        tmp = tempfile.mkdtemp(prefix="kickgas-cost-")
+        try:
+            table = os.path.join(tmp, "bridge.tsv")
+            with open(table, "w") as f:
+                f.write("0.5 0.2 2 0 1 --N 1000 --kicks-per-collision 1000 --engine bridge\n"
+                        "0.5,0.6 0.05 1 0 2 --N 1000 --kicks-per-collision 3 --engine bridge\n"
+                        "0.5 0.05 1 0 3 --N 1000 --kicks-per-collision 300\n")
+            out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"), table],
+                                 capture_output=True, text=True, check=True).stdout
+            per = 250 * 1000  # (kickgas's default run length: 50 + 200 collisions per particle)
+            seconds_b = per * (2 * bridge(1000) + 2 * bridge(3) + explicit(300, 0.05))
+            self.assertIn(f"total {seconds_b / 3600:.2f} core-hours", out)
+            self.assertIn("bridge", out)
+            with open(table, "w") as f:
+                f.write("0.5 0.2 1 0 1 --engine brige\n")
+            bad = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"), table], capture_output=True, text=True)
+            self.assertNotEqual(bad.returncode, 0)
+            self.assertIn("--engine brige", bad.stderr)
+            self.assertNotIn("Traceback", bad.stderr)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
         # Calibrated to a machine twice as fast at K = 10: half the cost.
         out = subprocess.run([PYTHON, os.path.join(ROOT, "jobs", "cost.py"), "--rate-K10",
-                              str(2.0 / (1.33e-6 + 20 * 43e-9)),
+                              str(2.0 / explicit(10, 0.2)),
                               os.path.join(ROOT, "jobs", "scans", "paper-phi0.2.tsv")],
                              capture_output=True, text=True, check=True).stdout
         self.assertIn(f"total {seconds / 2 / 3600:.2f} core-hours", out)
