@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -82,4 +84,58 @@ TEST(ChordSweep2D, KernelsGiveTheEnginesIndices) {
     }
   }
   EXPECT_GE(kernels, 9);
+}
+
+// Chord (kinematics.hpp), the bridge search's half test: for one chord and a growing reach it
+// answers exactly as chord_may_touch, and once yes, yes for every larger reach (so the search
+// may try the bare contact distance before adding the bounds). The half's chord in its own time
+// (displacement d over [0, 1] instead of velocity d / T over [0, T]) rounds differently: where the
+// two disagree, the chord's exact closest distance lies within rounding of the reach.
+template <int D>
+void expect_chord_answers() {
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> at(-3.0, 3.0), time(1e-3, 2.0), bound(0.0, 0.3);
+  int agree = 0, touched = 0, rescaled_differs = 0;
+  for (int n = 0; n < 200000; ++n) {
+    Vec<D> r, w;
+    for (int k = 0; k < D; ++k) r[k] = at(rng), w[k] = at(rng);
+    if (n % 7 == 0) w = -r * (1.0 / time(rng));  // (a chord aimed at the partner: closest point inside)
+    const double span = time(rng);
+    if (n % 5 == 0) {  // (a chord whose closest distance is the bare reach, to rounding)
+      const double y = at(rng), t0 = span * (0.1 + 0.8 * std::fabs(at(rng)) / 3.0);
+      r = Vec<D>::Zero(), w = Vec<D>::Zero();
+      r[0] = (1.0 + 1e-9) * (1.0 + 1e-15 * std::round(4 * at(rng))), r[1] = -y * t0, w[1] = y;
+    }
+    Chord<D> chord(r, w, span), own_time(r, Vec<D>(w * span), 1.0);
+    double reach = 1.0 + 1e-9;
+    bool before = false;
+    for (int stage = 0; stage < 3; ++stage) {
+      const bool yes = chord.touches(reach);
+      ASSERT_EQ(yes, chord_may_touch<D>(r, w, span, reach)) << "n " << n << " stage " << stage;
+      ASSERT_TRUE(yes || !before) << "n " << n << ": a larger reach turned yes into no";
+      if (own_time.touches(reach) != yes) {
+        // The exact closest distance over the span, in long double, against the reach.
+        long double b = 0, w2 = 0, r2 = 0;
+        for (int k = 0; k < D; ++k) b += (long double)r[k] * w[k], w2 += (long double)w[k] * w[k], r2 += (long double)r[k] * r[k];
+        long double s = std::clamp(-b / w2, 0.0L, (long double)span), d2 = 0;
+        for (int k = 0; k < D; ++k) d2 += ((long double)r[k] + w[k] * s) * ((long double)r[k] + w[k] * s);
+        EXPECT_NEAR((double)std::sqrt(d2), reach, 1e-12 * reach) << "n " << n;
+        ++rescaled_differs;
+      }
+      agree += 1;
+      touched += yes;
+      before = yes;
+      reach += bound(rng);
+    }
+  }
+  std::printf("D = %d: %d answers, %d yes, %d where the rescaled chord answers otherwise\n", D, agree, touched,
+              rescaled_differs);
+  EXPECT_GT(touched, agree / 20);  // (both answers well represented)
+  EXPECT_LT(touched, agree - agree / 20);
+  EXPECT_LT(rescaled_differs, agree / 100);  // (rare: only at the threshold cases above)
+}
+
+TEST(Chord, AnswersAsChordMayTouchAtEveryReach) {
+  expect_chord_answers<2>();
+  expect_chord_answers<3>();
 }
