@@ -316,6 +316,27 @@ class LadderQueue {
     return size_ == 0 ? kNone : min_key_;
   }
 
+  // Read-ahead (hints for the engine's prefetches, docs/performance.md, "Large systems"; the
+  // queue is not changed). today(): the fine day of the next event, valid after top() or
+  // top_key(). for_each_on_day(day, f) calls f(particle, key, live) for every node of fine day
+  // `day` (none if the day is outside the fine level), in no order, stale nodes included (live
+  // false). The live nodes of the days today() .. d are a superset of the entries the next pops
+  // return while the top stays on those days, as long as no update inserts into them; the pops
+  // come day by day (a day's nodes in (key, rank) order).
+  std::int64_t today() const { return today_; }
+  template <class F>
+  void for_each_on_day(std::int64_t day, F&& f) const {
+    const auto b = static_cast<std::uint64_t>(day - fine_base_);
+    if (b >= fine_head_.size()) return;
+    for (int k = fine_head_[b]; k >= 0;) {
+      const Node& nd = node_[static_cast<std::size_t>(k)];
+      f(nd.particle, nd.key, live(nd.particle, nd.stamp));
+      k = nd.next;
+    }
+  }
+  // The stamp's address of particle i (for a prefetch: for_each_on_day reads it).
+  const std::uint32_t* stamp_address(int i) const { return &stamp_[static_cast<std::size_t>(i)]; }
+
   std::size_t memory_bytes() const {
     return stamp_.capacity() * sizeof(std::uint32_t) + chunk_.capacity() * sizeof(Entry) +
            chunk_next_.capacity() * sizeof(int) + node_.capacity() * sizeof(Node) +
@@ -606,6 +627,8 @@ class CalendarQueue {
   int top() { return ladder_ ? ladder_q_.top() : flat_.top(); }
   double top_key() { return ladder_ ? ladder_q_.top_key() : flat_.top_key(); }
   std::size_t memory_bytes() const { return ladder_ ? ladder_q_.memory_bytes() : flat_.memory_bytes(); }
+  // The ladder (large systems), for read-ahead (LadderQueue::for_each_on_day), or null.
+  const LadderQueue* ladder() const { return ladder_ ? &ladder_q_ : nullptr; }
 
  private:
   static constexpr int kLadderFrom = 16384;  // (below, everything is in the caches; measured: top of file)

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "kickgas/huge_pages.hpp"
+#include "kickgas/prefetch.hpp"
 #include "kickgas/vec.hpp"
 
 namespace kickgas {
@@ -162,6 +163,40 @@ class CellGrid {
     return link_.capacity() * sizeof(int) + place_.capacity() * sizeof(Place);
   }
 
+  // Read-ahead for the engine's upcoming events (hints only: nothing is changed). i's place;
+  // the heads of the cells around i; before i moves one cell along k in direction dir, the
+  // lines move() and for_each_new_neighbour() will read (the new cell's head, i's link slots,
+  // the cell-mates' places); and f(j) for the particles that will be new neighbours then.
+  void prefetch_place(int i) const { prefetch(&place_[static_cast<std::size_t>(i)]); }
+  void prefetch_stencil_heads(int i) const {
+    if (single_cell()) return;
+    const auto cells = stencil(place_[static_cast<std::size_t>(i)]);
+    for (int s = 0; s < kStencil; ++s) prefetch(&link_[static_cast<std::size_t>(head0_ + cells[s])]);
+  }
+  void prefetch_move_heads(int i, int k, int dir) const {
+    if (single_cell()) return;
+    const Place& p = place_[static_cast<std::size_t>(i)];
+    const auto layer = layer_cells(p.wrapped, k, 2 * dir);
+    for (int s = 0; s < kLayer; ++s) prefetch(&link_[static_cast<std::size_t>(head0_ + layer[s])]);
+    prefetch(&link_[static_cast<std::size_t>(head0_ + moved_cell(p.wrapped, k, dir))]);
+    prefetch(&link_[static_cast<std::size_t>(p.prev)]);
+  }
+  void prefetch_move_places(int i, int k, int dir) const {
+    if (single_cell()) return;
+    const Place& p = place_[static_cast<std::size_t>(i)];
+    prefetch(&place_[static_cast<std::size_t>(or_dummy(link_[static_cast<std::size_t>(i)]))]);
+    prefetch(&place_[static_cast<std::size_t>(or_dummy(link_[static_cast<std::size_t>(head0_ + moved_cell(p.wrapped, k, dir))]))]);
+  }
+  template <class F>
+  void for_each_neighbour_after_move(int i, int k, int dir, F&& f) const {
+    if (single_cell()) return;
+    const auto layer = layer_cells(place_[static_cast<std::size_t>(i)].wrapped, k, 2 * dir);
+    std::array<int, kLayer> first;
+    const int occupied = first_of_occupied(layer, kLayer, first);
+    for (int c = 0; c < occupied; ++c)
+      for (int j = first[c]; j >= 0; j = link_[static_cast<std::size_t>(j)]) f(j);
+  }
+
  private:
   struct Place {
     int prev = -1;       // the link_ slot that holds it
@@ -252,6 +287,30 @@ class CellGrid {
     bool edge = false;
     for (int k = 0; k < D; ++k) edge |= static_cast<unsigned>(w[k] - 1) >= static_cast<unsigned>(per_side_ - 2);
     return edge;
+  }
+  // Read-ahead: the cells at `offset` (-2..2) from w along k and -1..1 along the others, and the
+  // cell one step along k (at least 3 cells per side).
+  std::array<int, kStencil / 3> layer_cells(const Coords& w, int k, int offset) const {
+    std::array<int, kStencil / 3> out;
+    for (int s = 0; s < kStencil / 3; ++s) {
+      int c = 0, rest = s;
+      for (int m = D - 1; m >= 0; --m) {
+        int coord;
+        if (m == k) {
+          coord = wrap_once(w[m] + offset);
+        } else {
+          coord = wrap_once(w[m] + rest % 3 - 1);
+          rest /= 3;
+        }
+        c = c * per_side_ + coord;
+      }
+      out[s] = c;
+    }
+    return out;
+  }
+  int moved_cell(Coords w, int k, int dir) const {
+    w[k] = wrap_once(w[k] + dir);
+    return index(w);
   }
   // Wraps a coordinate that is at most one cell outside [0, per_side).
   int wrap_once(int c) const { return c < 0 ? c + per_side_ : (c >= per_side_ ? c - per_side_ : c); }

@@ -26,6 +26,8 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <span>
 #include <sstream>
@@ -42,6 +44,7 @@
 #include "kickgas/collision_policy.hpp"
 #include "kickgas/drift_kick.hpp"
 #include "kickgas/huge_pages.hpp"
+#include "kickgas/prefetch.hpp"
 #include "kickgas/calendar_queue.hpp"
 #include "kickgas/kinematics.hpp"
 #include "kickgas/observer.hpp"
@@ -185,6 +188,13 @@ class Engine {
     sort_every_ = cfg_.sort_interval > 0.0 && n >= cfg_.sort_min_particles && !small_box_ && !grid_.single_cell()
                       ? std::max<std::uint64_t>(1, static_cast<std::uint64_t>(cfg_.sort_interval * n)) : 0;
     if (sort_every_ > 0) renumber();
+    read_ahead_ = n >= cfg_.sort_min_particles && !small_box_ && !grid_.single_cell();
+    if (const char* env = std::getenv("KICKGAS_READ_AHEAD")) {  // (tuning, temporary)
+      int a[kStages] = {0, 0, 0, 0};
+      const int got = std::sscanf(env, "%d,%d,%d,%d", &a[0], &a[1], &a[2], &a[3]);
+      read_ahead_ = read_ahead_ && got == kStages;
+      if (got == kStages) for (int s = 0; s < kStages; ++s) ahead_[s] = a[s];
+    }
   }
 
   void add_observer(Observer<D>* obs) { observers_.push_back(obs); }
@@ -196,9 +206,12 @@ class Engine {
     release_views();  // (what state() handed out is valid until here)
     const double window = begin_window();
     double end = window;
+    const LadderQueue* const ahead = read_ahead_ ? queue_.ladder() : nullptr;
+    ahead_day_.fill(std::numeric_limits<std::int64_t>::min());
     while (true) {
       const double until = std::min(window, time_to_sample_);  // a static sample comes first
       while (queue_.top_key() < until) {  // (infinite when empty)
+        if (ahead) read_ahead(*ahead);
         const int i = queue_.top();
         const double t = queue_.top_key();
         if (poisson_ && t == next_kick_[i]) {
@@ -906,6 +919,95 @@ class Engine {
       sums.momentum = Vec<D>(pass.momentum[0], pass.momentum[1]);
       speed2 = pass.speed2;
     }
+  }
+
+  // Read-ahead over the next events (large systems, with the ladder queue; docs/performance.md,
+  // "Large systems"). An event is a chain of misses (its record, its cells' heads, the
+  // neighbours' records, the partner's), and consecutive events are far apart, so nothing
+  // overlaps. The next events are in the queue's next fine days, and the current event almost
+  // never changes them (new predictions lie a mean free time away), so their lines are
+  // prefetched in stages, each from lines an earlier stage brought in: on the fine day
+  // ahead_[0] ahead, the particles' records; on day ahead_[1], the partner's record and the
+  // heads of the cells around (or, for a crossing, beyond) the particle; on day ahead_[2], the
+  // neighbours' records and the partner's cell heads; on day ahead_[3], the partner's
+  // neighbours. Hints only: nothing here is written, so trajectories are unchanged (stale nodes
+  // cost a wasted prefetch, events added later miss it).
+  static constexpr int kStages = 4;
+  bool read_ahead_ = false;
+  std::array<int, kStages> ahead_{4, 3, 2, 1};
+  std::array<std::int64_t, kStages> ahead_day_{};  // the next fine day each stage reads
+  void prefetch_record(int j) const {
+    const char* p = reinterpret_cast<const char*>(&particles_[static_cast<std::size_t>(j)]);
+    prefetch(p);
+    if constexpr (sizeof(Particle) > 64) prefetch(p + sizeof(Particle) - 1);
+  }
+  void prefetch_neighbour(int j) const {
+    prefetch_record(j);
+    prefetch(&counts_[static_cast<std::size_t>(j)]);
+  }
+  enum class Ahead { Record, Cells, Neighbours, PartnerNeighbours };
+  template <Ahead S>
+  void read_ahead_stage(const LadderQueue& q, int p, double key) {
+    const Particle& a = particles_[static_cast<std::size_t>(p)];
+    if constexpr (S == Ahead::Record) {
+      prefetch_record(p);
+      prefetch(q.stamp_address(p));
+      prefetch(&counts_[static_cast<std::size_t>(p)]);
+      prefetch(&cross_code_[static_cast<std::size_t>(p)]);
+      grid_.prefetch_place(p);
+      if (poisson_) prefetch(&next_kick_[static_cast<std::size_t>(p)]);
+      return;
+    }
+    const bool kick = poisson_ && key == next_kick_[static_cast<std::size_t>(p)];
+    if (!kick && key == a.cross_time) {  // a crossing
+      if constexpr (S == Ahead::PartnerNeighbours) return;
+      const int code = cross_code_[static_cast<std::size_t>(p)];
+      if (code < 0) return;
+      const int k = code / 2, dir = (code % 2) ? 1 : -1;
+      if constexpr (S == Ahead::Cells) grid_.prefetch_move_heads(p, k, dir);
+      if constexpr (S == Ahead::Neighbours) {
+        grid_.prefetch_move_places(p, k, dir);
+        grid_.for_each_neighbour_after_move(p, k, dir, [&](int j) { prefetch_neighbour(j); });
+      }
+      return;
+    }
+    const int j = kick ? -1 : a.partner;
+    const bool collision = j >= 0 && key == a.coll_time;
+    if constexpr (S == Ahead::Cells) {
+      grid_.prefetch_stencil_heads(p);
+      if (collision) {
+        prefetch_neighbour(j);
+        prefetch(q.stamp_address(j));
+        grid_.prefetch_place(j);
+      }
+    }
+    if constexpr (S == Ahead::Neighbours) {
+      grid_.for_each_neighbour(p, [&](int n) { prefetch_neighbour(n); });
+      if (collision && counts_[static_cast<std::size_t>(j)] == a.partner_count) grid_.prefetch_stencil_heads(j);
+    }
+    if constexpr (S == Ahead::PartnerNeighbours) {
+      if (collision && counts_[static_cast<std::size_t>(j)] == a.partner_count)
+        grid_.for_each_neighbour(j, [&](int n) { prefetch_neighbour(n); });
+    }
+  }
+  template <Ahead S>
+  void read_ahead_days(const LadderQueue& q, std::int64_t today) {
+    constexpr int s = static_cast<int>(S);
+    std::int64_t& day = ahead_day_[s];
+    const std::int64_t last = today + ahead_[s];
+    if (day > last) return;
+    day = std::max(day, today);
+    for (; day <= last; ++day)
+      q.for_each_on_day(day, [&](int p, double key, bool live) {
+        if (S == Ahead::Record || live) read_ahead_stage<S>(q, p, key);
+      });
+  }
+  [[gnu::noinline]] void read_ahead(const LadderQueue& q) {
+    const std::int64_t today = q.today();
+    read_ahead_days<Ahead::Record>(q, today);
+    read_ahead_days<Ahead::Cells>(q, today);
+    read_ahead_days<Ahead::Neighbours>(q, today);
+    read_ahead_days<Ahead::PartnerNeighbours>(q, today);
   }
 
   void poisson_kick(int i, double t) {
