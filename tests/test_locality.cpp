@@ -1,14 +1,20 @@
 // Renumbering the particles in memory (engine.hpp, renumber) is a relabelling and nothing else:
 // a run that renumbers often gives the collisions, positions and velocities of one that never
 // does (bit for bit), every record and view names particles by label, and a checkpoint taken after
-// renumberings continues bit for bit.
+// renumberings continues bit for bit. The read-ahead of large systems (engine.hpp, read_ahead)
+// is a hint only: the same run bit for bit without it, and the ladder's peek at its next days
+// lists every entry the next pops return.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <memory>
+#include <random>
+#include <set>
 #include <vector>
 
+#include "kickgas/calendar_queue.hpp"
 #include "kickgas/collapse_guards.hpp"
 #include "kickgas/setup.hpp"
 #include "recorder.hpp"
@@ -28,10 +34,10 @@ struct Setup {
 };
 
 // A replica's engine as run_replica builds it, renumbered every `sort_interval` collisions per
-// particle from N = 0 on (0: never).
+// particle from N = 0 on (0: never); read_ahead as EngineConfig's.
 template <int D>
 struct Replica {
-  Replica(int n, const Setup& s, double sort_interval) {
+  Replica(int n, const Setup& s, double sort_interval, bool read_ahead = true) {
     m.dim = D;
     m.N = n;
     m.phi = 0.2;
@@ -46,6 +52,7 @@ struct Replica {
     EngineConfig cfg = engine_config(m, control, key);
     cfg.sort_interval = sort_interval;
     cfg.sort_min_particles = 0;
+    cfg.read_ahead = read_ahead;
     cfg.max_window = std::min(cfg.max_window, 0.2);  // many windows, so many renumberings
     RandomStream velocity_stream(key, StreamPurpose::InitialVelocities);
     const DerivedUnits units = derive_units(m);
@@ -211,6 +218,109 @@ TEST(Locality, LargeViewsAreHeldOnlyWhileUsed) {
   EXPECT_NEAR(e1 / e0, 1.0, 1e-10);
   for (const auto& x : s.positions)
     for (int k = 0; k < 2; ++k) ASSERT_TRUE(x[k] >= 0.0 && x[k] < e.box_length());
+}
+
+// LadderQueue::for_each_on_day, what the engine's read-ahead reads: the live nodes it lists for
+// a fine day are a superset of the entries popped from that day (exactly those, less the ones
+// updated since, plus the ones inserted into the day since), and the pops come day by day.
+// Checked for the days up to 6 ahead, peeked when they come within reach (days of a coarse day
+// not yet spread list nothing and are not checked), with updates in
+// between: every pop removes its particle or moves it later (as an event does), and every
+// fourth also moves another particle (a collision's partner), making its old node stale.
+TEST(Locality, LadderPeekListsTheNextPops) {
+  const int n = 20000;
+  std::mt19937_64 rng(7);
+  std::exponential_distribution<double> wait(1.0);
+  std::vector<double> key(n);
+  for (auto& k : key) k = wait(rng);
+  const double limit = 5.0;
+  LadderQueue q;
+  q.reset(n);
+  q.rebuild(n, [&](int i) { return key[static_cast<std::size_t>(i)]; }, limit);
+  constexpr int kAhead = 6;
+  std::map<std::int64_t, std::set<int>> listed;   // fine day -> live particles when peeked
+  std::map<std::int64_t, std::set<int>> changed;  // fine day -> particles updated after the peek
+  std::int64_t peeked = std::numeric_limits<std::int64_t>::min(), last_day = -1;
+  std::uint64_t pops = 0, checked = 0, stale_seen = 0, outside = 0;
+  std::uniform_int_distribution<int> anyone(0, n - 1);
+  const auto update = [&](int i, double k) {
+    for (auto& [day, set] : listed) changed[day].insert(i);  // (its node there, if any, is stale)
+    key[static_cast<std::size_t>(i)] = k;
+    q.update(i, k, limit);
+  };
+  while (!q.empty()) {
+    const int i = q.top();
+    const double t = q.top_key();
+    const std::int64_t today = q.today();
+    ASSERT_GE(today, last_day) << "pop " << pops;
+    listed.erase(listed.begin(), listed.lower_bound(today));
+    changed.erase(changed.begin(), changed.lower_bound(today));
+    last_day = today;
+    if (peeked < today) peeked = today - 1;
+    for (; peeked < today + kAhead; ++peeked) {
+      std::set<int> set;
+      const bool in_fine_level = q.for_each_on_day(peeked + 1, [&](int p, double k, bool live) {
+        if (live) {
+          EXPECT_EQ(k, key[static_cast<std::size_t>(p)]);
+          set.insert(p);
+        } else {
+          ++stale_seen;
+        }
+      });
+      if (in_fine_level) listed[peeked + 1] = std::move(set);
+      else ++outside;
+    }
+    ASSERT_EQ(t, key[static_cast<std::size_t>(i)]);
+    const auto day = listed.find(today);
+    if (day != listed.end() && !changed[today].count(i)) {
+      ASSERT_TRUE(day->second.count(i)) << "pop " << pops << ": particle " << i << " not listed for its day";
+      ++checked;
+    }
+    update(i, t + 0.05 + wait(rng));
+    if (pops % 4 == 0) {
+      const int j = anyone(rng);
+      update(j, std::max(t, key[static_cast<std::size_t>(j)]) + 0.1 * wait(rng));
+    }
+    ++pops;
+  }
+  EXPECT_GT(pops, 50000u);  // (until the keys pass the limit)
+  EXPECT_GT(checked, pops / 2);  // (most pops come from days peeked before any update reached them)
+  EXPECT_GT(stale_seen, 0u);
+  EXPECT_GT(outside, 0u);  // (the pops went through several coarse days)
+}
+
+// The read-ahead changes no trajectory: large systems (the ladder queue) with and without it.
+template <int D>
+void expect_same_without_read_ahead(const Setup& setup, const char* what) {
+  const int n = 20000;
+  Replica<D> with(n, setup, 0.25, true), without(n, setup, 0.25, false);
+  ASSERT_TRUE(with.engine->reads_ahead()) << what;
+  ASSERT_FALSE(without.engine->reads_ahead()) << what;
+  while (with.engine->collisions() < 60000) {
+    with.engine->advance_window();
+    without.engine->advance_window();
+  }
+  ASSERT_GE(with.engine->renumberings(), 1u) << what;
+  const auto& a = with.recorder.records;
+  const auto& b = without.recorder.records;
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (std::size_t c = 0; c < a.size(); ++c) {
+    ASSERT_EQ(a[c].i, b[c].i) << what << " collision " << c;
+    ASSERT_EQ(a[c].j, b[c].j) << what << " collision " << c;
+    ASSERT_EQ(a[c].time, b[c].time) << what << " collision " << c;
+  }
+  const auto xa = with.engine->positions(), xb = without.engine->positions();
+  const auto va = with.engine->velocities(), vb = without.engine->velocities();
+  for (int p = 0; p < n; ++p) {
+    ASSERT_EQ(xa[p], xb[p]) << what << " particle " << p;
+    ASSERT_EQ(va[p], vb[p]) << what << " particle " << p;
+  }
+}
+
+TEST(Locality, ReadAheadChangesNoTrajectory) {
+  expect_same_without_read_ahead<2>({Drive::Elastic, GuardKind::None}, "2D elastic");
+  expect_same_without_read_ahead<2>({Drive::Poisson, GuardKind::None}, "2D Poisson");
+  expect_same_without_read_ahead<3>({Drive::Synchronous, GuardKind::None}, "3D K = 10");
 }
 
 }  // namespace

@@ -319,20 +319,23 @@ class LadderQueue {
   // Read-ahead (hints for the engine's prefetches, docs/performance.md, "Large systems"; the
   // queue is not changed). today(): the fine day of the next event, valid after top() or
   // top_key(). for_each_on_day(day, f) calls f(particle, key, live) for every node of fine day
-  // `day` (none if the day is outside the fine level), in no order, stale nodes included (live
-  // false). The live nodes of the days today() .. d are a superset of the entries the next pops
-  // return while the top stays on those days, as long as no update inserts into them; the pops
-  // come day by day (a day's nodes in (key, rank) order).
+  // `day`, in no order, stale nodes included (live false), and returns true; for a day outside
+  // the fine level (before today's, or in a later coarse day, not yet spread) it lists nothing
+  // and returns false. The pops come day by day; the live nodes a day listed are a superset of
+  // the entries the pops will return from that day, less the ones inserted into it since
+  // (tests/test_locality.cpp).
   std::int64_t today() const { return today_; }
   template <class F>
-  void for_each_on_day(std::int64_t day, F&& f) const {
+  bool for_each_on_day(std::int64_t day, F&& f) const {
+    if (day < today_) return false;
     const auto b = static_cast<std::uint64_t>(day - fine_base_);
-    if (b >= fine_head_.size()) return;
+    if (b >= fine_head_.size()) return false;
     for (int k = fine_head_[b]; k >= 0;) {
       const Node& nd = node_[static_cast<std::size_t>(k)];
       f(nd.particle, nd.key, live(nd.particle, nd.stamp));
       k = nd.next;
     }
+    return true;
   }
   // The stamp's address of particle i (for a prefetch: for_each_on_day reads it).
   const std::uint32_t* stamp_address(int i) const { return &stamp_[static_cast<std::size_t>(i)]; }

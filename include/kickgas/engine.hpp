@@ -26,8 +26,6 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <span>
 #include <sstream>
@@ -76,6 +74,9 @@ struct EngineConfig {
   // (below that the engine's arrays fit in the caches; docs/performance.md).
   double sort_interval = 2.0;
   int sort_min_particles = 16384;
+  // Large systems (the ladder queue, N >= 16384): prefetch the lines of the next events
+  // (Engine::read_ahead). Hints only, trajectories do not depend on it (false: for the test).
+  bool read_ahead = true;
   int collapse_burst_limit = 20000;    // watchdog: collisions within collapse_time_span...
   double collapse_time_span = 1e-9;    // ...of simulated time means inelastic collapse
   std::string label;               // names the run in error messages (alpha, phi, replica)
@@ -188,13 +189,7 @@ class Engine {
     sort_every_ = cfg_.sort_interval > 0.0 && n >= cfg_.sort_min_particles && !small_box_ && !grid_.single_cell()
                       ? std::max<std::uint64_t>(1, static_cast<std::uint64_t>(cfg_.sort_interval * n)) : 0;
     if (sort_every_ > 0) renumber();
-    read_ahead_ = n >= cfg_.sort_min_particles && !small_box_ && !grid_.single_cell();
-    if (const char* env = std::getenv("KICKGAS_READ_AHEAD")) {  // (tuning, temporary)
-      int a[kStages] = {0, 0, 0, 0};
-      const int got = std::sscanf(env, "%d,%d,%d,%d", &a[0], &a[1], &a[2], &a[3]);
-      read_ahead_ = read_ahead_ && got == kStages;
-      if (got == kStages) for (int s = 0; s < kStages; ++s) ahead_[s] = a[s];
-    }
+    read_ahead_ = cfg_.read_ahead && queue_.ladder() != nullptr && !small_box_ && !grid_.single_cell();
   }
 
   void add_observer(Observer<D>* obs) { observers_.push_back(obs); }
@@ -206,7 +201,7 @@ class Engine {
     release_views();  // (what state() handed out is valid until here)
     const double window = begin_window();
     double end = window;
-    const LadderQueue* const ahead = read_ahead_ ? queue_.ladder() : nullptr;
+    const LadderQueue* const ahead = read_ahead_ ? queue_.ladder() : nullptr;  // (large systems)
     ahead_day_.fill(std::numeric_limits<std::int64_t>::min());
     while (true) {
       const double until = std::min(window, time_to_sample_);  // a static sample comes first
@@ -245,6 +240,7 @@ class Engine {
   bool uses_pair_list() const { return pair_list_.skin() > 0.0; }
   std::uint64_t pair_list_builds() const { return pair_list_.builds(); }
   std::uint64_t renumberings() const { return renumberings_; }
+  bool reads_ahead() const { return read_ahead_; }  // (see read_ahead)
   // The label of the particle in each memory slot (identity until the first renumbering).
   std::span<const int> slot_labels() const { return {label_.data(), static_cast<std::size_t>(size())}; }
   double box_length() const { return box_; }
@@ -931,7 +927,9 @@ class Engine {
   // heads of the cells around (or, for a crossing, beyond) the particle; on day ahead_[2], the
   // neighbours' records and the partner's cell heads; on day ahead_[3], the partner's
   // neighbours. Hints only: nothing here is written, so trajectories are unchanged (stale nodes
-  // cost a wasted prefetch, events added later miss it).
+  // cost a wasted prefetch, events added later miss it). The days hold about 2 events (elastic)
+  // or 0.85 (K = 10, 2D); deeper read-ahead (8, 6, 4, 2 or 12, 9, 6, 3 days) measured no
+  // faster, nor a fifth stage for the lists' successors (docs/performance.md).
   static constexpr int kStages = 4;
   bool read_ahead_ = false;
   std::array<int, kStages> ahead_{4, 3, 2, 1};
@@ -954,6 +952,7 @@ class Engine {
       prefetch(q.stamp_address(p));
       prefetch(&counts_[static_cast<std::size_t>(p)]);
       prefetch(&cross_code_[static_cast<std::size_t>(p)]);
+      prefetch(&label_[static_cast<std::size_t>(p)]);
       grid_.prefetch_place(p);
       if (poisson_) prefetch(&next_kick_[static_cast<std::size_t>(p)]);
       return;
@@ -967,7 +966,11 @@ class Engine {
       if constexpr (S == Ahead::Cells) grid_.prefetch_move_heads(p, k, dir);
       if constexpr (S == Ahead::Neighbours) {
         grid_.prefetch_move_places(p, k, dir);
-        grid_.for_each_neighbour_after_move(p, k, dir, [&](int j) { prefetch_neighbour(j); });
+        // (A new neighbour that takes p as its partner is rescheduled: its stamp.)
+        grid_.for_each_neighbour_after_move(p, k, dir, [&](int j) {
+          prefetch_neighbour(j);
+          prefetch(q.stamp_address(j));
+        });
       }
       return;
     }
@@ -978,6 +981,7 @@ class Engine {
       if (collision) {
         prefetch_neighbour(j);
         prefetch(q.stamp_address(j));
+        prefetch(&label_[static_cast<std::size_t>(j)]);
         grid_.prefetch_place(j);
       }
     }
