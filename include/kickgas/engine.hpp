@@ -201,12 +201,11 @@ class Engine {
     release_views();  // (what state() handed out is valid until here)
     const double window = begin_window();
     double end = window;
-    const LadderQueue* const ahead = read_ahead_ ? queue_.ladder() : nullptr;  // (large systems)
-    ahead_day_.fill(std::numeric_limits<std::int64_t>::min());
+    if (read_ahead_) ahead_day_.fill(std::numeric_limits<std::int64_t>::min());
     while (true) {
       const double until = std::min(window, time_to_sample_);  // a static sample comes first
       while (queue_.top_key() < until) {  // (infinite when empty)
-        if (ahead) read_ahead(*ahead);
+        if (read_ahead_) [[unlikely]] read_ahead();  // (large systems)
         const int i = queue_.top();
         const double t = queue_.top_key();
         if (poisson_ && t == next_kick_[i]) {
@@ -931,9 +930,6 @@ class Engine {
   // or 0.85 (K = 10, 2D); deeper read-ahead (8, 6, 4, 2 or 12, 9, 6, 3 days) measured no
   // faster, nor a fifth stage for the lists' successors (docs/performance.md).
   static constexpr int kStages = 4;
-  bool read_ahead_ = false;
-  std::array<int, kStages> ahead_{4, 3, 2, 1};
-  std::array<std::int64_t, kStages> ahead_day_{};  // the next fine day each stage reads
   void prefetch_record(int j) const {
     const char* p = reinterpret_cast<const char*>(&particles_[static_cast<std::size_t>(j)]);
     prefetch(p);
@@ -1006,7 +1002,10 @@ class Engine {
         if (S == Ahead::Record || live) read_ahead_stage<S>(q, p, key);
       });
   }
-  [[gnu::noinline]] void read_ahead(const LadderQueue& q) {
+  // (Out of line, and the loop tests the member: with a pointer to the ladder held in the loop
+  // it measured 0.88 times as fast at N = 4096 in 2D, where it is null.)
+  [[gnu::noinline]] void read_ahead() {
+    const LadderQueue& q = *queue_.ladder();
     const std::int64_t today = q.today();
     read_ahead_days<Ahead::Record>(q, today);
     read_ahead_days<Ahead::Cells>(q, today);
@@ -1215,6 +1214,10 @@ class Engine {
   std::uint64_t renumberings_ = 0;
   BulkNormalStream kick_stream_;  // the synchronous kicks: N * D deviates at a time
   RandomStream poisson_time_stream_, poisson_value_stream_;
+  // The read-ahead (read_ahead; last: the members the event loop reads keep their places).
+  bool read_ahead_ = false;
+  std::array<int, kStages> ahead_{4, 3, 2, 1};     // the stages' distances in fine days
+  std::array<std::int64_t, kStages> ahead_day_{};  // the next fine day each stage reads
 };
 
 }  // namespace kickgas
