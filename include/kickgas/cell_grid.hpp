@@ -136,7 +136,24 @@ class CellGrid {
       return;
     }
     static constexpr auto forward = forward_offsets();
+    // Read-ahead in large systems (hints only): the heads of the forward cells of the particle
+    // kSweepAhead on, and the first particles' records of the one half as far on (its heads
+    // now cached); off the box edge only, where the cells are the place's plus fixed offsets.
+    // (The heads and records are misses there, and the Morton order's jumps defeat the
+    // hardware's prefetcher; docs/performance.md, "Large systems".)
+    const bool ahead = n >= kSweepAheadFrom;
     for (int i = 0; i < n; ++i) {
+      if (ahead && i + kSweepAhead < n) {
+        const Place& far = place_[static_cast<std::size_t>(i + kSweepAhead)];
+        if (!on_edge(far.wrapped))
+          for (int o = 1; o <= kForward; ++o) prefetch(&link_[static_cast<std::size_t>(head0_ + far.cell + interior_offset_[o])]);
+        const Place& near = place_[static_cast<std::size_t>(i + kSweepAhead / 2)];
+        if (!on_edge(near.wrapped))
+          for (int o = 1; o <= kForward; ++o) {
+            const int j = link_[static_cast<std::size_t>(head0_ + near.cell + interior_offset_[o])];
+            prefetch(&position(j < 0 ? sentinel : j));
+          }
+      }
       const Vec<D> ri = position(i), vi = velocity(i);
       for (int j = link_[i]; j >= 0; j = link_[j]) f(i, j, ri - position(j), vi - velocity(j));
       const Coords& home = place_[i].wrapped;
@@ -162,6 +179,8 @@ class CellGrid {
   std::size_t memory_bytes() const {
     return link_.capacity() * sizeof(int) + place_.capacity() * sizeof(Place);
   }
+  static constexpr int kSweepAheadFrom = 16384;  // for_each_pair's read-ahead (below: in the caches)
+  static constexpr int kSweepAhead = 24;
 
   // Read-ahead for the engine's upcoming events (hints only: nothing is changed). i's place;
   // the heads of the cells around i; before i moves one cell along k in direction dir, the
