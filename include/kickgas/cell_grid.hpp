@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "kickgas/huge_pages.hpp"
+#include "kickgas/prefetch.hpp"
 #include "kickgas/vec.hpp"
 
 namespace kickgas {
@@ -135,7 +136,24 @@ class CellGrid {
       return;
     }
     static constexpr auto forward = forward_offsets();
+    // Read-ahead in large systems (hints only): the heads of the forward cells of the particle
+    // kSweepAhead on, and the first particles' records of the one half as far on (its heads
+    // now cached); off the box edge only, where the cells are the place's plus fixed offsets.
+    // (The heads and records are misses there, and the Morton order's jumps defeat the
+    // hardware's prefetcher; docs/performance.md, "Large systems".)
+    const bool ahead = n >= kSweepAheadFrom;
     for (int i = 0; i < n; ++i) {
+      if (ahead && i + kSweepAhead < n) {
+        const Place& far = place_[static_cast<std::size_t>(i + kSweepAhead)];
+        if (!on_edge(far.wrapped))
+          for (int o = 1; o <= kForward; ++o) prefetch(&link_[static_cast<std::size_t>(head0_ + far.cell + interior_offset_[o])]);
+        const Place& near = place_[static_cast<std::size_t>(i + kSweepAhead / 2)];
+        if (!on_edge(near.wrapped))
+          for (int o = 1; o <= kForward; ++o) {
+            const int j = link_[static_cast<std::size_t>(head0_ + near.cell + interior_offset_[o])];
+            prefetch(&position(j < 0 ? sentinel : j));
+          }
+      }
       const Vec<D> ri = position(i), vi = velocity(i);
       for (int j = link_[i]; j >= 0; j = link_[j]) f(i, j, ri - position(j), vi - velocity(j));
       const Coords& home = place_[i].wrapped;
@@ -160,6 +178,42 @@ class CellGrid {
 
   std::size_t memory_bytes() const {
     return link_.capacity() * sizeof(int) + place_.capacity() * sizeof(Place);
+  }
+  static constexpr int kSweepAheadFrom = 16384;  // for_each_pair's read-ahead (below: in the caches)
+  static constexpr int kSweepAhead = 24;
+
+  // Read-ahead for the engine's upcoming events (hints only: nothing is changed). i's place;
+  // the heads of the cells around i; before i moves one cell along k in direction dir, the
+  // lines move() and for_each_new_neighbour() will read (the new cell's head, i's link slots,
+  // the cell-mates' places); and f(j) for the particles that will be new neighbours then.
+  void prefetch_place(int i) const { prefetch(&place_[static_cast<std::size_t>(i)]); }
+  void prefetch_stencil_heads(int i) const {
+    if (single_cell()) return;
+    const auto cells = stencil(place_[static_cast<std::size_t>(i)]);
+    for (int s = 0; s < kStencil; ++s) prefetch(&link_[static_cast<std::size_t>(head0_ + cells[s])]);
+  }
+  void prefetch_move_heads(int i, int k, int dir) const {
+    if (single_cell()) return;
+    const Place& p = place_[static_cast<std::size_t>(i)];
+    const auto layer = layer_cells(p.wrapped, k, 2 * dir);
+    for (int s = 0; s < kLayer; ++s) prefetch(&link_[static_cast<std::size_t>(head0_ + layer[s])]);
+    prefetch(&link_[static_cast<std::size_t>(head0_ + moved_cell(p.wrapped, k, dir))]);
+    prefetch(&link_[static_cast<std::size_t>(p.prev)]);
+  }
+  void prefetch_move_places(int i, int k, int dir) const {
+    if (single_cell()) return;
+    const Place& p = place_[static_cast<std::size_t>(i)];
+    prefetch(&place_[static_cast<std::size_t>(or_dummy(link_[static_cast<std::size_t>(i)]))]);
+    prefetch(&place_[static_cast<std::size_t>(or_dummy(link_[static_cast<std::size_t>(head0_ + moved_cell(p.wrapped, k, dir))]))]);
+  }
+  template <class F>
+  void for_each_neighbour_after_move(int i, int k, int dir, F&& f) const {
+    if (single_cell()) return;
+    const auto layer = layer_cells(place_[static_cast<std::size_t>(i)].wrapped, k, 2 * dir);
+    std::array<int, kLayer> first;
+    const int occupied = first_of_occupied(layer, kLayer, first);
+    for (int c = 0; c < occupied; ++c)
+      for (int j = first[c]; j >= 0; j = link_[static_cast<std::size_t>(j)]) f(j);
   }
 
  private:
@@ -252,6 +306,30 @@ class CellGrid {
     bool edge = false;
     for (int k = 0; k < D; ++k) edge |= static_cast<unsigned>(w[k] - 1) >= static_cast<unsigned>(per_side_ - 2);
     return edge;
+  }
+  // Read-ahead: the cells at `offset` (-2..2) from w along k and -1..1 along the others, and the
+  // cell one step along k (at least 3 cells per side).
+  std::array<int, kStencil / 3> layer_cells(const Coords& w, int k, int offset) const {
+    std::array<int, kStencil / 3> out;
+    for (int s = 0; s < kStencil / 3; ++s) {
+      int c = 0, rest = s;
+      for (int m = D - 1; m >= 0; --m) {
+        int coord;
+        if (m == k) {
+          coord = wrap_once(w[m] + offset);
+        } else {
+          coord = wrap_once(w[m] + rest % 3 - 1);
+          rest /= 3;
+        }
+        c = c * per_side_ + coord;
+      }
+      out[s] = c;
+    }
+    return out;
+  }
+  int moved_cell(Coords w, int k, int dir) const {
+    w[k] = wrap_once(w[k] + dir);
+    return index(w);
   }
   // Wraps a coordinate that is at most one cell outside [0, per_side).
   int wrap_once(int c) const { return c < 0 ? c + per_side_ : (c >= per_side_ ? c - per_side_ : c); }
