@@ -72,6 +72,25 @@ bool is_identity(std::span<const int> labels) {
   return true;
 }
 
+// The same collisions (pairs and times) and the same positions and velocities by label, bit for bit.
+template <int D>
+void expect_same_collisions_and_state(const Replica<D>& x, const Replica<D>& y, int n, const char* what) {
+  const auto& a = x.recorder.records;
+  const auto& b = y.recorder.records;
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (std::size_t c = 0; c < a.size(); ++c) {
+    ASSERT_EQ(a[c].i, b[c].i) << what << " collision " << c;
+    ASSERT_EQ(a[c].j, b[c].j) << what << " collision " << c;
+    ASSERT_EQ(a[c].time, b[c].time) << what << " collision " << c;
+  }
+  const auto xa = x.engine->positions(), xb = y.engine->positions();
+  const auto va = x.engine->velocities(), vb = y.engine->velocities();
+  for (int p = 0; p < n; ++p) {
+    ASSERT_EQ(xa[p], xb[p]) << what << " particle " << p;
+    ASSERT_EQ(va[p], vb[p]) << what << " particle " << p;
+  }
+}
+
 template <int D>
 void expect_same_run(const Setup& setup, const char* what) {
   const int n = D == 2 ? 2000 : 3000;
@@ -84,23 +103,10 @@ void expect_same_run(const Setup& setup, const char* what) {
   ASSERT_GE(sorted.engine->renumberings(), 5u) << what;
   ASSERT_FALSE(is_identity(sorted.engine->slot_labels())) << what;
   ASSERT_EQ(sorted.engine->uses_pair_list(), setup.K >= 100.0 && setup.drive == Drive::Synchronous) << what;
-  const auto& a = plain.recorder.records;
-  const auto& b = sorted.recorder.records;
-  ASSERT_EQ(a.size(), b.size()) << what;
-  for (std::size_t c = 0; c < a.size(); ++c) {
-    ASSERT_EQ(a[c].i, b[c].i) << what << " collision " << c;
-    ASSERT_EQ(a[c].j, b[c].j) << what << " collision " << c;
-    ASSERT_EQ(a[c].time, b[c].time) << what << " collision " << c;
-  }
   // Positions and velocities by label. The engine makes every choice by label, so they are
   // equal bit for bit (more than the round-off the relabelling would be allowed); only the
   // kicks' energy sums are added in slot order.
-  const auto xa = plain.engine->positions(), xb = sorted.engine->positions();
-  const auto va = plain.engine->velocities(), vb = sorted.engine->velocities();
-  for (int p = 0; p < n; ++p) {
-    ASSERT_EQ(xa[p], xb[p]) << what << " particle " << p;
-    ASSERT_EQ(va[p], vb[p]) << what << " particle " << p;
-  }
+  expect_same_collisions_and_state(plain, sorted, n, what);
   if (setup.drive != Drive::Elastic) {
     EXPECT_NEAR(plain.recorder.kick_energy, sorted.recorder.kick_energy, 1e-9 * n) << what;
   }
@@ -301,20 +307,7 @@ void expect_same_without_read_ahead(const Setup& setup, const char* what) {
     without.engine->advance_window();
   }
   ASSERT_GE(with.engine->renumberings(), 1u) << what;
-  const auto& a = with.recorder.records;
-  const auto& b = without.recorder.records;
-  ASSERT_EQ(a.size(), b.size()) << what;
-  for (std::size_t c = 0; c < a.size(); ++c) {
-    ASSERT_EQ(a[c].i, b[c].i) << what << " collision " << c;
-    ASSERT_EQ(a[c].j, b[c].j) << what << " collision " << c;
-    ASSERT_EQ(a[c].time, b[c].time) << what << " collision " << c;
-  }
-  const auto xa = with.engine->positions(), xb = without.engine->positions();
-  const auto va = with.engine->velocities(), vb = without.engine->velocities();
-  for (int p = 0; p < n; ++p) {
-    ASSERT_EQ(xa[p], xb[p]) << what << " particle " << p;
-    ASSERT_EQ(va[p], vb[p]) << what << " particle " << p;
-  }
+  expect_same_collisions_and_state(with, without, n, what);
 }
 
 TEST(Locality, ReadAheadChangesNoTrajectory) {
