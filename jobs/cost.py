@@ -18,10 +18,9 @@ log10(K / 1000) (at least its K = 10 value): its kicks are not drawn one by one.
     core-hours = sum over rows of  points x replicas x (equilibration + production) x N
                                    x seconds per pair collision / 3600
 
-The constants were fitted to 13 runs with every observable of paper.ini (N = 5041, alpha 0 and
-0.5, phi 0.05 and 0.2, K = 10 to 10^4, both engines; within 25 % of each where it is not on the
-safe side, docs/jobs.md). with points = (number of alphas) x (number of phis) of the row.
-Options come from the row's extra columns, else the config (--config, the table's "#config:"
+with points = (number of alphas) x (number of phis) of the row. The constants were fitted to 13
+runs with every observable of paper.ini (N = 5041, alpha 0 and 0.5, phi 0.05 and 0.2, K = 10
+to 10^4, both engines: within 5 % of each on the unsafe side, docs/jobs.md). Options come from the row's extra columns, else the config (--config, the table's "#config:"
 line, or TABLE.ini), else kickgas's defaults. --rate-K10 calibrates the model to your machine:
 give the collisions_per_second of a short explicit K = 10 run at phi = 0.2 (kickgas run ...
 --production 20 prints it as coll/s), and every cost is scaled so that the model's rate there
@@ -109,12 +108,11 @@ def row_cost(fields, common, scale):
                 opts["engine"] = extra[i + 1]
     if opts["engine"] not in ENGINES:
         raise ValueError(f"--engine {opts['engine']}: must be one of {', '.join(ENGINES)}")
-    seconds = 0.0
-    for phi in phis:
-        collisions = len(alphas) * replicas * (opts["equilibration"] + opts["production"]) * opts["N"]
-        seconds += collisions * seconds_per_collision(opts["kicks-per-collision"], float(phi), opts["engine"], scale)
-    collisions = len(alphas) * len(phis) * replicas * (opts["equilibration"] + opts["production"]) * opts["N"]
-    return collisions, len(alphas) * len(phis) * replicas, seconds / 3600.0, opts
+    per_point = replicas * (opts["equilibration"] + opts["production"]) * opts["N"]
+    seconds = sum(len(alphas) * per_point * seconds_per_collision(opts["kicks-per-collision"], float(phi),
+                                                                  opts["engine"], scale) for phi in phis)
+    points = len(alphas) * len(phis)
+    return points * per_point, points * replicas, seconds / 3600.0, opts
 
 
 def main(argv=None):
