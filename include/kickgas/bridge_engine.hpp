@@ -181,7 +181,8 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
                sizeof(Vec<D>) +
            body_.capacity() * sizeof(Body) + store_.memory_bytes() +
            (counts_.capacity() + neighbour_.capacity() + first_.capacity()) * sizeof(int) +
-           (clock_.capacity() + vt_.capacity()) * sizeof(double) + candidates_.capacity() * sizeof(std::uint32_t) + offered_.capacity() * sizeof(int) +
+           (clock_.capacity() + vt_.capacity()) * sizeof(double) + candidates_.capacity() * sizeof(std::uint32_t) +
+           offered_.capacity() * sizeof(int) +
            queue_.memory_bytes() + pair_list_.memory_bytes();
   }
 
@@ -536,6 +537,11 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
   // The chord test, counting the "no contact" answers that rest on a probabilistic bound.
   bool chord_test(const Vec<D>& r, const Vec<D>& w, double span, double reach, int level) {
     if (chord_may_touch<D>(r, w, span, reach)) return true;
+    return rejected(level);
+  }
+  // A "no contact" at a block of this level: one that rests on a bound if the level is 2 or more
+  // (smaller blocks are exact). Returns false.
+  bool rejected(int level) {
     if (level >= 2) ++probabilistic_tests_;
     return false;
   }
@@ -694,9 +700,7 @@ class BridgeEngine : PathWindow<BridgeEngine<D>, D> {
       if (chord.touches(reach)) return true;
       reach += node_bound(p.i, l - 1, va, h.ia, h.ib);
       reach += node_bound(p.j, l - 1, va, h.ja, h.jb);
-      if (chord.touches(reach)) return true;
-      if (l - 1 >= 2) ++probabilistic_tests_;  // (as chord_test counts its rejections)
-      return false;
+      return chord.touches(reach) || rejected(l - 1);
     };
     if (first && passes(half, v0, vm)) {
       const double t = search(p, l - 1, 2 * b, half);

@@ -63,29 +63,19 @@ inline double approaching_contact(const Vec<D>& dr, const Vec<D>& dv, double hor
 inline int chord_may_touch_first_stage(double gap, double b, double span) {
   return static_cast<int>(gap <= 0.0) | (static_cast<int>(b < 0.0) & static_cast<int>(gap <= -2.0 * b * span));
 }
-// Whether |r + w s| < reach for some s in [0, span]: a chord of a pair's relative path against a
-// contact distance widened by the paths' bounds (the noise-path and bridge engines' block test).
-template <int D>
-inline bool chord_may_touch(const Vec<D>& r, const Vec<D>& w, double span, double reach) {
-  const double gap = r.squaredNorm() - reach * reach, b = r.dot(w);
-  if (!chord_may_touch_first_stage(gap, b, span)) return false;  // (one branch, as in Engine)
-  if (gap <= 0.0) return true;
-  const double s = std::min(-b / w.squaredNorm(), span);
-  return (r + w * s).squaredNorm() < reach * reach;
-}
-
-// chord_may_touch for one chord against several contact distances: what does not depend on
-// the reach is computed once (the closest point only when a test needs it), and touches(reach)
-// gives exactly chord_may_touch(r, w, span, reach). The answer can only turn from no to yes as
-// the reach grows (every step is monotonic in rounding too), so a caller may try the bare
-// distance first and add bounds only while the answer is no.
+// A chord r + w s, s in [0, span], of a pair's relative path, tested against contact distances
+// widened by the paths' bounds (the noise-path and bridge engines' block test): touches(reach)
+// says whether |r + w s| < reach for some s. What does not depend on the reach is computed once
+// (the closest point only when a test needs it). The answer can only turn from no to yes as the
+// reach grows (every step is monotonic in rounding too), so a caller may try the bare distance
+// first and add bounds only while the answer is no.
 template <int D>
 class Chord {
  public:
   Chord(const Vec<D>& r, const Vec<D>& w, double span) : r_(r), w_(w), span_(span), r2_(r.squaredNorm()), b_(r.dot(w)) {}
   bool touches(double reach) {
     const double reach2 = reach * reach, gap = r2_ - reach2;
-    if (!chord_may_touch_first_stage(gap, b_, span_)) return false;
+    if (!chord_may_touch_first_stage(gap, b_, span_)) return false;  // (one branch, as in Engine)
     if (gap <= 0.0) return true;
     if (closest2_ < 0.0) closest2_ = (r_ + w_ * std::min(-b_ / w_.squaredNorm(), span_)).squaredNorm();
     return closest2_ < reach2;
@@ -96,6 +86,11 @@ class Chord {
   double span_, r2_, b_;
   double closest2_ = -1.0;  // |r + w s|^2 at the closest point within the span, once needed
 };
+// The test against one contact distance.
+template <int D>
+inline bool chord_may_touch(const Vec<D>& r, const Vec<D>& w, double span, double reach) {
+  return Chord<D>(r, w, span).touches(reach);
+}
 
 // x wrapped into the box [0, L)^D. Most coordinates are inside already, so floor (a library
 // call) runs only for the others; round-off can leave x == L, which is wrapped to 0.

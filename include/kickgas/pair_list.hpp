@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "kickgas/kinematics.hpp"
@@ -91,9 +92,10 @@ class PairList {
       ++start_[c + 1];
     }
     for (int c = 0; c < cells; ++c) start_[c + 1] += start_[c];
-    order_.assign(n + CellScan2D::kSlack, 0);  // (CellScan2D reads up to kSlack past a run's end)
-    sorted_.assign(n + CellScan2D::kSlack, Vec<D>::Zero());
-    if (vector_scan_) sorted_cell_.assign(n + CellScan2D::kSlack, 0);
+    // (CellScan2D reads up to kSlack entries past a run's end: a padding of zeros.)
+    pad(order_, n, 0);
+    pad(sorted_, n, Vec<D>::Zero());
+    if (vector_scan_) pad(sorted_cell_, n, 0);
     fill_.assign(start_.begin(), start_.end() - 1);
     for (int i = 0; i < n; ++i) {
       const int a = fill_[cell_[i]]++;
@@ -163,6 +165,12 @@ class PairList {
     pairs_.resize(found);
   }
 
+  // v sized for n entries and the scan's padding, which is set to `zero`.
+  template <class T>
+  static void pad(std::vector<T>& v, int n, const std::type_identity_t<T>& zero) {
+    v.resize(static_cast<std::size_t>(n) + CellScan2D::kSlack);
+    std::fill(v.begin() + n, v.end(), zero);
+  }
   // A cell none of whose forward neighbours wraps: 0 < x < side - 1, and y < side - 1 (2D); 0 < y
   // < side - 1 and z < side - 1 (3D).
   static bool interior(const std::array<int, D>& home, int side) {
@@ -240,7 +248,8 @@ class PairList {
  public:
   std::size_t memory_bytes() const {
     return origins_.capacity() * sizeof(Vec<D>) + pairs_.capacity() * sizeof(std::array<int, 2>) +
-           (cell_.capacity() + start_.capacity() + order_.capacity() + fill_.capacity() + sorted_cell_.capacity()) * sizeof(int) +
+           (cell_.capacity() + start_.capacity() + order_.capacity() + fill_.capacity() + sorted_cell_.capacity()) *
+               sizeof(int) +
            sorted_.capacity() * sizeof(Vec<D>);
   }
 
@@ -248,7 +257,8 @@ class PairList {
   double skin_ = 0.0;
   std::vector<Vec<D>> origins_;
   std::vector<std::array<int, 2>> pairs_;
-  std::vector<int> cell_, start_, order_, fill_, sorted_cell_;  // scratch of build()
+  std::vector<int> cell_, start_, order_, fill_;  // scratch of build()
+  std::vector<int> sorted_cell_;  // (CellScan2D: the cell of each sorted particle, so its loop has no cell ends)
   std::vector<Vec<D>> sorted_;
   bool vector_scan_ = D == 2 && CellScan2D::available();
   std::uint64_t builds_ = 0;
