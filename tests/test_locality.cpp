@@ -52,6 +52,7 @@ struct Replica {
     EngineConfig cfg = engine_config(m, control, key);
     cfg.sort_interval = sort_interval;
     cfg.sort_min_particles = 0;
+    cfg.large_system_min_particles = 16384;  // (the ladder and the read-ahead at N = 20000)
     cfg.read_ahead = read_ahead;
     cfg.max_window = std::min(cfg.max_window, 0.2);  // many windows, so many renumberings
     RandomStream velocity_stream(key, StreamPurpose::InitialVelocities);

@@ -611,8 +611,9 @@ class LadderQueue {
 // The queue the engines use: the flat calendar for small systems, the ladder for large ones.
 class CalendarQueue {
  public:
-  void reset(int n) {
-    ladder_ = n >= kLadderFrom;
+  void reset(int n) { reset(n, n >= kLadderFrom); }
+  void reset(int n, bool ladder) {  // (the explicit engine chooses its own threshold)
+    ladder_ = ladder;
     if (ladder_) ladder_q_.reset(n); else flat_.reset(n);
   }
   template <class Key>

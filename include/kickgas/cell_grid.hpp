@@ -179,7 +179,7 @@ class CellGrid {
   std::size_t memory_bytes() const {
     return link_.capacity() * sizeof(int) + place_.capacity() * sizeof(Place);
   }
-  static constexpr int kSweepAheadFrom = 16384;  // for_each_pair's read-ahead (below: in the caches)
+  static constexpr int kSweepAheadFrom = 1 << 17;  // for_each_pair's read-ahead (below: it cost more than it saved)
   static constexpr int kSweepAhead = 24;
 
   // Read-ahead for the engine's upcoming events (hints only: nothing is changed). i's place;

@@ -74,9 +74,14 @@ struct EngineConfig {
   // (below that the engine's arrays fit in the caches; docs/performance.md).
   double sort_interval = 2.0;
   int sort_min_particles = 16384;
-  // Large systems (the ladder queue, N >= 16384): prefetch the lines of the next events
-  // (Engine::read_ahead). Hints only, trajectories do not depend on it (false: for the test).
+  // Large systems: from large_system_min_particles particles on (0: the measured default,
+  // kLargeSystem2D disks or kLargeSystem3D spheres) the ladder queue, and with read_ahead the
+  // prefetching of the next events' lines (Engine::read_ahead). Below, the engine's arrays are
+  // in the caches, and the read-ahead cost more than it saved (docs/performance.md, "Large
+  // systems"). Hints only: trajectories do not depend on either (false: for the test).
+  int large_system_min_particles = 0;
   bool read_ahead = true;
+  static constexpr int kLargeSystem2D = 1 << 17, kLargeSystem3D = 1 << 18;
   int collapse_burst_limit = 20000;    // watchdog: collisions within collapse_time_span...
   double collapse_time_span = 1e-9;    // ...of simulated time means inelastic collapse
   std::string label;               // names the run in error messages (alpha, phi, replica)
@@ -152,7 +157,9 @@ class Engine {
                                   " sigma is too small (need L > 2.02 sigma): raise N or lower phi");
     counts_.assign(n + 1, 0);
     cross_code_.assign(n, -1);
-    queue_.reset(n);
+    const int large_from = cfg_.large_system_min_particles > 0 ? cfg_.large_system_min_particles
+                           : D == 2 ? EngineConfig::kLargeSystem2D : EngineConfig::kLargeSystem3D;
+    queue_.reset(n, n >= large_from);
     grid_.configure(box_, std::max(cfg_.min_cell_side, 1.0) * (1.0 + 1e-12),
                     std::max(27.0, cfg_.max_cells_per_particle * n));
     grid_.build(size(), [&](int i) -> const Vec<D>& { return particles_[i].x; });
@@ -924,12 +931,12 @@ class Engine {
   // prefetched in stages, each from lines an earlier stage brought in: on the fine day
   // ahead_[0] ahead, the particles' records; on day ahead_[1], the partner's record and the
   // heads of the cells around (or, for a crossing, beyond) the particle; on day ahead_[2], the
-  // neighbours' records and the partner's cell heads; on day ahead_[3], the partner's
-  // neighbours. Hints only: nothing here is written, so trajectories are unchanged (stale nodes
-  // cost a wasted prefetch, events added later miss it). The days hold about 2 events (elastic)
-  // or 0.85 (K = 10, 2D); deeper read-ahead (8, 6, 4, 2 or 12, 9, 6, 3 days) measured no
-  // faster, nor a fifth stage for the lists' successors (docs/performance.md).
-  static constexpr int kStages = 4;
+  // neighbours' records and the partner's cell heads. Hints only: nothing here is written, so
+  // trajectories are unchanged (stale nodes cost a wasted prefetch, events added later miss it).
+  // The days hold about 2 events (elastic) or 0.85 (K = 10, 2D). Measured no faster: deeper
+  // read-ahead, a fourth stage for the partner's neighbours (0.95-0.97 at N = 10^6), a fifth
+  // for the lists' successors (docs/performance.md).
+  static constexpr int kStages = 3;
   void prefetch_record(int j) const {
     const char* p = reinterpret_cast<const char*>(&particles_[static_cast<std::size_t>(j)]);
     prefetch(p);
@@ -939,7 +946,7 @@ class Engine {
     prefetch_record(j);
     prefetch(&counts_[static_cast<std::size_t>(j)]);
   }
-  enum class Ahead { Record, Cells, Neighbours, PartnerNeighbours };
+  enum class Ahead { Record, Cells, Neighbours };
   template <Ahead S>
   void read_ahead_stage(const LadderQueue& q, int p, double key) {
     const Particle& a = particles_[static_cast<std::size_t>(p)];
@@ -955,7 +962,6 @@ class Engine {
     }
     const bool kick = poisson_ && key == next_kick_[static_cast<std::size_t>(p)];
     if (!kick && key == a.cross_time) {  // a crossing
-      if constexpr (S == Ahead::PartnerNeighbours) return;
       const int code = cross_code_[static_cast<std::size_t>(p)];
       if (code < 0) return;
       const int k = code / 2, dir = (code % 2) ? 1 : -1;
@@ -985,10 +991,6 @@ class Engine {
       grid_.for_each_neighbour(p, [&](int n) { prefetch_neighbour(n); });
       if (collision && counts_[static_cast<std::size_t>(j)] == a.partner_count) grid_.prefetch_stencil_heads(j);
     }
-    if constexpr (S == Ahead::PartnerNeighbours) {
-      if (collision && counts_[static_cast<std::size_t>(j)] == a.partner_count)
-        grid_.for_each_neighbour(j, [&](int n) { prefetch_neighbour(n); });
-    }
   }
   template <Ahead S>
   void read_ahead_days(const LadderQueue& q, std::int64_t today) {
@@ -1010,7 +1012,6 @@ class Engine {
     read_ahead_days<Ahead::Record>(q, today);
     read_ahead_days<Ahead::Cells>(q, today);
     read_ahead_days<Ahead::Neighbours>(q, today);
-    read_ahead_days<Ahead::PartnerNeighbours>(q, today);
   }
 
   void poisson_kick(int i, double t) {
@@ -1216,7 +1217,7 @@ class Engine {
   RandomStream poisson_time_stream_, poisson_value_stream_;
   // The read-ahead (read_ahead; last: the members the event loop reads keep their places).
   bool read_ahead_ = false;
-  std::array<int, kStages> ahead_{4, 3, 2, 1};     // the stages' distances in fine days
+  std::array<int, kStages> ahead_{4, 3, 2};     // the stages' distances in fine days
   std::array<std::int64_t, kStages> ahead_day_{};  // the next fine day each stage reads
 };
 
