@@ -182,11 +182,14 @@ class CellGrid {
   static constexpr int kSweepAheadFrom = 1 << 17;  // for_each_pair's read-ahead (below: it cost more than it saved)
   static constexpr int kSweepAhead = 24;
 
-  // Read-ahead for the engine's upcoming events (hints only: nothing is changed). i's place;
+  // Read-ahead for the engine's upcoming events (hints only: nothing is changed). i's place and link;
   // the heads of the cells around i; before i moves one cell along k in direction dir, the
   // lines move() and for_each_new_neighbour() will read (the new cell's head, i's link slots,
   // the cell-mates' places); and f(j) for the particles that will be new neighbours then.
-  void prefetch_place(int i) const { prefetch(&place_[static_cast<std::size_t>(i)]); }
+  void prefetch_place(int i) const {  // (and i's list link: a move and its own cell's walk read it)
+    prefetch(&place_[static_cast<std::size_t>(i)]);
+    prefetch(&link_[static_cast<std::size_t>(i)]);
+  }
   void prefetch_stencil_heads(int i) const {
     if (single_cell()) return;
     const auto cells = stencil(place_[static_cast<std::size_t>(i)]);

@@ -155,8 +155,12 @@ class Engine {
     if (box_ <= 2.02)
       throw std::invalid_argument("box side L = " + std::to_string(box_) +
                                   " sigma is too small (need L > 2.02 sigma): raise N or lower phi");
-    counts_.assign(n + 1, 0);
-    cross_code_.assign(n, -1);
+    if constexpr (D == 2) {
+      counts_.assign(n + 1, 0);
+      cross_code_.assign(n, -1);
+    } else {
+      events_.assign(n + 1, Events{});
+    }
     const int large_from = cfg_.large_system_min_particles > 0 ? cfg_.large_system_min_particles
                            : D == 2 ? EngineConfig::kLargeSystem2D : EngineConfig::kLargeSystem3D;
     queue_.reset(n, n >= large_from);
@@ -217,12 +221,12 @@ class Engine {
         const double t = queue_.top_key();
         if (poisson_ && t == next_kick_[i]) {
           poisson_kick(i, t);
-        } else if (t == particles_[i].cross_time) {
+        } else if (t == events(i).cross_time) {
           cross_cell(i, t);
-        } else if (counts_[particles_[i].partner] != particles_[i].partner_count) {
+        } else if (count(events(i).partner) != events(i).partner_count) {
           predict(i, t, -1, false);  // the partner has collided since: this prediction is stale
         } else {
-          collide(i, particles_[i].partner, t);
+          collide(i, events(i).partner, t);
           if (collisions_ >= stop_at) {
             end = t;
             goto done;
@@ -267,7 +271,8 @@ class Engine {
   // What the engine holds now (the views only while they are held: see release_views).
   std::size_t memory_bytes() const {
     const std::size_t n = particles_.capacity();
-    return n * (sizeof(Particle) + sizeof(std::uint32_t) + 2 * sizeof(int)) + next_kick_.capacity() * sizeof(double) +
+    return n * (sizeof(Particle) + sizeof(int)) + counts_.capacity() * sizeof(std::uint32_t) +
+           cross_code_.capacity() * sizeof(int) + events_.capacity() * sizeof(Events) + next_kick_.capacity() * sizeof(double) +
            (pos_view_.capacity() + vel_view_.capacity() + kick_buffer_.capacity()) * sizeof(Vec<D>) +
            queue_.memory_bytes() + grid_.memory_bytes() +
            pair_list_.memory_bytes() + (outliers_.capacity() + candidates_.capacity()) * sizeof(int) +
@@ -321,6 +326,7 @@ class Engine {
     }
     sorted_at_ = s.sorted_at;
     particles_ = to_particles(s.positions, s.velocities, label_);
+    if constexpr (D == 3) events_.assign(particles_.size(), Events{});
     views_stale_ = true;
     next_kick_ = to_slots(s.next_kick);
     elapsed_ = s.elapsed;
@@ -376,7 +382,7 @@ class Engine {
     if (pair_list_.skin() > 0.0) sweep_pair_list(window); else sweep_cells(window);
     const bool cells = !grid_.single_cell();
     queue_.rebuild(size(), [&](int i) {
-      particles_[i].cross_time = kNever;
+      events(i).cross_time = kNever;
       if (cells) find_crossing(i);
       return next_event_time(i);
     }, window, label_.data());
@@ -493,15 +499,16 @@ class Engine {
 
   void offer_collision(int i, int j, double t) {
     // Ties go to the lower partner label, so the choice never depends on the scan or memory order.
-    if (t < particles_[i].coll_time || (t == particles_[i].coll_time && label_[j] < label_[particles_[i].partner])) {
-      particles_[i].coll_time = t;
-      particles_[i].partner = j;
-      particles_[i].partner_count = counts_[j];
+    auto& e = events(i);
+    if (t < e.coll_time || (t == e.coll_time && label_[j] < label_[e.partner])) {
+      e.coll_time = t;
+      e.partner = j;
+      e.partner_count = count(j);
     }
   }
 
   double next_event_time(int i) const {
-    const double t = std::min(particles_[i].coll_time, particles_[i].cross_time);
+    const double t = std::min(events(i).coll_time, events(i).cross_time);
     return poisson_ ? std::min(t, next_kick_[i]) : t;
   }
   void reschedule(int i) { queue_.update(i, next_event_time(i), window_); }
@@ -563,8 +570,8 @@ class Engine {
   // pair is always i's and the general formula reduces to predicted_contact_from(i, ...).
   template <bool AtNow = false>
   void predict(int i, double now, int skip, bool moved = true) {
-    particles_[i].coll_time = kNever;
-    particles_[i].partner = -1;
+    events(i).coll_time = kNever;
+    events(i).partner = -1;
     grid_.for_each_neighbour(i, [&](int j) {
       const double t = AtNow ? predicted_contact_from(i, j, now) : predicted_contact(i, j, now);
       // One branch, almost never taken, rather than a test for the skipped partner first
@@ -598,8 +605,8 @@ class Engine {
       const __m128d reached = _mm_cmplt_pd(_mm_mul_pd(ahead, v), _mm_mul_pd(v2, _mm_set1_pd(best)));
       const int mask = _mm_movemask_pd(reached);
       if (short_windows_ && mask == 0) {  // (with long windows the branch would go either way)
-        particles_[i].cross_time = kNever;
-        cross_code_[i] = -1;
+        events(i).cross_time = kNever;
+        cross_code(i) = -1;
         return;
       }
       // Otherwise the loop below, step by step, with selects instead of its two branches (which
@@ -617,8 +624,8 @@ class Engine {
       const int first = -(mask & 1), second = -(_mm_movemask_pd(reached1) & 1);  // all ones if reached
       const int code0 = (up_mask & 1) | ~first;
       code = (second & (2 + ((up_mask >> 1) & 1))) | (~second & code0);
-      particles_[i].cross_time = code < 0 ? kNever : p.clock + cross;
-      cross_code_[i] = code;
+      events(i).cross_time = code < 0 ? kNever : p.clock + cross;
+      cross_code(i) = code;
       return;
     }
 #endif
@@ -634,12 +641,12 @@ class Engine {
         code = 2 * k + static_cast<int>(v > 0.0);
       }
     }
-    particles_[i].cross_time = code < 0 ? kNever : p.clock + best;
-    cross_code_[i] = code;
+    events(i).cross_time = code < 0 ? kNever : p.clock + best;
+    cross_code(i) = code;
   }
 
   void cross_cell(int i, double t) {
-    const int k = cross_code_[i] / 2, dir = (cross_code_[i] % 2) ? 1 : -1;
+    const int k = cross_code(i) / 2, dir = (cross_code(i) % 2) ? 1 : -1;
     grid_.move(i, k, dir);
     if (budgets_valid_) cross_budget_[i] = -kNever;  // (another cell, other walls)
     ++crossings_;
@@ -648,14 +655,14 @@ class Engine {
       if (tc < window_) {
         offer_collision(i, j, tc);
         // j may now have i as its earliest partner
-        if (tc < particles_[j].coll_time || (tc == particles_[j].coll_time && label_[i] < label_[particles_[j].partner])) {
+        if (tc < events(j).coll_time || (tc == events(j).coll_time && label_[i] < label_[events(j).partner])) {
           offer_collision(j, i, tc);
           reschedule(j);
         }
       }
     });
     find_crossing(i);
-    if (particles_[i].cross_time <= t) particles_[i].cross_time = t;  // round-off: never schedule into the past
+    if (events(i).cross_time <= t) events(i).cross_time = t;  // round-off: never schedule into the past
     reschedule(i);
   }
 
@@ -745,8 +752,8 @@ class Engine {
         collide_pair<D>(collisions_, elapsed_ + t, label_[i], label_[j], dr, vi, vj, cfg_.alpha, policy_);
     const Vec<D>& normal = rec.normal;
     collision_speed2_ = std::max(collision_speed2_, std::max(vi.squaredNorm(), vj.squaredNorm()));
-    ++counts_[i];
-    ++counts_[j];
+    ++count(i);
+    ++count(j);
     ++collisions_;
     burst_.note(label_[i], label_[j], elapsed_ + t, cfg_);
     for (auto* o : observers_) o->on_collision(rec);
@@ -823,7 +830,7 @@ class Engine {
       Particle& p = particle[i];
       p.x += p.v * (end - p.clock);
       p.clock = 0.0;
-      p.coll_time = kNever;  // for the next window (saves begin_window a pass)
+      events(i).coll_time = kNever;  // for the next window (saves begin_window a pass)
       for (int k = 0; k < D; ++k) {
         if (p.x[k] >= 0.0 && p.x[k] < box) [[likely]] continue;
         wrap<Prepare>(i, k);
@@ -835,7 +842,7 @@ class Engine {
       }
       if constexpr (Prepare) {
         speed2 = std::max(speed2, p.v.squaredNorm());
-        p.cross_time = kNever;  // (found below for the particles a wall may be within reach of)
+        events(i).cross_time = kNever;  // (found below for the particles a wall may be within reach of)
       }
     }
     if constexpr (Prepare) {
@@ -871,7 +878,7 @@ class Engine {
           wall = std::min(wall, std::min(below, side - below));
         }
         cross_budget[i] = bound + wall - kBudgetMargin;
-        if (particle[i].cross_time < next_window) [[unlikely]] candidates_.push_back(i);
+        if (events(i).cross_time < next_window) [[unlikely]] candidates_.push_back(i);
       }
     }
     far_outlier_ = far;
@@ -939,22 +946,25 @@ class Engine {
   static constexpr int kStages = 3;
   void prefetch_record(int j) const {
     const char* p = reinterpret_cast<const char*>(&particles_[static_cast<std::size_t>(j)]);
-    prefetch(p);
-    if constexpr (sizeof(Particle) > 64) prefetch(p + sizeof(Particle) - 1);
+    prefetch(p);  // (one line: sizeof(Particle) == 64)
   }
   void prefetch_neighbour(int j) const {
     prefetch_record(j);
-    prefetch(&counts_[static_cast<std::size_t>(j)]);
+    if constexpr (D == 2) prefetch(&counts_[static_cast<std::size_t>(j)]);
   }
   enum class Ahead { Record, Cells, Neighbours };
   template <Ahead S>
   void read_ahead_stage(const LadderQueue& q, int p, double key) {
-    const Particle& a = particles_[static_cast<std::size_t>(p)];
+    const auto& a = events(p);
     if constexpr (S == Ahead::Record) {
       prefetch_record(p);
       prefetch(q.stamp_address(p));
-      prefetch(&counts_[static_cast<std::size_t>(p)]);
-      prefetch(&cross_code_[static_cast<std::size_t>(p)]);
+      if constexpr (D == 2) {
+        prefetch(&counts_[static_cast<std::size_t>(p)]);
+        prefetch(&cross_code_[static_cast<std::size_t>(p)]);
+      } else {
+        prefetch(&events_[static_cast<std::size_t>(p)]);
+      }
       prefetch(&label_[static_cast<std::size_t>(p)]);
       grid_.prefetch_place(p);
       if (poisson_) prefetch(&next_kick_[static_cast<std::size_t>(p)]);
@@ -962,7 +972,7 @@ class Engine {
     }
     const bool kick = poisson_ && key == next_kick_[static_cast<std::size_t>(p)];
     if (!kick && key == a.cross_time) {  // a crossing
-      const int code = cross_code_[static_cast<std::size_t>(p)];
+      const int code = cross_code(p);
       if (code < 0) return;
       const int k = code / 2, dir = (code % 2) ? 1 : -1;
       if constexpr (S == Ahead::Cells) grid_.prefetch_move_heads(p, k, dir);
@@ -972,6 +982,7 @@ class Engine {
         grid_.for_each_neighbour_after_move(p, k, dir, [&](int j) {
           prefetch_neighbour(j);
           prefetch(q.stamp_address(j));
+          if constexpr (D == 3) prefetch(&events_[static_cast<std::size_t>(j)]);
         });
       }
       return;
@@ -983,13 +994,14 @@ class Engine {
       if (collision) {
         prefetch_neighbour(j);
         prefetch(q.stamp_address(j));
+        if constexpr (D == 3) prefetch(&events_[static_cast<std::size_t>(j)]);
         prefetch(&label_[static_cast<std::size_t>(j)]);
         grid_.prefetch_place(j);
       }
     }
     if constexpr (S == Ahead::Neighbours) {
       grid_.for_each_neighbour(p, [&](int n) { prefetch_neighbour(n); });
-      if (collision && counts_[static_cast<std::size_t>(j)] == a.partner_count) grid_.prefetch_stencil_heads(j);
+      if (collision && count(j) == a.partner_count) grid_.prefetch_stencil_heads(j);
     }
   }
   template <Ahead S>
@@ -1022,7 +1034,7 @@ class Engine {
     Vec<D>& v = particles_[i].v;
     KickRecord<D> rec{elapsed_ + t, v.dot(dv) + 0.5 * dv.squaredNorm(), dv};
     v += dv;
-    ++counts_[i];
+    ++count(i);
     ++poisson_kicks_;
     if (poisson_kicks_ % static_cast<std::uint64_t>(size()) == 0) ++kicks_;
     next_kick_[i] = t + poisson_time_stream_.exponential() / cfg_.poisson_rate;
@@ -1032,20 +1044,62 @@ class Engine {
 
   EngineConfig cfg_;
   CollisionPolicy<D>* policy_;
-  // What an event and the neighbour loops read and write, in one record: for disks exactly one
-  // cache line (the engine's speed follows the cache lines it touches more than its
-  // instruction count). Event times are relative to the window start; kNever: none in this
-  // window.
-  struct alignas(D == 2 ? 64 : 8) Particle {
-    Vec<D> x;                         // position at the particle's clock
-    Vec<D> v;                         // velocity
-    double clock = 0.0;               // the particle's local time
-    double coll_time = kNever;        // its next collision...
+  // What an event and the neighbour loops read and write, in one record of exactly one cache
+  // line (the engine's speed follows the cache lines it touches more than its instruction
+  // count). For disks it holds the motion and the next events; for spheres the motion alone
+  // fills it, with the counter and crossing direction that disks keep apart (counts_,
+  // cross_code_), and the next events are a record of their own (events_): a neighbour's
+  // prediction reads one line, where an 80-byte record of both spanned two, three times in four.
+  // Event times are relative to the window start; kNever: none in this window.
+  struct Events {
+    double coll_time = kNever;        // the next collision...
     double cross_time = kNever;       // ...and cell crossing
     int partner = -1;                 // the predicted collision partner...
     std::uint32_t partner_count = 0;  // ...and its counter then (stale if it has changed)
   };
-  static_assert(D != 2 || sizeof(Particle) == 64);
+  struct alignas(64) Disk {
+    Vec<D> x;                         // position at the particle's clock
+    Vec<D> v;                         // velocity
+    double clock = 0.0;               // the particle's local time
+    double coll_time = kNever;        // as in Events
+    double cross_time = kNever;
+    int partner = -1;
+    std::uint32_t partner_count = 0;
+  };
+  struct alignas(64) Sphere {
+    Vec<D> x, v;
+    double clock = 0.0;
+    std::uint32_t count = 0;  // events so far (collisions and kicks), for lazy invalidation
+    int cross_code = -1;      // the next crossing's direction (see cross_code_)
+  };
+  using Particle = std::conditional_t<D == 2, Disk, Sphere>;
+  static_assert(sizeof(Particle) == 64);
+  // The next events of particle i (for disks in its record), its counter and crossing direction.
+  auto& events(int i) {
+    if constexpr (D == 2) return particles_[static_cast<std::size_t>(i)];
+    else return events_[static_cast<std::size_t>(i)];
+  }
+  const auto& events(int i) const {
+    if constexpr (D == 2) return particles_[static_cast<std::size_t>(i)];
+    else return events_[static_cast<std::size_t>(i)];
+  }
+  std::uint32_t& count(int i) {
+    if constexpr (D == 2) return counts_[static_cast<std::size_t>(i)];
+    else return particles_[static_cast<std::size_t>(i)].count;
+  }
+  std::uint32_t count(int i) const {
+    if constexpr (D == 2) return counts_[static_cast<std::size_t>(i)];
+    else return particles_[static_cast<std::size_t>(i)].count;
+  }
+  int& cross_code(int i) {
+    if constexpr (D == 2) return cross_code_[static_cast<std::size_t>(i)];
+    else return particles_[static_cast<std::size_t>(i)].cross_code;
+  }
+  int cross_code(int i) const {
+    if constexpr (D == 2) return cross_code_[static_cast<std::size_t>(i)];
+    else return particles_[static_cast<std::size_t>(i)].cross_code;
+  }
+
   // Particle N is the cell sweep's sentinel for an empty cell (CellGrid::for_each_pair): at
   // rest at a NaN position, so that every contact test with it fails (NaN compares false).
   // (x and v in label order, the particles in slot order.)
@@ -1143,8 +1197,12 @@ class Engine {
       }
     };
     permute(particles_);
-    permute(counts_);
-    permute(cross_code_);
+    if constexpr (D == 2) {
+      permute(counts_);
+      permute(cross_code_);
+    } else {
+      permute(events_);
+    }
     if (!next_kick_.empty()) permute(next_kick_);  // (Poisson kicks only)
     permute(label_);
     if (pair_list_.built()) {
@@ -1163,8 +1221,9 @@ class Engine {
   mutable bool views_stale_ = true;
   // Each particle's event counter (collisions and kicks), for lazy invalidation, and the
   // direction of its next cell crossing (2 k + (1 if in +k), -1: none in this window).
-  BigVector<std::uint32_t> counts_;
+  BigVector<std::uint32_t> counts_;  // (disks; spheres: in the record)
   BigVector<int> cross_code_;
+  BigVector<Events> events_;  // (spheres; disks: in the record)
   BigVector<double> next_kick_;  // Poisson kicks only (kNever otherwise)
   CalendarQueue queue_;
   BigVector<Vec<D>> kick_buffer_;
