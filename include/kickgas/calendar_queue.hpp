@@ -343,7 +343,8 @@ class LadderQueue {
   std::size_t memory_bytes() const {
     return stamp_.capacity() * sizeof(std::uint32_t) + chunk_.capacity() * sizeof(Entry) +
            chunk_next_.capacity() * sizeof(int) + node_.capacity() * sizeof(Node) +
-           fine_head_.capacity() * sizeof(int) + coarse_.capacity() * sizeof(Run);
+           fine_head_.capacity() * sizeof(int) + coarse_.capacity() * sizeof(Run) +
+           spread_.capacity() * sizeof(Spread) + day_start_.capacity() * sizeof(int);
   }
 
  private:
@@ -535,9 +536,11 @@ class LadderQueue {
       if (slot.head < 0) continue;
       const Run run = slot;
       slot = Run{};
-      node_.clear();
-      free_node_ = -1;
-      int spread = 0;
+      // Two passes: the live entries with their fine days, then their nodes by day, so that
+      // each day's nodes lie together and in day order (the read-ahead and the pops walk the
+      // days in turn: consecutive lines, where nodes in the chunks' order were a miss each).
+      spread_.clear();
+      day_start_.assign(fine_head_.size() + 1, 0);
       for (int c = run.head; c >= 0;) {
         const int next = chunk_next_[static_cast<std::size_t>(c)];
         // Read ahead: the chunk after next, and the stamps of the next chunk's particles (those
@@ -554,14 +557,27 @@ class LadderQueue {
         for (int a = 0; a < count; ++a) {
           const Entry& e = chunk_[static_cast<std::size_t>(c) * kChunk + a];
           if (!live(e.particle, e.stamp)) continue;
-          push_fine(static_cast<int>(fine_day(e.key) - fine_base_), e);
-          ++spread;
+          const int b = static_cast<int>(fine_day(e.key) - fine_base_);
+          spread_.push_back({e, b});
+          ++day_start_[static_cast<std::size_t>(b) + 1];
         }
         chunk_next_[static_cast<std::size_t>(c)] = free_chunk_;
         free_chunk_ = c;
         c = next;
       }
-      if (spread > 0) return;
+      if (spread_.empty()) continue;
+      for (std::size_t b = 1; b < day_start_.size(); ++b) day_start_[b] += day_start_[b - 1];
+      node_.resize(spread_.size());
+      free_node_ = -1;
+      for (std::size_t b = 0; b + 1 < day_start_.size(); ++b)  // (each day's nodes linked in a row)
+        if (day_start_[b] < day_start_[b + 1]) fine_head_[b] = day_start_[b];
+      for (const Spread& x : spread_) {
+        const int k = day_start_[static_cast<std::size_t>(x.day)]++;
+        node_[static_cast<std::size_t>(k)] = Node{x.entry.key, x.entry.particle, x.entry.stamp, k + 1};
+      }
+      for (std::size_t b = 0; b + 1 < day_start_.size(); ++b)  // (day_start_[b]: now the day's end)
+        if (fine_head_[b] >= 0) node_[static_cast<std::size_t>(day_start_[b]) - 1].next = -1;
+      return;
     }
   }
 
@@ -590,6 +606,12 @@ class LadderQueue {
   BigVector<Entry> chunk_;          // the coarse buckets' and the far run's entries, kChunk per chunk
   std::vector<int> chunk_next_;     // the next chunk of a run, or of the free list
   std::vector<Node> node_;          // the fine level's entries
+  struct Spread {
+    Entry entry;
+    int day;  // its fine day, from the fine level's first
+  };
+  std::vector<Spread> spread_;       // next_coarse's live entries (kept: its capacity)
+  std::vector<int> day_start_;       // next_coarse: the first node of each fine day
   std::vector<int> fine_head_;      // the first node of each fine bucket
   std::vector<Run> coarse_;
   Run far_;
