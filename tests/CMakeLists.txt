@@ -9,10 +9,16 @@ function(kickgas_test name)
   cmake_parse_arguments(KT "" "LABEL;FAST_FILTER" "SOURCES" ${ARGN})
   add_executable(${name} ${KT_SOURCES})
   target_link_libraries(${name} PRIVATE kickgas_core kickgas_warnings GTest::gtest GTest::gtest_main)
-  gtest_discover_tests(${name} PROPERTIES LABELS ${KT_LABEL} DISCOVERY_TIMEOUT 60)
+  # A hung unit or fast test fails after 5 minutes rather than ctest's default 25 (each takes
+  # seconds); the physics tests keep the default.
+  set(timeout 1500)
+  if(KT_LABEL STREQUAL "unit")
+    set(timeout 300)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS ${KT_LABEL} TIMEOUT ${timeout} DISCOVERY_TIMEOUT 60)
   if(KT_FAST_FILTER)
     gtest_discover_tests(${name} TEST_FILTER "${KT_FAST_FILTER}" TEST_PREFIX "fast."
-                         PROPERTIES LABELS fast DISCOVERY_TIMEOUT 60)
+                         PROPERTIES LABELS fast TIMEOUT 300 DISCOVERY_TIMEOUT 60)
   endif()
 endfunction()
 
