@@ -569,14 +569,17 @@ class LadderQueue {
       for (std::size_t b = 1; b < day_start_.size(); ++b) day_start_[b] += day_start_[b - 1];
       node_.resize(spread_.size());
       free_node_ = -1;
-      for (std::size_t b = 0; b + 1 < day_start_.size(); ++b)  // (each day's nodes linked in a row)
-        if (day_start_[b] < day_start_[b + 1]) fine_head_[b] = day_start_[b];
-      for (const Spread& x : spread_) {
+      for (const Spread& x : spread_) {  // (each day's nodes linked in a row)
         const int k = day_start_[static_cast<std::size_t>(x.day)]++;
         node_[static_cast<std::size_t>(k)] = Node{x.entry.key, x.entry.particle, x.entry.stamp, k + 1};
       }
-      for (std::size_t b = 0; b + 1 < day_start_.size(); ++b)  // (day_start_[b]: now the day's end)
-        if (fine_head_[b] >= 0) node_[static_cast<std::size_t>(day_start_[b]) - 1].next = -1;
+      // day_start_[b] is now day b's end, and day b - 1's end its start.
+      for (std::size_t b = 0; b + 1 < day_start_.size(); ++b) {
+        const int start = b == 0 ? 0 : day_start_[b - 1], end = day_start_[b];
+        if (start == end) continue;
+        fine_head_[b] = start;
+        node_[static_cast<std::size_t>(end) - 1].next = -1;
+      }
       return;
     }
   }

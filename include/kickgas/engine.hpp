@@ -904,8 +904,8 @@ class Engine {
     if constexpr (D == 2) {
       static_assert(offsetof(Particle, v) == DriftKickDisks::kV * sizeof(double) &&
                     offsetof(Particle, clock) == DriftKickDisks::kClock * sizeof(double) &&
-                    offsetof(Particle, coll_time) == DriftKickDisks::kCollTime * sizeof(double) &&
-                    offsetof(Particle, cross_time) == DriftKickDisks::kCrossTime * sizeof(double) &&
+                    offsetof(Particle, next) + offsetof(Events, coll_time) == DriftKickDisks::kCollTime * sizeof(double) &&
+                    offsetof(Particle, next) + offsetof(Events, cross_time) == DriftKickDisks::kCrossTime * sizeof(double) &&
                     sizeof(Particle) == DriftKickDisks::kStride * sizeof(double));
       const auto n = static_cast<std::size_t>(size());
       if (due_.size() < n + 16) due_.resize(n + 16);  // (free until the due tests after the pass)
@@ -944,9 +944,10 @@ class Engine {
   // read-ahead, a fourth stage for the partner's neighbours (0.95-0.97 at N = 10^6), a fifth
   // for the lists' successors (docs/performance.md).
   static constexpr int kStages = 3;
-  void prefetch_record(int j) const {
-    const char* p = reinterpret_cast<const char*>(&particles_[static_cast<std::size_t>(j)]);
-    prefetch(p);  // (one line: sizeof(Particle) == 64)
+  // (A record is one line; a sphere's next events and a disk's counter are lines apart.)
+  void prefetch_record(int j) const { prefetch(&particles_[static_cast<std::size_t>(j)]); }
+  void prefetch_events(int j) const {
+    if constexpr (D == 3) prefetch(&events_[static_cast<std::size_t>(j)]);
   }
   void prefetch_neighbour(int j) const {
     prefetch_record(j);
@@ -957,14 +958,10 @@ class Engine {
   void read_ahead_stage(const LadderQueue& q, int p, double key) {
     const auto& a = events(p);
     if constexpr (S == Ahead::Record) {
-      prefetch_record(p);
+      prefetch_neighbour(p);
+      prefetch_events(p);
       prefetch(q.stamp_address(p));
-      if constexpr (D == 2) {
-        prefetch(&counts_[static_cast<std::size_t>(p)]);
-        prefetch(&cross_code_[static_cast<std::size_t>(p)]);
-      } else {
-        prefetch(&events_[static_cast<std::size_t>(p)]);
-      }
+      if constexpr (D == 2) prefetch(&cross_code_[static_cast<std::size_t>(p)]);
       prefetch(&label_[static_cast<std::size_t>(p)]);
       grid_.prefetch_place(p);
       if (poisson_) prefetch(&next_kick_[static_cast<std::size_t>(p)]);
@@ -982,7 +979,7 @@ class Engine {
         grid_.for_each_neighbour_after_move(p, k, dir, [&](int j) {
           prefetch_neighbour(j);
           prefetch(q.stamp_address(j));
-          if constexpr (D == 3) prefetch(&events_[static_cast<std::size_t>(j)]);
+          prefetch_events(j);
         });
       }
       return;
@@ -994,7 +991,7 @@ class Engine {
       if (collision) {
         prefetch_neighbour(j);
         prefetch(q.stamp_address(j));
-        if constexpr (D == 3) prefetch(&events_[static_cast<std::size_t>(j)]);
+        prefetch_events(j);
         prefetch(&label_[static_cast<std::size_t>(j)]);
         grid_.prefetch_place(j);
       }
@@ -1058,13 +1055,10 @@ class Engine {
     std::uint32_t partner_count = 0;  // ...and its counter then (stale if it has changed)
   };
   struct alignas(64) Disk {
-    Vec<D> x;                         // position at the particle's clock
-    Vec<D> v;                         // velocity
-    double clock = 0.0;               // the particle's local time
-    double coll_time = kNever;        // as in Events
-    double cross_time = kNever;
-    int partner = -1;
-    std::uint32_t partner_count = 0;
+    Vec<D> x;             // position at the particle's clock
+    Vec<D> v;             // velocity
+    double clock = 0.0;   // the particle's local time
+    Events next;
   };
   struct alignas(64) Sphere {
     Vec<D> x, v;
@@ -1075,12 +1069,12 @@ class Engine {
   using Particle = std::conditional_t<D == 2, Disk, Sphere>;
   static_assert(sizeof(Particle) == 64);
   // The next events of particle i (for disks in its record), its counter and crossing direction.
-  auto& events(int i) {
-    if constexpr (D == 2) return particles_[static_cast<std::size_t>(i)];
+  Events& events(int i) {
+    if constexpr (D == 2) return particles_[static_cast<std::size_t>(i)].next;
     else return events_[static_cast<std::size_t>(i)];
   }
-  const auto& events(int i) const {
-    if constexpr (D == 2) return particles_[static_cast<std::size_t>(i)];
+  const Events& events(int i) const {
+    if constexpr (D == 2) return particles_[static_cast<std::size_t>(i)].next;
     else return events_[static_cast<std::size_t>(i)];
   }
   std::uint32_t& count(int i) {
