@@ -23,6 +23,7 @@
 // renumbers them in memory). Trajectories do not depend on the bucket width, nor on which
 // implementation runs.
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cassert>
 #include <cstdint>
@@ -30,6 +31,7 @@
 #include <vector>
 
 #include "kickgas/huge_pages.hpp"
+#include "kickgas/prefetch.hpp"
 
 namespace kickgas {
 
@@ -366,6 +368,7 @@ class LadderQueue {
   static constexpr double kNone = std::numeric_limits<double>::infinity();
   static constexpr int kChunk = 32;
   static constexpr int kMaxFineShift = 12;
+  static constexpr int kPending = 256;
 
   struct Entry {
     double key;
@@ -390,6 +393,7 @@ class LadderQueue {
     node_.clear();
     free_node_ = -1;
     coarse_.assign(1, Run{});
+    pending_count_ = 0;
     far_ = Run{};
     chunks_used_ = 0;
     free_chunk_ = -1;
@@ -415,6 +419,7 @@ class LadderQueue {
     const Run run = far_;
     far_ = Run{};
     for_each_then_free(run, [&](const Entry& e) { place(e); });
+    flush_pending();
     stale_min_ = true;
   }
 
@@ -428,11 +433,29 @@ class LadderQueue {
       fd = fd < today_ ? today_ : fd;
       push_fine(static_cast<int>(fd - fine_base_), e);
       stale_min_ = stale_min_ | (fd == today_);
-    } else if (cd - coarse_base_ < static_cast<std::int64_t>(coarse_.size())) {
-      append(coarse_[static_cast<std::size_t>(cd - coarse_base_)], e);
     } else {
-      append(far_, e);
+      pending_[static_cast<std::size_t>(pending_count_++)] = e;
+      if (pending_count_ == kPending) flush_pending();
     }
+  }
+  // Later entries wait in pending_ and go to their coarse buckets kPending at a time: each
+  // append's store is a miss (about 2000 buckets at N = 10^6, one line each in use), and in a
+  // row of appends the misses overlap, where one per event was waited for. The coarse
+  // buckets are read only by next_coarse, which flushes first.
+  void flush_pending() {
+    const auto coarse = static_cast<std::int64_t>(coarse_.size());
+    for (int a = 0; a < pending_count_; ++a) {  // (the slots now; hints only)
+      const Entry& e = pending_[static_cast<std::size_t>(a)];
+      const std::int64_t rel = (fine_day(e.key) >> shift_) - coarse_base_;
+      const Run& r = rel < coarse ? coarse_[static_cast<std::size_t>(rel)] : far_;
+      if (r.fill < kChunk) prefetch_for_write(&chunk_[static_cast<std::size_t>(r.tail) * kChunk + r.fill]);
+    }
+    for (int a = 0; a < pending_count_; ++a) {
+      const Entry& e = pending_[static_cast<std::size_t>(a)];
+      const std::int64_t rel = (fine_day(e.key) >> shift_) - coarse_base_;
+      append(rel < coarse ? coarse_[static_cast<std::size_t>(rel)] : far_, e);
+    }
+    pending_count_ = 0;
   }
   void push_fine(int b, const Entry& e) {
     int k = free_node_;
@@ -529,6 +552,7 @@ class LadderQueue {
   void next_coarse() {
     for (;;) {
       ++cur_cd_;
+      flush_pending();  // (before a rebase moves the coarse level)
       if (cur_cd_ - coarse_base_ >= static_cast<std::int64_t>(coarse_.size())) rebase();
       fine_base_ = cur_cd_ << shift_;
       today_ = fine_base_;
@@ -602,6 +626,7 @@ class LadderQueue {
     for_each_then_free(run, [&](const Entry& e) {
       if (live(e.particle, e.stamp)) place(e);
     });
+    flush_pending();
     cur_cd_ = first;
   }
 
@@ -617,6 +642,8 @@ class LadderQueue {
   std::vector<int> day_start_;       // next_coarse: the first node of each fine day
   std::vector<int> fine_head_;      // the first node of each fine bucket
   std::vector<Run> coarse_;
+  std::array<Entry, kPending> pending_;  // entries for the coarse level or beyond, not yet there
+  int pending_count_ = 0;
   Run far_;
   int chunks_used_ = 0, free_chunk_ = -1, free_node_ = -1;
   int n_ = 0;

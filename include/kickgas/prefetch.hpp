@@ -14,4 +14,14 @@ inline void prefetch(const void* p) {
 #endif
 }
 
+// The same for a line about to be written (prefetchw: fetched for ownership).
+inline void prefetch_for_write(const void* p) {
+#if defined(__x86_64__) || defined(__i386__)
+  asm volatile("prefetchw %0" : : "m"(*static_cast<const char*>(p)));
+#else
+  __builtin_prefetch(p, 1);
+  asm volatile("" : : "r"(p));
+#endif
+}
+
 }  // namespace kickgas
