@@ -156,7 +156,7 @@ class Engine {
       throw std::invalid_argument("box side L = " + std::to_string(box_) +
                                   " sigma is too small (need L > 2.02 sigma): raise N or lower phi");
     if constexpr (D == 2) {
-      aside_.assign(n + 1, Aside{});
+      marks_.assign(n + 1, Marks{});
     } else {
       events_.assign(n + 1, Events{});
     }
@@ -222,7 +222,7 @@ class Engine {
           poisson_kick(i, t);
         } else if (t == events(i).cross_time) {
           cross_cell(i, t);
-        } else if (count(events(i).partner) != partner_count(i)) {
+        } else if (count(events(i).partner) != events(i).partner_count) {
           predict(i, t, -1, false);  // the partner has collided since: this prediction is stale
         } else {
           collide(i, events(i).partner, t);
@@ -270,7 +270,7 @@ class Engine {
   // What the engine holds now (the views only while they are held: see release_views).
   std::size_t memory_bytes() const {
     const std::size_t n = particles_.capacity();
-    return n * (sizeof(Particle) + sizeof(int)) + aside_.capacity() * sizeof(Aside) +
+    return n * (sizeof(Particle) + sizeof(int)) + marks_.capacity() * sizeof(Marks) +
            events_.capacity() * sizeof(Events) + next_kick_.capacity() * sizeof(double) +
            (pos_view_.capacity() + vel_view_.capacity() + kick_buffer_.capacity()) * sizeof(Vec<D>) +
            queue_.memory_bytes() + grid_.memory_bytes() +
@@ -502,7 +502,7 @@ class Engine {
     if (t < e.coll_time || (t == e.coll_time && label_[j] < label_[e.partner])) {
       e.coll_time = t;
       e.partner = j;
-      partner_count(i) = count(j);
+      e.partner_count = count(j);
     }
   }
 
@@ -903,8 +903,8 @@ class Engine {
     if constexpr (D == 2) {
       static_assert(offsetof(Particle, v) == DriftKickDisks::kV * sizeof(double) &&
                     offsetof(Particle, clock) == DriftKickDisks::kClock * sizeof(double) &&
-                    offsetof(Particle, coll_time) == DriftKickDisks::kCollTime * sizeof(double) &&
-                    offsetof(Particle, cross_time) == DriftKickDisks::kCrossTime * sizeof(double) &&
+                    offsetof(Particle, next) + offsetof(Events, coll_time) == DriftKickDisks::kCollTime * sizeof(double) &&
+                    offsetof(Particle, next) + offsetof(Events, cross_time) == DriftKickDisks::kCrossTime * sizeof(double) &&
                     sizeof(Particle) == DriftKickDisks::kStride * sizeof(double));
       const auto n = static_cast<std::size_t>(size());
       if (due_.size() < n + 16) due_.resize(n + 16);  // (free until the due tests after the pass)
@@ -943,12 +943,15 @@ class Engine {
   // read-ahead, a fourth stage for the partner's neighbours (0.95-0.97 at N = 10^6), a fifth
   // for the lists' successors (docs/performance.md).
   static constexpr int kStages = 3;
-  // (A record is one line; a sphere's next events and a disk's counter are lines apart.)
+  // (A record is one line; a sphere's next events and a disk's marks are lines apart.)
   void prefetch_record(int j) const { prefetch(&particles_[static_cast<std::size_t>(j)]); }
   void prefetch_events(int j) const {
     if constexpr (D == 3) prefetch(&events_[static_cast<std::size_t>(j)]);
   }
-  void prefetch_neighbour(int j) const { prefetch_record(j); }
+  void prefetch_neighbour(int j) const {
+    prefetch_record(j);
+    if constexpr (D == 2) prefetch(&marks_[static_cast<std::size_t>(j)]);
+  }
   enum class Ahead { Record, Cells, Neighbours };
   template <Ahead S>
   void read_ahead_stage(const LadderQueue& q, int p, double key) {
@@ -957,7 +960,6 @@ class Engine {
       prefetch_neighbour(p);
       prefetch_events(p);
       prefetch(q.stamp_address(p));
-      if constexpr (D == 2) prefetch(&aside_[static_cast<std::size_t>(p)]);
       prefetch(&label_[static_cast<std::size_t>(p)]);
       grid_.prefetch_place(p);
       if (poisson_) prefetch(&next_kick_[static_cast<std::size_t>(p)]);
@@ -988,14 +990,13 @@ class Engine {
         prefetch_neighbour(j);
         prefetch(q.stamp_address(j));
         prefetch_events(j);
-        if constexpr (D == 2) prefetch(&aside_[static_cast<std::size_t>(j)]);
         prefetch(&label_[static_cast<std::size_t>(j)]);
         grid_.prefetch_place(j);
       }
     }
     if constexpr (S == Ahead::Neighbours) {
       grid_.for_each_neighbour(p, [&](int n) { prefetch_neighbour(n); });
-      if (collision && count(j) == partner_count(p)) grid_.prefetch_stencil_heads(j);
+      if (collision && count(j) == a.partner_count) grid_.prefetch_stencil_heads(j);
     }
   }
   template <Ahead S>
@@ -1040,12 +1041,10 @@ class Engine {
   CollisionPolicy<D>* policy_;
   // What an event and the neighbour loops read and write, in one record of exactly one cache
   // line (the engine's speed follows the cache lines it touches more than its instruction
-  // count). It holds the motion and the counter, which a neighbour's prediction reads; for
-  // disks also the next events but the partner's counter, which with the crossing direction
-  // is a record of its own (aside_, read by the particle's own events only); for spheres the
-  // crossing direction, and the next events are a record of their own (events_). A
-  // neighbour's prediction then reads one line (an 80-byte record spanned two, three times in
-  // four; a disk's counter apart was a line more per neighbour).
+  // count). For disks it holds the motion and the next events; for spheres the motion alone
+  // fills it, with the counter and crossing direction that disks keep apart (Marks), and the
+  // next events are a record of their own (events_): a neighbour's prediction reads one line,
+  // where an 80-byte record of both spanned two, three times in four.
   // Event times are relative to the window start; kNever: none in this window.
   struct Events {
     double coll_time = kNever;        // the next collision...
@@ -1057,48 +1056,45 @@ class Engine {
     Vec<D> x;             // position at the particle's clock
     Vec<D> v;             // velocity
     double clock = 0.0;   // the particle's local time
-    double coll_time = kNever, cross_time = kNever;  // its next events (see Events)
-    int partner = -1;
-    std::uint32_t count = 0;  // events so far (collisions and kicks), for lazy invalidation
-  };
-  struct Aside {
-    std::uint32_t partner_count = 0;  // (see Events)
-    int cross_code = -1;              // the next crossing's direction: 2 k + (1 if in +k), -1: none
+    Events next;
   };
   struct alignas(64) Sphere {
     Vec<D> x, v;
     double clock = 0.0;
-    std::uint32_t count = 0;
-    int cross_code = -1;
+    std::uint32_t count = 0;  // events so far (collisions and kicks), for lazy invalidation
+    int cross_code = -1;      // the next crossing's direction (see Marks)
+  };
+  // A disk's counter and crossing direction, together: an event reads both (in two arrays they
+  // were two lines), and a neighbour's prediction the counter.
+  struct Marks {
+    std::uint32_t count = 0;  // events so far (collisions and kicks), for lazy invalidation
+    int cross_code = -1;      // the next crossing's direction: 2 k + (1 if in +k), -1: none in this window
   };
   using Particle = std::conditional_t<D == 2, Disk, Sphere>;
   static_assert(sizeof(Particle) == 64);
-  // The next events of particle i (coll_time, cross_time, partner; for disks its record), their
-  // partner's counter, its counter and crossing direction.
-  auto& events(int i) {
-    if constexpr (D == 2) return particles_[static_cast<std::size_t>(i)];
+  // The next events of particle i (for disks in its record), its counter and crossing direction.
+  Events& events(int i) {
+    if constexpr (D == 2) return particles_[static_cast<std::size_t>(i)].next;
     else return events_[static_cast<std::size_t>(i)];
   }
-  const auto& events(int i) const {
-    if constexpr (D == 2) return particles_[static_cast<std::size_t>(i)];
+  const Events& events(int i) const {
+    if constexpr (D == 2) return particles_[static_cast<std::size_t>(i)].next;
     else return events_[static_cast<std::size_t>(i)];
   }
-  std::uint32_t& partner_count(int i) {
-    if constexpr (D == 2) return aside_[static_cast<std::size_t>(i)].partner_count;
-    else return events_[static_cast<std::size_t>(i)].partner_count;
+  std::uint32_t& count(int i) {
+    if constexpr (D == 2) return marks_[static_cast<std::size_t>(i)].count;
+    else return particles_[static_cast<std::size_t>(i)].count;
   }
-  std::uint32_t partner_count(int i) const {
-    if constexpr (D == 2) return aside_[static_cast<std::size_t>(i)].partner_count;
-    else return events_[static_cast<std::size_t>(i)].partner_count;
+  std::uint32_t count(int i) const {
+    if constexpr (D == 2) return marks_[static_cast<std::size_t>(i)].count;
+    else return particles_[static_cast<std::size_t>(i)].count;
   }
-  std::uint32_t& count(int i) { return particles_[static_cast<std::size_t>(i)].count; }
-  std::uint32_t count(int i) const { return particles_[static_cast<std::size_t>(i)].count; }
   int& cross_code(int i) {
-    if constexpr (D == 2) return aside_[static_cast<std::size_t>(i)].cross_code;
+    if constexpr (D == 2) return marks_[static_cast<std::size_t>(i)].cross_code;
     else return particles_[static_cast<std::size_t>(i)].cross_code;
   }
   int cross_code(int i) const {
-    if constexpr (D == 2) return aside_[static_cast<std::size_t>(i)].cross_code;
+    if constexpr (D == 2) return marks_[static_cast<std::size_t>(i)].cross_code;
     else return particles_[static_cast<std::size_t>(i)].cross_code;
   }
 
@@ -1200,7 +1196,7 @@ class Engine {
     };
     permute(particles_);
     if constexpr (D == 2) {
-      permute(aside_);
+      permute(marks_);
     } else {
       permute(events_);
     }
@@ -1220,7 +1216,7 @@ class Engine {
   BigVector<Particle> particles_;
   mutable BigVector<Vec<D>> pos_view_, vel_view_;  // label order (refresh_views, sample_inside)
   mutable bool views_stale_ = true;
-  BigVector<Aside> aside_;    // (disks; spheres: in the record and events_)
+  BigVector<Marks> marks_;    // (disks; spheres: in the record)
   BigVector<Events> events_;  // (spheres; disks: in the record)
   BigVector<double> next_kick_;  // Poisson kicks only (kNever otherwise)
   CalendarQueue queue_;
