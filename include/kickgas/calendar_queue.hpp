@@ -444,17 +444,14 @@ class LadderQueue {
   // buckets are read only by next_coarse, which flushes first.
   void flush_pending() {
     const auto coarse = static_cast<std::int64_t>(coarse_.size());
-    for (int a = 0; a < pending_count_; ++a) {  // (the slots now; hints only)
-      const Entry& e = pending_[static_cast<std::size_t>(a)];
-      const std::int64_t rel = (fine_day(e.key) >> shift_) - coarse_base_;
-      const Run& r = rel < coarse ? coarse_[static_cast<std::size_t>(rel)] : far_;
+    std::array<Run*, kPending> to;  // (coarse_ is not resized here: the pointers hold)
+    for (int a = 0; a < pending_count_; ++a) {  // the buckets, and their slots now (hints only)
+      const std::int64_t rel = (fine_day(pending_[static_cast<std::size_t>(a)].key) >> shift_) - coarse_base_;
+      Run& r = rel < coarse ? coarse_[static_cast<std::size_t>(rel)] : far_;
+      to[static_cast<std::size_t>(a)] = &r;
       if (r.fill < kChunk) prefetch_for_write(&chunk_[static_cast<std::size_t>(r.tail) * kChunk + r.fill]);
     }
-    for (int a = 0; a < pending_count_; ++a) {
-      const Entry& e = pending_[static_cast<std::size_t>(a)];
-      const std::int64_t rel = (fine_day(e.key) >> shift_) - coarse_base_;
-      append(rel < coarse ? coarse_[static_cast<std::size_t>(rel)] : far_, e);
-    }
+    for (int a = 0; a < pending_count_; ++a) append(*to[static_cast<std::size_t>(a)], pending_[static_cast<std::size_t>(a)]);
     pending_count_ = 0;
   }
   void push_fine(int b, const Entry& e) {
