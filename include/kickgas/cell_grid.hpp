@@ -135,7 +135,6 @@ class CellGrid {
         for (int b = a + 1; b < n; ++b) f(a, b, position(a) - position(b), velocity(a) - velocity(b));
       return;
     }
-    static constexpr auto forward = forward_offsets();
     // Read-ahead in large systems (hints only): the heads of the forward cells of the particle
     // kSweepAhead on, and the first particles' records of the one half as far on (its heads
     // now cached); off the box edge only, where the cells are the place's plus fixed offsets.
@@ -164,12 +163,9 @@ class CellGrid {
       for (int o = 0; o < kForward; ++o) {
         int j = link_[head0_ + neighbour[o]];
         j = j < 0 ? sentinel : j;
-        Vec<D> shifted_ri = ri;
-        if (edge)
-          for (int k = 0; k < D; ++k) {
-            const int to = home[k] + forward[o][k];
-            shifted_ri[k] -= box * (static_cast<double>(to >= per_side_) - static_cast<double>(to < 0));
-          }
+        // (The shift as a select between two values: written as a loop under `if (edge)`, GCC
+        // 12's code for this loop ran 0.76 times as fast in 3D at K = 10, N = 4096.)
+        const Vec<D> shifted_ri = edge ? shifted_to_forward(ri, home, o, box) : ri;
         f(i, j, shifted_ri - position(j), vi - velocity(j));
         for (j = link_[j]; j >= 0; j = link_[j]) f(i, j, shifted_ri - position(j), vi - velocity(j));
       }
@@ -309,6 +305,15 @@ class CellGrid {
     bool edge = false;
     for (int k = 0; k < D; ++k) edge |= static_cast<unsigned>(w[k] - 1) >= static_cast<unsigned>(per_side_ - 2);
     return edge;
+  }
+  // r_i shifted by the box lengths that put forward cell o of `home` next to it (at the edge).
+  Vec<D> shifted_to_forward(Vec<D> ri, const Coords& home, int o, double box) const {
+    static constexpr auto forward = forward_offsets();
+    for (int k = 0; k < D; ++k) {
+      const int to = home[k] + forward[o][k];
+      ri[k] -= box * (static_cast<double>(to >= per_side_) - static_cast<double>(to < 0));
+    }
+    return ri;
   }
   // Read-ahead: the cells at `offset` (-2..2) from w along k and -1..1 along the others, and the
   // cell one step along k (at least 3 cells per side).
