@@ -1,13 +1,15 @@
 #pragma once
 // A periodic cell grid with cells at least one diameter wide, so that particles in contact
-// are always in the same or adjacent cells. Membership is a doubly linked list per cell, so a
-// particle crossing a cell boundary moves in O(1). Each particle also carries its unwrapped
+// are always in the same or adjacent cells. Membership is a linked list per cell; a particle
+// crossing a cell boundary is unlinked (for disks by a walk from the cell's head: a cell holds
+// about one particle; see link) and linked at the new cell's head. Each particle also carries its unwrapped
 // integer cell coordinates: its position may leave [0, L) during a window (it is wrapped at
 // the window end), and the crossing times are computed in those unwrapped coordinates.
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "kickgas/huge_pages.hpp"
@@ -50,7 +52,7 @@ class CellGrid {
     n_ = n;
     head0_ = n + 1;
     link_.assign(static_cast<std::size_t>(n) + 1 + cell_count(), -1);  // link_[n] = -1: the sentinel's list ends
-    place_.assign(n + 1, Place{});  // place_[n]: the dummy (see link)
+    place_.assign(n + 1, Place{});  // place_[n]: spheres' dummy (see link)
     for (int i = n - 1; i >= 0; --i) {
       for (int k = 0; k < D; ++k)
         place_[i].unwrapped[k] = std::clamp(static_cast<int>(position(i)[k] * inv_side_), 0, per_side_ - 1);
@@ -180,8 +182,9 @@ class CellGrid {
 
   // Read-ahead for the engine's upcoming events (hints only: nothing is changed). i's place and link;
   // the heads of the cells around i; before i moves one cell along k in direction dir, the
-  // lines move() and for_each_new_neighbour() will read (the new cell's head, i's link slots,
-  // the cell-mates' places); and f(j) for the particles that will be new neighbours then.
+  // lines move() and for_each_new_neighbour() will read (the new cell's head, the old one's or
+  // i's predecessor, the cell-mates' places); and f(j) for the particles that will be new
+  // neighbours then.
   void prefetch_place(int i) const {  // (and i's list link: a move and its own cell's walk read it)
     prefetch(&place_[static_cast<std::size_t>(i)]);
     prefetch(&link_[static_cast<std::size_t>(i)]);
@@ -197,9 +200,11 @@ class CellGrid {
     const auto layer = layer_cells(p.wrapped, k, 2 * dir);
     for (int s = 0; s < kLayer; ++s) prefetch(&link_[static_cast<std::size_t>(head0_ + layer[s])]);
     prefetch(&link_[static_cast<std::size_t>(head0_ + moved_cell(p.wrapped, k, dir))]);
-    prefetch(&link_[static_cast<std::size_t>(p.prev)]);
+    if constexpr (kKeepsPrev) prefetch(&link_[static_cast<std::size_t>(p.prev)]);
+    else prefetch(&link_[static_cast<std::size_t>(head0_ + p.cell)]);  // (the unlink's walk starts there)
   }
   void prefetch_move_places(int i, int k, int dir) const {
+    if constexpr (!kKeepsPrev) return;  // (no other particle's place is written)
     if (single_cell()) return;
     const Place& p = place_[static_cast<std::size_t>(i)];
     prefetch(&place_[static_cast<std::size_t>(or_dummy(link_[static_cast<std::size_t>(i)]))]);
@@ -216,12 +221,16 @@ class CellGrid {
   }
 
  private:
+  // Spheres keep each particle's predecessor in its list; disks' removals walk (see link).
+  static constexpr bool kKeepsPrev = D == 3;
+  struct NoPrev {};
   struct Place {
-    int prev = -1;       // the link_ slot that holds it
+    [[no_unique_address]] std::conditional_t<kKeepsPrev, int, NoPrev> prev{};  // the link_ slot that holds it
     int cell = 0;        // index of its cell
     Coords unwrapped{};  // cell coordinates following the unwrapped position
     Coords wrapped{};    // the same, wrapped into [0, per_side)
-  };  static constexpr int kForward = (D == 2) ? 4 : 13;
+  };
+  static constexpr int kForward = (D == 2) ? 4 : 13;
   static constexpr int kStencil = 1 + 2 * kForward;  // 3^D
   // Offsets in {-1,0,1}^D whose last non-zero component is positive: each pair of adjacent
   // cells is visited from exactly one side.
@@ -346,22 +355,34 @@ class CellGrid {
     for (int k = D - 1; k >= 0; --k) c = c * per_side_ + w[k];
     return c;
   }
-  // The lists are singly linked through link_; a particle's prev is the link_ slot that holds
-  // it (a cell's head or another particle's successor), so that insertion and removal need no
-  // branch on whether a neighbour exists (they would go either way at random): a missing one
-  // is the dummy place n.
+  // The lists are singly linked through link_. For spheres a particle's prev is the link_ slot
+  // that holds it (a cell's head or another particle's successor), so that insertion and
+  // removal need no branch on whether a neighbour exists (they would go either way at random): a
+  // missing one is the dummy place n. A disk's removal walks from its cell's head to that slot
+  // instead (lists are short; in a large system the read-ahead has the head cached): keeping
+  // the predecessors wrote a neighbour's place in each list at every crossing, two more lines,
+  // misses in a large system (without them 2D elastic at N = 10^6 ran 1.04-1.06 times as fast,
+  // 3D elastic 0.98).
   int or_dummy(int j) const { return j + ((j >> 31) & (n_ + 1)); }
   void link(int i) {
     const int slot = head0_ + place_[i].cell, first = link_[slot];
     link_[i] = first;
-    place_[i].prev = slot;
-    place_[or_dummy(first)].prev = i;
+    if constexpr (kKeepsPrev) {
+      place_[i].prev = slot;
+      place_[or_dummy(first)].prev = i;
+    }
     link_[slot] = i;
   }
   void unlink(int i) {
-    const int next = link_[i], prev = place_[i].prev;
-    link_[prev] = next;
-    place_[or_dummy(next)].prev = prev;
+    if constexpr (kKeepsPrev) {
+      const int next = link_[i], prev = place_[i].prev;
+      link_[prev] = next;
+      place_[or_dummy(next)].prev = prev;
+    } else {
+      int slot = head0_ + place_[i].cell;
+      while (link_[slot] != i) slot = link_[slot];
+      link_[slot] = link_[i];
+    }
   }
 
   int per_side_ = 1;
