@@ -1052,6 +1052,13 @@ class Engine {
     int partner = -1;                 // the predicted collision partner...
     std::uint32_t partner_count = 0;  // ...and its counter then (stale if it has changed)
   };
+  // A particle's counter and crossing direction, together: an event reads both, and a
+  // neighbour's prediction the counter. In a sphere's record; disks keep them apart (marks_:
+  // in two arrays they were two lines).
+  struct Marks {
+    std::uint32_t count = 0;  // events so far (collisions and kicks), for lazy invalidation
+    int cross_code = -1;      // the next crossing's direction: 2 k + (1 if in +k), -1: none in this window
+  };
   struct alignas(64) Disk {
     Vec<D> x;             // position at the particle's clock
     Vec<D> v;             // velocity
@@ -1061,14 +1068,7 @@ class Engine {
   struct alignas(64) Sphere {
     Vec<D> x, v;
     double clock = 0.0;
-    std::uint32_t count = 0;  // events so far (collisions and kicks), for lazy invalidation
-    int cross_code = -1;      // the next crossing's direction (see Marks)
-  };
-  // A disk's counter and crossing direction, together: an event reads both (in two arrays they
-  // were two lines), and a neighbour's prediction the counter.
-  struct Marks {
-    std::uint32_t count = 0;  // events so far (collisions and kicks), for lazy invalidation
-    int cross_code = -1;      // the next crossing's direction: 2 k + (1 if in +k), -1: none in this window
+    Marks marks;
   };
   using Particle = std::conditional_t<D == 2, Disk, Sphere>;
   static_assert(sizeof(Particle) == 64);
@@ -1083,19 +1083,19 @@ class Engine {
   }
   std::uint32_t& count(int i) {
     if constexpr (D == 2) return marks_[static_cast<std::size_t>(i)].count;
-    else return particles_[static_cast<std::size_t>(i)].count;
+    else return particles_[static_cast<std::size_t>(i)].marks.count;
   }
   std::uint32_t count(int i) const {
     if constexpr (D == 2) return marks_[static_cast<std::size_t>(i)].count;
-    else return particles_[static_cast<std::size_t>(i)].count;
+    else return particles_[static_cast<std::size_t>(i)].marks.count;
   }
   int& cross_code(int i) {
     if constexpr (D == 2) return marks_[static_cast<std::size_t>(i)].cross_code;
-    else return particles_[static_cast<std::size_t>(i)].cross_code;
+    else return particles_[static_cast<std::size_t>(i)].marks.cross_code;
   }
   int cross_code(int i) const {
     if constexpr (D == 2) return marks_[static_cast<std::size_t>(i)].cross_code;
-    else return particles_[static_cast<std::size_t>(i)].cross_code;
+    else return particles_[static_cast<std::size_t>(i)].marks.cross_code;
   }
 
   // Particle N is the cell sweep's sentinel for an empty cell (CellGrid::for_each_pair): at
